@@ -1,0 +1,142 @@
+"""The grid map: occupancy, the corner-cutting rule, neighbours, segment checks, clearance."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from typing import Literal
+
+import numpy as np
+
+from planbench.errors import ProblemError
+from planbench.core.raycast import as_points, polyline_collides, segment_collides
+
+CornerRule = Literal["no-cut", "cut"]
+CORNER_RULES: tuple[str, ...] = ("no-cut", "cut")
+SQRT2 = math.sqrt(2.0)
+# The 8 moves, counter-clockwise from east in screen axes (x right, y down): index = direction code.
+MOVES = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)], dtype=np.int64)
+MOVE_COST = np.array([1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2])
+
+
+def check_corner_rule(rule: str) -> str:
+    """Return the rule when it is known, else say which rules exist."""
+    if rule not in CORNER_RULES:
+        raise ProblemError(f"unknown corner rule {rule!r}; use one of: {', '.join(CORNER_RULES)}")
+    return rule
+
+
+@dataclass(frozen=True, eq=False)
+class GridMap:
+    """Occupancy grid; row = y, column = x, cell (x, y) is the unit square [x, x+1) x [y, y+1).
+
+    ``diagonal`` is the corner-cutting rule: ``no-cut`` (default, Moving AI and a safe robot) forbids
+    a diagonal move when either orthogonal neighbour is blocked; ``cut`` (paper-style ACO grids)
+    allows every diagonal move between two free cells.
+    """
+
+    occupied: np.ndarray
+    name: str = "map"
+    resolution: float = 1.0
+    origin: tuple[float, float] = (0.0, 0.0)
+    diagonal: CornerRule = "no-cut"
+    source: str = ""
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        occ = np.ascontiguousarray(np.asarray(self.occupied, dtype=np.bool_))
+        if occ.ndim != 2 or occ.shape[0] == 0 or occ.shape[1] == 0:
+            raise ProblemError(f"map {self.name!r} must be a non-empty 2-D grid, got shape {occ.shape}")
+        occ.setflags(write=False)
+        object.__setattr__(self, "occupied", occ)
+        check_corner_rule(self.diagonal)
+
+    @property
+    def height(self) -> int:
+        return int(self.occupied.shape[0])
+
+    @property
+    def width(self) -> int:
+        return int(self.occupied.shape[1])
+
+    @property
+    def obstacle_ratio(self) -> float:
+        return float(self.occupied.mean())
+
+    @property
+    def cut(self) -> bool:
+        return self.diagonal == "cut"
+
+    def with_diagonal(self, rule: str) -> "GridMap":
+        """The same map under another corner rule."""
+        return replace(self, diagonal=check_corner_rule(rule))
+
+    def in_bounds(self, x: int, y: int) -> bool:
+        return 0 <= x < self.width and 0 <= y < self.height
+
+    def is_free(self, x: int, y: int) -> bool:
+        return self.in_bounds(x, y) and not bool(self.occupied[y, x])
+
+    def move_allowed(self, x: int, y: int, dx: int, dy: int) -> bool:
+        """Whether the 8-connected move from (x, y) by (dx, dy) is legal under this map's rule."""
+        if max(abs(dx), abs(dy)) != 1:
+            return False
+        if not (self.is_free(x, y) and self.is_free(x + dx, y + dy)):
+            return False
+        if dx != 0 and dy != 0 and not self.cut:
+            return self.is_free(x + dx, y) and self.is_free(x, y + dy)
+        return True
+
+    def neighbours(self, x: int, y: int) -> list[tuple[int, int]]:
+        """Cells reachable in one legal move, in direction-code order."""
+        return [(x + int(dx), y + int(dy)) for dx, dy in MOVES if self.move_allowed(x, y, int(dx), int(dy))]
+
+    def segment_free(self, p, q) -> bool:
+        """Exact check of the continuous segment p-q (map coordinates, cell centre = x + 0.5)."""
+        return not segment_collides(self.occupied, float(p[0]), float(p[1]), float(q[0]), float(q[1]), not self.cut)
+
+    def first_collision(self, points) -> int:
+        """Index of the first colliding segment of a polyline, or -1."""
+        pts = as_points(points)
+        if pts.shape[0] == 1:
+            pts = np.vstack([pts, pts])
+        return int(polyline_collides(self.occupied, pts, not self.cut))
+
+    @cached_property
+    def _obstacle_tree(self):
+        from scipy.spatial import cKDTree
+
+        h, w = self.occupied.shape
+        ys, xs = np.nonzero(self.occupied)
+        # The outside of the map is a wall: a ring of virtual occupied cells stands for it.
+        ring = [(x, -1) for x in range(-1, w + 1)] + [(x, h) for x in range(-1, w + 1)]
+        ring += [(-1, y) for y in range(h)] + [(w, y) for y in range(h)]
+        cells = np.vstack([np.column_stack([xs, ys]), np.array(ring)]).astype(np.float64)
+        return cKDTree(cells + 0.5), cells
+
+    def clearance(self, points) -> np.ndarray:
+        """Exact distance from each point to the nearest occupied square (or the map edge)."""
+        tree, cells = self._obstacle_tree
+        pts = as_points(points)
+        d_centre, _ = tree.query(pts)
+        out = np.empty(len(pts))
+        for i, (p, dc) in enumerate(zip(pts, np.atleast_1d(d_centre))):
+            # The nearest square is among the squares whose centre lies within dc + sqrt(2)/2.
+            idx = tree.query_ball_point(p, dc + SQRT2 / 2 + 1e-12)
+            c = cells[idx] + 0.5
+            gap = np.maximum(np.abs(c - p) - 0.5, 0.0)
+            out[i] = float(np.sqrt((gap**2).sum(axis=1)).min())
+        return out
+
+    def cell_of(self, point) -> tuple[int, int]:
+        return int(math.floor(point[0])), int(math.floor(point[1]))
+
+    def require_free(self, cell: tuple[int, int], what: str) -> None:
+        """Raise a ProblemError saying why ``cell`` cannot be a start or goal."""
+        x, y = cell
+        if not self.in_bounds(x, y):
+            raise ProblemError(
+                f"{what} ({x},{y}) is outside map {self.name!r} (x in 0..{self.width - 1}, y in 0..{self.height - 1})"
+            )
+        if self.occupied[y, x]:
+            raise ProblemError(f"{what} ({x},{y}) is on an obstacle in map {self.name!r}; pick a free cell")

@@ -1,0 +1,152 @@
+"""The Planner and Smoother interfaces and their frozen, validated parameter dataclasses."""
+from __future__ import annotations
+
+import dataclasses
+import typing
+from abc import ABC, abstractmethod
+from typing import Any, ClassVar, Literal, get_args, get_origin
+
+from planbench.core.model import Path, PlanResult, Problem
+from planbench.errors import ParameterError
+
+
+@dataclasses.dataclass(frozen=True)
+class NoParams:
+    """For plugins without parameters."""
+
+
+def _type_name(tp: Any) -> str:
+    if get_origin(tp) is Literal:
+        return "one of " + "|".join(str(a) for a in get_args(tp))
+    return getattr(tp, "__name__", str(tp))
+
+
+def _coerce(owner: str, name: str, tp: Any, value: Any) -> Any:
+    """Turn a CLI/TOML value into the field's declared type, or say what was expected."""
+    origin = get_origin(tp)
+    bad = ParameterError(f"{owner}: parameter {name!r} expects {_type_name(tp)}, got {value!r}")
+    if origin is Literal:
+        allowed = get_args(tp)
+        for a in allowed:
+            if value == a or (isinstance(value, str) and value == str(a)):
+                return a
+        raise bad
+    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+        args = [a for a in get_args(tp) if a is not type(None)]
+        if value is None or (isinstance(value, str) and value.lower() in ("none", "null")):
+            if type(None) in get_args(tp):
+                return None
+        for a in args:
+            try:
+                return _coerce(owner, name, a, value)
+            except ParameterError:
+                continue
+        raise bad
+    if tp is bool:
+        if isinstance(value, bool):
+            return value
+        if isinstance(value, str) and value.lower() in ("true", "1", "yes", "on"):
+            return True
+        if isinstance(value, str) and value.lower() in ("false", "0", "no", "off"):
+            return False
+        raise bad
+    if tp is int:
+        if isinstance(value, bool):
+            raise bad
+        if isinstance(value, int):
+            return value
+        if isinstance(value, str):
+            try:
+                return int(value)
+            except ValueError:
+                raise bad from None
+        raise bad
+    if tp is float:
+        if isinstance(value, bool):
+            raise bad
+        if isinstance(value, (int, float)):
+            return float(value)
+        if isinstance(value, str):
+            try:
+                return float(value)
+            except ValueError:
+                raise bad from None
+        raise bad
+    if tp is str:
+        if isinstance(value, str):
+            return value
+        raise bad
+    return value
+
+
+def make_params(owner: str, cls: type, overrides: dict[str, Any] | None) -> Any:
+    """Build a frozen parameter dataclass from overrides, naming the owner and the allowed keys on error."""
+    overrides = dict(overrides or {})
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(overrides) - set(fields))
+    if unknown:
+        allowed = ", ".join(sorted(fields)) or "(none)"
+        raise ParameterError(f"{owner}: unknown parameter {unknown[0]!r}; allowed: {allowed}")
+    values = {k: _coerce(owner, k, hints[k], v) for k, v in overrides.items()}
+    try:
+        return cls(**values)
+    except (ValueError, TypeError) as exc:
+        raise ParameterError(f"{owner}: {exc}") from None
+
+
+def describe_params(cls: type) -> list[tuple[str, str, Any, str]]:
+    """(name, type, default, doc) for each parameter; docs come from ``metadata={'doc': ...}``."""
+    hints = typing.get_type_hints(cls)
+    out = []
+    for f in dataclasses.fields(cls):
+        default = f.default if f.default is not dataclasses.MISSING else (
+            f.default_factory() if f.default_factory is not dataclasses.MISSING else None
+        )
+        out.append((f.name, _type_name(hints[f.name]), default, f.metadata.get("doc", "")))
+    return out
+
+
+def first_doc_line(obj: Any) -> str:
+    doc = (obj.__doc__ or "").strip()
+    return doc.splitlines()[0] if doc else ""
+
+
+class Planner(ABC):
+    """A path planner. ``Params`` is a frozen dataclass whose defaults are its source's."""
+
+    name: ClassVar[str]
+    Params: ClassVar[type] = NoParams
+    version: ClassVar[str] = "1"
+    # Whether returned paths are grid paths (cells set) or continuous polylines.
+    grid: ClassVar[bool] = True
+
+    def __init__(self, params: Any = None) -> None:
+        self.params = params if params is not None else self.Params()
+
+    @classmethod
+    def configure(cls, overrides: dict[str, Any] | None = None) -> "Planner":
+        return cls(make_params(f"planner {cls.name!r}", cls.Params, overrides))
+
+    @abstractmethod
+    def plan(self, problem: Problem, *, seed: int = 0, budget: float | None = None) -> PlanResult:
+        """Plan on ``problem``; ``budget`` is a wall-clock limit in seconds where the planner honours one."""
+
+
+class Smoother(ABC):
+    """Post-processes a path; must return a collision-free path or raise PluginError saying why not."""
+
+    name: ClassVar[str]
+    Params: ClassVar[type] = NoParams
+    version: ClassVar[str] = "1"
+
+    def __init__(self, params: Any = None) -> None:
+        self.params = params if params is not None else self.Params()
+
+    @classmethod
+    def configure(cls, overrides: dict[str, Any] | None = None) -> "Smoother":
+        return cls(make_params(f"smoother {cls.name!r}", cls.Params, overrides))
+
+    @abstractmethod
+    def smooth(self, path: Path, problem: Problem) -> Path:
+        """A smoothed version of ``path`` that is still collision-free on ``problem.map``."""

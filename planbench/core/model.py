@@ -1,0 +1,114 @@
+"""Problems, paths and plan results: the plain data passed between planners, referee and harness."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from planbench.core.gridmap import GridMap
+
+Status = Literal["solved", "failed", "timeout", "error"]
+STATUSES: tuple[str, ...] = ("solved", "failed", "timeout", "error")
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """A start and goal cell on a map, with optional headings (radians, screen axes: y down)."""
+
+    map: GridMap
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    start_heading: float | None = None
+    goal_heading: float | None = None
+    name: str = ""
+    optimum: float | None = None  # a known optimal length (e.g. from a .scen line), if any
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start", (int(self.start[0]), int(self.start[1])))
+        object.__setattr__(self, "goal", (int(self.goal[0]), int(self.goal[1])))
+        self.map.require_free(self.start, "start")
+        self.map.require_free(self.goal, "goal")
+
+    @property
+    def start_point(self) -> np.ndarray:
+        return np.array([self.start[0] + 0.5, self.start[1] + 0.5])
+
+    @property
+    def goal_point(self) -> np.ndarray:
+        return np.array([self.goal[0] + 0.5, self.goal[1] + 0.5])
+
+    @property
+    def label(self) -> str:
+        return self.name or f"{self.map.name}:{self.start[0]},{self.start[1]}->{self.goal[0]},{self.goal[1]}"
+
+
+@dataclass(frozen=True, eq=False)
+class Path:
+    """Waypoints [N, 2] in map coordinates (a cell centre is x + 0.5, y + 0.5).
+
+    ``cells`` is set for grid paths (each step must be a legal 8-connected move); ``headings``
+    and ``min_turn_radius`` are claims a kinematic planner makes and the referee checks.
+    """
+
+    points: np.ndarray
+    cells: np.ndarray | None = None
+    headings: np.ndarray | None = None
+    min_turn_radius: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "points", np.asarray(self.points, dtype=np.float64).reshape(-1, 2))
+        if self.cells is not None:
+            object.__setattr__(self, "cells", np.asarray(self.cells, dtype=np.int64).reshape(-1, 2))
+        if self.headings is not None:
+            object.__setattr__(self, "headings", np.asarray(self.headings, dtype=np.float64).reshape(-1))
+
+    @classmethod
+    def from_cells(cls, cells) -> "Path":
+        """A grid path through the centres of the given (x, y) cells."""
+        c = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        return cls(points=c.astype(np.float64) + 0.5, cells=c)
+
+    @property
+    def length(self) -> float:
+        if len(self.points) < 2:
+            return 0.0
+        return float(np.sqrt((np.diff(self.points, axis=0) ** 2).sum(axis=1)).sum())
+
+    def __len__(self) -> int:
+        return len(self.points)
+
+    def as_cell_coords(self) -> list[list[float]]:
+        """Waypoints in cell coordinates (a cell centre is the integer pair x, y), as the CLI prints."""
+        if self.cells is not None:
+            return self.cells.tolist()
+        return (self.points - 0.5).round(9).tolist()
+
+
+@dataclass
+class PlanResult:
+    """What a planner returns. The harness, not the planner, computes the report's metrics."""
+
+    path: Path | None
+    status: Status
+    history: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    iterations: int = 0
+    time_s: float = 0.0
+    info: dict[str, Any] = field(default_factory=dict)
+    history_time: np.ndarray | None = None  # seconds at each history sample, for anytime planners
+
+    def __post_init__(self) -> None:
+        self.history = np.asarray(self.history, dtype=np.float64).reshape(-1)
+        if self.status not in STATUSES:
+            raise ValueError(f"status {self.status!r} is not one of {STATUSES}")
+
+    @property
+    def solved(self) -> bool:
+        return self.status == "solved" and self.path is not None
+
+
+def heading_between(p, q) -> float:
+    """Heading of the move p -> q in radians, in [-pi, pi)."""
+    a = math.atan2(q[1] - p[1], q[0] - p[0])
+    return a - 2 * math.pi if a >= math.pi else a

@@ -1,0 +1,103 @@
+"""Exact segment-versus-grid collision test (compiled), shared by the referee and any-angle search.
+
+Cell (x, y) is the square [x, x+1] x [y, y+1]; everything outside the map counts as occupied.
+Two readings of "touching", one per corner rule:
+- ``closed`` (the ``no-cut`` rule): a segment collides when it meets an occupied square at all,
+  even at a single boundary point. A diagonal grid move past an obstacle corner, or a squeeze
+  through the zero-width gap of two obstacles that meet at a corner, is therefore a collision.
+- open (the ``cut`` rule): a segment collides only when it enters an occupied square's interior,
+  so grazing corners and running along an edge are allowed, as in paper-style ACO grids.
+The test walks the columns the segment spans and, per column, the exact row interval; values within
+1e-9 of a grid line are snapped onto it so that cell-centre arithmetic is exact.
+"""
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+_SNAP = 1e-9
+
+
+@numba.njit(cache=True, inline="always")
+def _snap(v: float) -> float:
+    r = math.floor(v + 0.5)
+    if abs(v - r) < _SNAP:
+        return r
+    return v
+
+
+@numba.njit(cache=True, inline="always")
+def _blocked(occ, cx: int, cy: int) -> bool:
+    h, w = occ.shape
+    if cx < 0 or cy < 0 or cx >= w or cy >= h:
+        return True
+    return occ[cy, cx]
+
+
+@numba.njit(cache=True)
+def segment_collides(occ, x0: float, y0: float, x1: float, y1: float, closed: bool) -> bool:
+    """True when the segment (x0,y0)-(x1,y1) meets an occupied cell under the given touching rule."""
+    x0 = _snap(x0)
+    y0 = _snap(y0)
+    x1 = _snap(x1)
+    y1 = _snap(y1)
+    if x1 < x0:
+        x0, x1 = x1, x0
+        y0, y1 = y1, y0
+    dx = x1 - x0
+    dy = y1 - y0
+    if closed:
+        cx_lo = int(math.ceil(x0)) - 1
+        cx_hi = int(math.floor(x1))
+    elif dx > 0.0:
+        cx_lo = int(math.floor(x0))
+        cx_hi = int(math.ceil(x1)) - 1
+    else:
+        if x0 == math.floor(x0):
+            # Vertical segment on a grid line touches no open cell; its end cells still matter
+            # only in the closed reading.
+            return False
+        cx_lo = int(math.floor(x0))
+        cx_hi = cx_lo
+    for cx in range(cx_lo, cx_hi + 1):
+        if dx > 0.0:
+            xa = max(x0, float(cx))
+            xb = min(x1, float(cx + 1))
+            ya = _snap(y0 + (xa - x0) * dy / dx)
+            yb = _snap(y0 + (xb - x0) * dy / dx)
+        else:
+            ya = y0
+            yb = y1
+        if yb < ya:
+            ya, yb = yb, ya
+        if closed:
+            cy_lo = int(math.ceil(ya)) - 1
+            cy_hi = int(math.floor(yb))
+        elif yb > ya:
+            cy_lo = int(math.floor(ya))
+            cy_hi = int(math.ceil(yb)) - 1
+        else:
+            if ya == math.floor(ya):
+                continue
+            cy_lo = int(math.floor(ya))
+            cy_hi = cy_lo
+        for cy in range(cy_lo, cy_hi + 1):
+            if _blocked(occ, cx, cy):
+                return True
+    return False
+
+
+@numba.njit(cache=True)
+def polyline_collides(occ, pts, closed: bool) -> int:
+    """Index of the first colliding segment of an [N, 2] polyline, or -1 when it is free."""
+    for i in range(pts.shape[0] - 1):
+        if segment_collides(occ, pts[i, 0], pts[i, 1], pts[i + 1, 0], pts[i + 1, 1], closed):
+            return i
+    return -1
+
+
+def as_points(pts) -> np.ndarray:
+    """Waypoints as a C-contiguous float64 [N, 2] array, the layout the kernels expect."""
+    return np.ascontiguousarray(np.asarray(pts, dtype=np.float64).reshape(-1, 2))

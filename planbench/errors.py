@@ -1,0 +1,34 @@
+"""One exception hierarchy: every message says what was wrong and what to do about it."""
+from __future__ import annotations
+
+
+class PlanbenchError(Exception):
+    """Base of every error planbench raises on purpose; the CLI prints it as one line, exit 2."""
+
+
+class MapFormatError(PlanbenchError):
+    """A map file could not be read: wrong format, ragged rows, unknown characters, bad header."""
+
+
+class ProblemError(PlanbenchError):
+    """A start or goal is outside the map, on an obstacle, or unreachable."""
+
+
+class UnknownPluginError(PlanbenchError):
+    """A planner, smoother, map format or metric name that no installed plugin registers."""
+
+
+class ParameterError(PlanbenchError):
+    """An unknown or ill-typed parameter for a planner or smoother."""
+
+
+class PluginError(PlanbenchError):
+    """A plugin misbehaved: raised, returned garbage, or could not be loaded."""
+
+
+class SpecError(PlanbenchError):
+    """A campaign spec is malformed: unknown key, missing file, bad type, unknown planner."""
+
+
+class StoreError(PlanbenchError):
+    """A result store could not be opened or does not hold what was asked for."""

@@ -1,0 +1,141 @@
+"""One planning run, refereed and measured the same way for every planner: used by the CLI and harness."""
+from __future__ import annotations
+
+import math
+import time
+import traceback
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from planbench.core.interfaces import Planner, Smoother
+from planbench.core.model import Path, PlanResult, Problem
+from planbench.errors import PlanbenchError
+from planbench.metrics import convergence_generation, path_metrics
+from planbench.referee import check_path
+
+
+@dataclass
+class RunOutcome:
+    """A finished run: status, the referee's verdict, metrics, and the paths (plain data, picklable)."""
+
+    status: str
+    valid: bool
+    reason: str
+    metrics: dict[str, float] = field(default_factory=dict)
+    iterations: int = 0
+    convergence_generation: float = math.nan
+    time_s: float = 0.0
+    path: list[list[float]] | None = None
+    history: list[float] = field(default_factory=list)
+    history_time: list[float] | None = None
+    smoothed: dict[str, Any] | None = None
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def length(self) -> float:
+        return self.metrics.get("length", math.nan)
+
+    def as_json(self) -> dict[str, Any]:
+        out = {
+            "status": self.status,
+            "valid": self.valid,
+            "reason": self.reason,
+            "length": _num(self.metrics.get("length")),
+            "turns": _num(self.metrics.get("turns")),
+            "iterations": self.iterations,
+            "convergence_generation": _num(self.convergence_generation),
+            "time_s": self.time_s,
+            "metrics": {k: _num(v) for k, v in self.metrics.items()},
+            "path": self.path,
+        }
+        if self.smoothed is not None:
+            out["smoothed"] = self.smoothed
+        return out
+
+
+def _num(v):
+    if v is None:
+        return None
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+def _measure(path: Path, problem: Problem, metrics) -> tuple[bool, str, dict[str, float]]:
+    verdict = check_path(path, problem)
+    return verdict.valid, verdict.reason, (path_metrics(path, problem, metrics) if verdict.valid else {})
+
+
+def evaluate_result(result: PlanResult, problem: Problem, metrics, smoother: Smoother | None = None) -> RunOutcome:
+    """Referee and measure a planner's result; a path that fails the referee is recorded as invalid."""
+    status = result.status
+    if result.path is None:
+        valid, reason, values = False, str(result.info.get("reason", "no path returned")), {}
+    else:
+        valid, reason, values = _measure(result.path, problem, metrics)
+        if status == "solved" and not valid:
+            status = "invalid"
+    out = RunOutcome(
+        status=status,
+        valid=valid,
+        reason=reason,
+        metrics=values,
+        iterations=int(result.iterations),
+        convergence_generation=convergence_generation(result.history) if valid else math.nan,
+        time_s=float(result.time_s),
+        path=result.path.as_cell_coords() if result.path is not None else None,
+        history=[float(v) for v in result.history],
+        history_time=None if result.history_time is None else [float(v) for v in result.history_time],
+        info={k: v for k, v in result.info.items() if isinstance(v, (int, float, str, bool))},
+    )
+    if smoother is not None and valid:
+        out.smoothed = smooth_and_measure(smoother, result.path, problem, metrics)
+    return out
+
+
+def smooth_and_measure(smoother: Smoother, path: Path, problem: Problem, metrics) -> dict[str, Any]:
+    """Run a smoother and referee its output; a smoother that raises is reported, not fatal."""
+    t0 = time.perf_counter()
+    try:
+        sp = smoother.smooth(path, problem)
+    except Exception as exc:
+        return {"smoother": smoother.name, "valid": False, "reason": f"smoother {smoother.name!r} raised {type(exc).__name__}: {exc}"}
+    valid, reason, values = _measure(sp, problem, metrics)
+    return {
+        "smoother": smoother.name,
+        "valid": valid,
+        "reason": reason,
+        "length": _num(values.get("length")),
+        "max_curvature": _num(values.get("max_curvature")),
+        "min_clearance": _num(values.get("min_clearance")),
+        "time_s": time.perf_counter() - t0,
+        "path": sp.as_cell_coords(),
+    }
+
+
+def run_once(
+    planner: Planner,
+    problem: Problem,
+    metrics,
+    *,
+    seed: int = 0,
+    budget: float | None = None,
+    smoother: Smoother | None = None,
+) -> RunOutcome:
+    """Plan, referee and measure; an exception in the planner becomes an ``error`` run with its reason."""
+    t0 = time.perf_counter()
+    try:
+        result = planner.plan(problem, seed=seed, budget=budget)
+        if not isinstance(result, PlanResult):
+            raise TypeError(f"plan() returned {type(result).__name__}, not a PlanResult")
+    except PlanbenchError:
+        raise
+    except Exception as exc:
+        tb = traceback.extract_tb(exc.__traceback__)
+        where = f" at {tb[-1].filename.rsplit('/', 1)[-1]}:{tb[-1].lineno}" if tb else ""
+        return RunOutcome("error", False, f"planner {planner.name!r} raised {type(exc).__name__}: {exc}{where}",
+                          time_s=time.perf_counter() - t0)
+    if result.time_s <= 0:
+        result.time_s = time.perf_counter() - t0
+    return evaluate_result(result, problem, metrics, smoother)

@@ -1,0 +1,29 @@
+"""The hooks a planbench plugin implements, each handed a ``register`` callable (pluggy)."""
+from __future__ import annotations
+
+from typing import Callable
+
+import pluggy
+
+hookspec = pluggy.HookspecMarker("planbench")
+hookimpl = pluggy.HookimplMarker("planbench")
+
+
+@hookspec
+def register_planners(register: Callable) -> None:
+    """Call ``register(PlannerClass)`` for each planner the plugin provides."""
+
+
+@hookspec
+def register_smoothers(register: Callable) -> None:
+    """Call ``register(SmootherClass)`` for each path smoother."""
+
+
+@hookspec
+def register_map_formats(register: Callable) -> None:
+    """Call ``register(MapFormat())`` for each map file format."""
+
+
+@hookspec
+def register_metrics(register: Callable) -> None:
+    """Call ``register(Metric(...))`` for each per-path metric the harness should compute."""

@@ -1,0 +1,112 @@
+"""The referee: re-checks every path against its problem; a planner's claims are never trusted."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from planbench.core.model import Path, Problem
+
+ENDPOINT_TOL = 1e-6
+HEADING_TOL = 1e-3  # rad, for claimed start/goal headings
+CURVATURE_SLACK = 1.02  # 2 % over 1/r covers sampling of a curve that is exactly at the limit
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The referee's answer: valid or not, and why not."""
+
+    valid: bool
+    reason: str = ""
+
+    def __bool__(self) -> bool:
+        return self.valid
+
+
+def _wrap(a: np.ndarray | float):
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def check_path(path: Path | None, problem: Problem) -> Verdict:
+    """Validate endpoints, grid moves, exact collision freedom of every segment, and claimed kinematics."""
+    if path is None:
+        return Verdict(False, "no path")
+    pts = path.points
+    m = problem.map
+    if len(pts) == 0:
+        return Verdict(False, "empty path")
+    if not np.all(np.isfinite(pts)):
+        return Verdict(False, "path has non-finite coordinates")
+    if np.abs(pts[0] - problem.start_point).max() > ENDPOINT_TOL:
+        return Verdict(False, f"path starts at {tuple(np.round(pts[0] - 0.5, 6))}, not at the start {problem.start}")
+    if np.abs(pts[-1] - problem.goal_point).max() > ENDPOINT_TOL:
+        return Verdict(False, f"path ends at {tuple(np.round(pts[-1] - 0.5, 6))}, not at the goal {problem.goal}")
+    if path.cells is not None:
+        v = _check_cells(path, problem)
+        if not v:
+            return v
+    hit = m.first_collision(pts)
+    if hit >= 0:
+        a, b = pts[hit] - 0.5, pts[hit + 1] - 0.5
+        return Verdict(
+            False,
+            f"segment {hit} from ({a[0]:.3f},{a[1]:.3f}) to ({b[0]:.3f},{b[1]:.3f}) hits an obstacle or the map edge ({m.diagonal} rule)",
+        )
+    if path.headings is not None:
+        v = _check_headings(path, problem)
+        if not v:
+            return v
+    return Verdict(True)
+
+
+def _check_cells(path: Path, problem: Problem) -> Verdict:
+    cells = path.cells
+    m = problem.map
+    if len(cells) != len(path.points) or np.abs(cells + 0.5 - path.points).max() > ENDPOINT_TOL:
+        return Verdict(False, "grid path cells do not match its waypoints")
+    for i, (x, y) in enumerate(cells):
+        if not m.is_free(int(x), int(y)):
+            return Verdict(False, f"cell {i} ({x},{y}) is an obstacle or outside the map")
+    steps = np.diff(cells, axis=0)
+    for i, (dx, dy) in enumerate(steps):
+        x, y = cells[i]
+        if max(abs(dx), abs(dy)) != 1:
+            return Verdict(False, f"step {i} from ({x},{y}) to ({x + dx},{y + dy}) is not a move to a neighbouring cell")
+        if not m.move_allowed(int(x), int(y), int(dx), int(dy)):
+            return Verdict(False, f"step {i} from ({x},{y}) to ({x + dx},{y + dy}) cuts an obstacle corner ({m.diagonal} rule)")
+    return Verdict(True)
+
+
+def _check_headings(path: Path, problem: Problem) -> Verdict:
+    h = path.headings
+    pts = path.points
+    if len(h) != len(pts):
+        return Verdict(False, f"path claims {len(h)} headings for {len(pts)} waypoints")
+    if problem.start_heading is not None and abs(_wrap(h[0] - problem.start_heading)) > HEADING_TOL:
+        return Verdict(False, f"path starts with heading {h[0]:.4f}, the problem asks {problem.start_heading:.4f}")
+    if problem.goal_heading is not None and abs(_wrap(h[-1] - problem.goal_heading)) > HEADING_TOL:
+        return Verdict(False, f"path ends with heading {h[-1]:.4f}, the problem asks {problem.goal_heading:.4f}")
+    seg = np.diff(pts, axis=0)
+    ds = np.hypot(seg[:, 0], seg[:, 1])
+    dth = np.abs(_wrap(np.diff(h)))
+    moving = ds > 1e-9
+    if np.any(dth[~moving] > HEADING_TOL):
+        i = int(np.flatnonzero(~moving & (dth > HEADING_TOL))[0])
+        return Verdict(False, f"heading turns in place at waypoint {i}")
+    # Each chord must run along the mean heading, forward or in reverse, within half the turn made.
+    mid = h[:-1] + _wrap(np.diff(h)) / 2
+    chord = np.arctan2(seg[:, 1], seg[:, 0])
+    off = np.abs(_wrap(chord - mid))
+    off = np.minimum(off, np.pi - off)
+    bad = moving & (off > dth / 2 + 0.05)
+    if np.any(bad):
+        i = int(np.flatnonzero(bad)[0])
+        return Verdict(False, f"segment {i} moves sideways to its heading (off by {off[i]:.3f} rad)")
+    if path.min_turn_radius is not None and path.min_turn_radius > 0:
+        kappa = np.where(moving, dth / np.maximum(ds, 1e-12), 0.0)
+        limit = CURVATURE_SLACK / path.min_turn_radius
+        if np.any(kappa > limit):
+            i = int(np.argmax(kappa))
+            return Verdict(False, f"turn at segment {i} has radius {1 / kappa[i]:.3f} < claimed minimum {path.min_turn_radius:.3f}")
+    return Verdict(True)

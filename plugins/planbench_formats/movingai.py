@@ -1,0 +1,119 @@
+"""Moving AI benchmark maps (.map) and scenarios (.scen), after Sturtevant (2012).
+
+Terrain: ``.`` and ``G`` passable, ``S`` (swamp) passable, ``@ O T W`` blocked (water is blocked
+unless a terrain model says otherwise). Scenario optima are octile lengths without corner cutting,
+so a Moving AI map defaults to the ``no-cut`` rule.
+"""
+from __future__ import annotations
+
+from pathlib import Path as FsPath
+
+import numpy as np
+
+from planbench.core.gridmap import GridMap
+from planbench.errors import MapFormatError
+from planbench.formats import MapFormat, ScenarioLine
+from planbench_formats.text import read_text
+
+PASSABLE = frozenset(".GS")
+BLOCKED = frozenset("@OTW")
+
+
+def _header_int(path: FsPath, lineno: int, line: str, key: str) -> int:
+    parts = line.split()
+    if len(parts) != 2 or parts[0] != key or not parts[1].isdigit() or int(parts[1]) == 0:
+        raise MapFormatError(f"{path}:{lineno}: expected '{key} N' with N a positive whole number, got {line.strip()!r}")
+    return int(parts[1])
+
+
+class MovingAIMap(MapFormat):
+    """Moving AI ``.map``: ``type octile``, ``height H``, ``width W``, ``map``, then H rows of W characters."""
+
+    name = "movingai"
+    suffixes = (".map",)
+    writable = True
+
+    def read(self, path: FsPath) -> GridMap:
+        lines = read_text(path)
+        if len(lines) < 4:
+            raise MapFormatError(f"{path}: a Moving AI map needs the 4 header lines type/height/width/map, then rows")
+        (n0, l0), (n1, l1), (n2, l2), (n3, l3) = lines[:4]
+        if l0.split()[:1] != ["type"]:
+            raise MapFormatError(f"{path}:{n0}: expected 'type octile', got {l0.strip()!r}")
+        height = _header_int(path, n1, l1, "height")
+        width = _header_int(path, n2, l2, "width")
+        if l3.strip() != "map":
+            raise MapFormatError(f"{path}:{n3}: expected the line 'map' before the rows, got {l3.strip()!r}")
+        rows = [(n, ln.strip()) for n, ln in lines[4:]]
+        if len(rows) != height:
+            raise MapFormatError(f"{path}: the header declares height {height} but the file has {len(rows)} rows")
+        occ = np.zeros((height, width), dtype=bool)
+        for y, (lineno, row) in enumerate(rows):
+            if len(row) != width:
+                raise MapFormatError(f"{path}:{lineno}: the header declares width {width} but this row has {len(row)} cells")
+            for x, ch in enumerate(row):
+                if ch in BLOCKED:
+                    occ[y, x] = True
+                elif ch not in PASSABLE:
+                    raise MapFormatError(
+                        f"{path}:{lineno}: unknown terrain {ch!r} in column {x + 1}; Moving AI maps use . G S (free) and @ O T W (blocked)"
+                    )
+        return GridMap(occ, name=path.stem, source=str(path), diagonal="no-cut")
+
+    def write(self, grid: GridMap, path: FsPath) -> None:
+        rows = ["".join("@" if v else "." for v in row) for row in grid.occupied]
+        head = ["type octile", f"height {grid.height}", f"width {grid.width}", "map"]
+        FsPath(path).write_text("\n".join(head + rows) + "\n", encoding="utf-8")
+
+
+class MovingAIScen(MapFormat):
+    """Moving AI ``.scen``: ``version 1`` then tab-separated lines bucket, map, w, h, sx, sy, gx, gy, optimum."""
+
+    name = "movingai-scen"
+    suffixes = (".scen",)
+
+    def _lines(self, path: FsPath) -> list[tuple[int, list[str]]]:
+        lines = read_text(path)
+        first = lines[0][1].split()
+        if first[:1] != ["version"]:
+            raise MapFormatError(f"{path}:1: a .scen file starts with 'version 1', got {lines[0][1].strip()!r}")
+        out = []
+        for lineno, ln in lines[1:]:
+            parts = ln.strip().split("\t")
+            if len(parts) != 9:
+                parts = ln.split()
+            if len(parts) != 9:
+                raise MapFormatError(f"{path}:{lineno}: expected 9 tab-separated fields, got {len(parts)}")
+            out.append((lineno, parts))
+        if not out:
+            raise MapFormatError(f"{path}: the scenario file holds no problems")
+        return out
+
+    def read(self, path: FsPath) -> GridMap:
+        lineno, parts = self._lines(path)[0]
+        map_path = path.parent / parts[1]
+        if not map_path.is_file():
+            raise MapFormatError(f"{path}:{lineno}: the map file {parts[1]!r} is not next to the scenario ({map_path})")
+        grid = MovingAIMap().read(map_path)
+        if (grid.width, grid.height) != (int(parts[2]), int(parts[3])):
+            raise MapFormatError(
+                f"{path}:{lineno}: the scenario says {parts[2]}x{parts[3]} but {map_path.name} is {grid.width}x{grid.height}"
+            )
+        return grid
+
+    def scenarios(self, path: FsPath) -> list[ScenarioLine]:
+        out = []
+        for i, (lineno, p) in enumerate(self._lines(path)):
+            try:
+                out.append(
+                    ScenarioLine(
+                        start=(int(p[4]), int(p[5])),
+                        goal=(int(p[6]), int(p[7])),
+                        optimum=float(p[8]),
+                        bucket=int(p[0]),
+                        index=i,
+                    )
+                )
+            except ValueError:
+                raise MapFormatError(f"{path}:{lineno}: fields 1 and 3-9 must be numbers, got {p}") from None
+        return out

@@ -1,0 +1,60 @@
+"""ROS map_server maps: a YAML file (image, resolution, origin, negate, thresholds) beside a PGM/PNG.
+
+Occupancy follows map_server's trinary mode: p = (1 - grey) (or grey when negate is 1); p >
+occupied_thresh is occupied, p < free_thresh is free, and unknown space in between is treated as
+occupied, because a planner must not drive through what the robot never saw.
+"""
+from __future__ import annotations
+
+from pathlib import Path as FsPath
+
+from planbench.core.gridmap import GridMap
+from planbench.errors import MapFormatError
+from planbench.formats import MapFormat
+from planbench_formats.image import load_gray
+
+REQUIRED = ("image", "resolution", "origin")
+
+
+class RosMapFormat(MapFormat):
+    """ROS map_server YAML + image; resolution and origin are kept on the map."""
+
+    name = "ros"
+    suffixes = (".yaml", ".yml")
+
+    def read(self, path: FsPath) -> GridMap:
+        import yaml
+
+        try:
+            doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+        except (yaml.YAMLError, UnicodeDecodeError) as exc:
+            raise MapFormatError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+        if not isinstance(doc, dict):
+            raise MapFormatError(f"{path}: a ROS map YAML is a mapping with keys {', '.join(REQUIRED)}")
+        missing = [k for k in REQUIRED if k not in doc]
+        if missing:
+            raise MapFormatError(f"{path}: missing key {missing[0]!r}; a ROS map needs {', '.join(REQUIRED)}")
+        try:
+            resolution = float(doc["resolution"])
+            origin = [float(v) for v in doc["origin"]]
+            negate = int(doc.get("negate", 0))
+            occ_t = float(doc.get("occupied_thresh", 0.65))
+            free_t = float(doc.get("free_thresh", 0.196))
+        except (TypeError, ValueError) as exc:
+            raise MapFormatError(f"{path}: bad value ({exc}); resolution and thresholds are numbers, origin a list") from None
+        if resolution <= 0 or len(origin) < 2 or not 0 <= free_t <= occ_t <= 1:
+            raise MapFormatError(f"{path}: need resolution > 0, origin [x, y, yaw] and 0 <= free_thresh <= occupied_thresh <= 1")
+        image = path.parent / str(doc["image"])
+        if not image.is_file():
+            raise MapFormatError(f"{path}: image {doc['image']!r} not found at {image}")
+        gray = load_gray(image)
+        p = gray if negate else 1.0 - gray
+        occupied = ~(p < free_t)  # occupied and unknown both block
+        return GridMap(
+            occupied,
+            name=path.stem,
+            resolution=resolution,
+            origin=(origin[0], origin[1]),
+            source=str(path),
+            meta={"occupied_thresh": occ_t, "free_thresh": free_t, "negate": negate},
+        )

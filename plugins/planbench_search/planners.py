@@ -1,0 +1,70 @@
+"""Exact graph-search planners: the oracle behind every "gap to optimum"."""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from planbench.core.interfaces import NoParams, Planner
+from planbench.core.model import Path, PlanResult, Problem
+from planbench_search import kernels
+
+
+def _result(problem: Problem, length: float, parent: np.ndarray, expanded: int, t0: float) -> PlanResult:
+    m = problem.map
+    elapsed = time.perf_counter() - t0
+    if not np.isfinite(length):
+        return PlanResult(None, "failed", np.array([np.nan]), 1, elapsed, {"expanded": int(expanded), "reason": "goal unreachable"})
+    (sx, sy), (gx, gy) = problem.start, problem.goal
+    cells = kernels.trace(parent, m.width, sx, sy, gx, gy)
+    return PlanResult(Path.from_cells(cells), "solved", np.array([length]), 1, elapsed, {"expanded": int(expanded), "cost": float(length)})
+
+
+class AStar(Planner):
+    """A* on the 8-connected grid with the octile heuristic; exact under the map's corner rule."""
+
+    name = "astar"
+    Params = NoParams
+    heuristic = kernels.H_OCTILE
+
+    def plan(self, problem: Problem, *, seed: int = 0, budget: float | None = None) -> PlanResult:
+        t0 = time.perf_counter()
+        (sx, sy), (gx, gy) = problem.start, problem.goal
+        length, parent, expanded = kernels.astar(problem.map.occupied, problem.map.cut, sx, sy, gx, gy, self.heuristic)
+        return _result(problem, length, parent, expanded, t0)
+
+
+class Dijkstra(AStar):
+    """Dijkstra on the 8-connected grid (A* with a zero heuristic); the reference for A*."""
+
+    name = "dijkstra"
+    heuristic = kernels.H_NONE
+
+
+class ThetaStar(Planner):
+    """Theta* (Nash et al. 2007), any-angle: parents by line of sight; never longer than A*."""
+
+    name = "thetastar"
+    Params = NoParams
+
+    def plan(self, problem: Problem, *, seed: int = 0, budget: float | None = None) -> PlanResult:
+        t0 = time.perf_counter()
+        (sx, sy), (gx, gy) = problem.start, problem.goal
+        length, parent, expanded = kernels.thetastar(problem.map.occupied, problem.map.cut, sx, sy, gx, gy)
+        res = _result(problem, length, parent, expanded, t0)
+        if res.path is not None:  # any-angle: a polyline through cell centres, not a grid path
+            res.path = Path(points=res.path.points)
+        return res
+
+
+def optimum(problem: Problem) -> float:
+    """Exact 8-connected optimum of ``problem`` under its map's corner rule (inf when unreachable)."""
+    (sx, sy), (gx, gy) = problem.start, problem.goal
+    length, _, _ = kernels.astar(problem.map.occupied, problem.map.cut, sx, sy, gx, gy, kernels.H_OCTILE)
+    return float(length)
+
+
+def distances_to(grid, goal: tuple[int, int]) -> np.ndarray:
+    """Obstacle-aware distance [H, W] from every cell to ``goal`` (one reverse Dijkstra)."""
+    return kernels.distance_field(grid.occupied, grid.cut, int(goal[0]), int(goal[1]))
