@@ -103,6 +103,27 @@ class GridMap:
         return int(polyline_collides(self.occupied, pts, not self.cut))
 
     @cached_property
+    def move_mask(self) -> np.ndarray:
+        """uint8 [H*W]: bit d set when move d (see MOVES) is legal from that cell under this rule.
+
+        Computed once per map so the compiled searches test one byte per cell instead of up to
+        three occupancy look-ups and four bounds checks per neighbour.
+        """
+        h, w = self.occupied.shape
+        free = np.zeros((h + 2, w + 2), dtype=bool)
+        free[1:-1, 1:-1] = ~self.occupied
+        here = free[1:-1, 1:-1]
+        mask = np.zeros((h, w), dtype=np.uint8)
+        for d, (dx, dy) in enumerate(MOVES):
+            ok = here & free[1 + dy : h + 1 + dy, 1 + dx : w + 1 + dx]
+            if dx and dy and not self.cut:
+                ok &= free[1 : h + 1, 1 + dx : w + 1 + dx] & free[1 + dy : h + 1 + dy, 1 : w + 1]
+            mask |= ok.astype(np.uint8) << d
+        mask = mask.reshape(-1)
+        mask.setflags(write=False)
+        return mask
+
+    @cached_property
     def _obstacle_tree(self):
         from scipy.spatial import cKDTree
 

@@ -1,9 +1,9 @@
 """Built-in graph search: A*, Dijkstra and Theta*, compiled with numba."""
 from planbench.hookspecs import hookimpl
 
-from planbench_search.planners import AStar, Dijkstra, ThetaStar, distances_to, optimum
+from planbench_search.planners import AStar, Dijkstra, ThetaStar, distances_to
 
-__all__ = ["AStar", "Dijkstra", "ThetaStar", "distances_to", "optimum"]
+__all__ = ["AStar", "Dijkstra", "ThetaStar", "distances_to"]
 
 
 @hookimpl

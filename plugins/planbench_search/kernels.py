@@ -1,7 +1,7 @@
 """Compiled grid search: A*/Dijkstra (8-connected, octile) and Theta* (any-angle), no Python objects per node.
 
-All kernels take the occupancy array (bool [H, W]) and the corner rule as ``cut``; node id = y * W + x.
-The open list is a binary heap on three flat arrays (f, g, node) ordered by f, ties to the larger g,
+Kernels take the map's move mask (GridMap.move_mask, which encodes the corner rule); node id = y * W + x.
+The open list is a 4-ary heap on three flat arrays (f, g, node) ordered by f, ties to the larger g,
 so results are deterministic.
 """
 from __future__ import annotations
@@ -18,63 +18,85 @@ DX = np.array([1, 1, 0, -1, -1, -1, 0, 1], dtype=np.int64)
 DY = np.array([0, 1, 1, 1, 0, -1, -1, -1], dtype=np.int64)
 COST = np.array([1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2])
 H_NONE, H_OCTILE = 0, 1
+TIE_TOL = 1e-9
 
 
 @numba.njit(cache=True, inline="always")
 def _before(fa, ga, fb, gb) -> bool:
-    return fa < fb or (fa == fb and ga > gb)
+    # Lengths are a + b*sqrt(2); distinct ones differ by far more than 1e-9, rounding noise by far less,
+    # so this tolerance makes ties exact and lets the larger g win them (fewer expansions).
+    if fa < fb - TIE_TOL:
+        return True
+    return fa <= fb + TIE_TOL and ga > gb + TIE_TOL
 
 
 @numba.njit(cache=True)
-def _push(hf, hg, hv, n, f, g, v):
-    if n == hf.shape[0]:
-        cap = 2 * n
-        nf = np.empty(cap)
-        ng = np.empty(cap)
-        nv = np.empty(cap, dtype=np.int64)
-        nf[:n] = hf[:n]
-        ng[:n] = hg[:n]
-        nv[:n] = hv[:n]
-        hf, hg, hv = nf, ng, nv
+def _grow(heap):
+    """Double the heap's capacity (rare: the workspace heap starts at one slot per cell)."""
+    out = np.empty((2 * heap.shape[0], 3))
+    out[: heap.shape[0]] = heap
+    return out
+
+
+@numba.njit(cache=True, inline="always")
+def _push(heap, n, f, g, v):
+    """Sift a new entry (f, g, node) up; the caller has made room. Returns the new size.
+
+    One row per entry keeps f, g and the node in one cache line and the heap is 4-ary (half the
+    levels of a binary one): the heap is where a grid search spends its time.
+    """
     i = n
-    hf[i] = f
-    hg[i] = g
-    hv[i] = v
     while i > 0:
-        p = (i - 1) >> 1
-        if _before(hf[i], hg[i], hf[p], hg[p]):
-            hf[i], hf[p] = hf[p], hf[i]
-            hg[i], hg[p] = hg[p], hg[i]
-            hv[i], hv[p] = hv[p], hv[i]
+        p = (i - 1) >> 2
+        if _before(f, g, heap[p, 0], heap[p, 1]):
+            heap[i, 0] = heap[p, 0]
+            heap[i, 1] = heap[p, 1]
+            heap[i, 2] = heap[p, 2]
             i = p
         else:
             break
-    return hf, hg, hv, n + 1
+    heap[i, 0] = f
+    heap[i, 1] = g
+    heap[i, 2] = v
+    return n + 1
 
 
-@numba.njit(cache=True)
-def _pop(hf, hg, hv, n):
-    """Remove the root; the caller reads hf[0], hg[0], hv[0] first."""
+@numba.njit(cache=True, inline="always")
+def _pop(heap, n):
+    """Remove the root (read row 0 first). Bottom-up: the hole sinks along the smallest children to a
+    leaf, then the last entry rises from there, which takes about half the comparisons of a plain
+    sift-down because the last entry nearly always belongs near the bottom."""
     n -= 1
-    hf[0] = hf[n]
-    hg[0] = hg[n]
-    hv[0] = hv[n]
+    if n == 0:
+        return 0
     i = 0
     while True:
-        l = 2 * i + 1
-        if l >= n:
+        first = 4 * i + 1
+        if first >= n:
             break
-        c = l
-        r = l + 1
-        if r < n and _before(hf[r], hg[r], hf[l], hg[l]):
-            c = r
-        if _before(hf[c], hg[c], hf[i], hg[i]):
-            hf[i], hf[c] = hf[c], hf[i]
-            hg[i], hg[c] = hg[c], hg[i]
-            hv[i], hv[c] = hv[c], hv[i]
-            i = c
+        c = first
+        for k in range(first + 1, min(first + 4, n)):
+            if _before(heap[k, 0], heap[k, 1], heap[c, 0], heap[c, 1]):
+                c = k
+        heap[i, 0] = heap[c, 0]
+        heap[i, 1] = heap[c, 1]
+        heap[i, 2] = heap[c, 2]
+        i = c
+    f = heap[n, 0]
+    g = heap[n, 1]
+    v = heap[n, 2]
+    while i > 0:
+        p = (i - 1) >> 2
+        if _before(f, g, heap[p, 0], heap[p, 1]):
+            heap[i, 0] = heap[p, 0]
+            heap[i, 1] = heap[p, 1]
+            heap[i, 2] = heap[p, 2]
+            i = p
         else:
             break
+    heap[i, 0] = f
+    heap[i, 1] = g
+    heap[i, 2] = v
     return n
 
 
@@ -85,41 +107,23 @@ def _octile(x0, y0, x1, y1) -> float:
     return (dx + dy) + (SQRT2 - 2.0) * min(dx, dy)
 
 
-@numba.njit(cache=True, inline="always")
-def move_ok(occ, cut, x, y, d) -> bool:
-    """Whether the 8-connected move in direction d from free cell (x, y) is legal."""
-    h, w = occ.shape
-    nx = x + DX[d]
-    ny = y + DY[d]
-    if nx < 0 or ny < 0 or nx >= w or ny >= h or occ[ny, nx]:
-        return False
-    if (d & 1) == 1 and not cut:
-        if occ[y, nx] or occ[ny, x]:
-            return False
-    return True
-
-
 @numba.njit(cache=True)
-def astar(occ, cut, sx, sy, gx, gy, heuristic):
-    """Octile A* (heuristic=1) or Dijkstra (0). Returns (length, parent array, expansions)."""
-    h, w = occ.shape
-    n_nodes = h * w
-    g = np.full(n_nodes, np.inf)
-    parent = np.full(n_nodes, -1, dtype=np.int64)
-    closed = np.zeros(n_nodes, dtype=np.bool_)
-    cap = 1024
-    hf = np.empty(cap)
-    hg = np.empty(cap)
-    hv = np.empty(cap, dtype=np.int64)
+def astar(mask, w, sx, sy, gx, gy, heuristic, g, parent, closed, heap):
+    """Octile A* (heuristic=1) or Dijkstra (0) over a move mask (GridMap.move_mask), in a reused workspace.
+
+    Returns (length, expansions, heap); the heap is returned because it may have grown.
+    """
+    g[:] = np.inf
+    closed[:] = False
     s = sy * w + sx
     goal = gy * w + gx
     g[s] = 0.0
-    hf, hg, hv, n = _push(hf, hg, hv, 0, _octile(sx, sy, gx, gy) * heuristic, 0.0, s)
+    n = _push(heap, 0, _octile(sx, sy, gx, gy) * heuristic, 0.0, s)
     expanded = 0
     while n > 0:
-        u = hv[0]
-        gu = hg[0]
-        n = _pop(hf, hg, hv, n)
+        u = int(heap[0, 2])
+        gu = heap[0, 1]
+        n = _pop(heap, n)
         if closed[u] or gu > g[u]:
             continue
         closed[u] = True
@@ -128,8 +132,9 @@ def astar(occ, cut, sx, sy, gx, gy, heuristic):
             break
         ux = u % w
         uy = u // w
+        moves = mask[u]
         for d in range(8):
-            if not move_ok(occ, cut, ux, uy, d):
+            if not (moves >> d) & 1:
                 continue
             vx = ux + DX[d]
             vy = uy + DY[d]
@@ -140,44 +145,46 @@ def astar(occ, cut, sx, sy, gx, gy, heuristic):
             if nd < g[v]:
                 g[v] = nd
                 parent[v] = u
-                hf, hg, hv, n = _push(hf, hg, hv, n, nd + heuristic * _octile(vx, vy, gx, gy), nd, v)
-    return g[goal], parent, expanded
+                if n == heap.shape[0]:
+                    heap = _grow(heap)
+                n = _push(heap, n, nd + heuristic * _octile(vx, vy, gx, gy), nd, v)
+    return g[goal], expanded, heap
 
 
 @numba.njit(cache=True)
-def distance_field(occ, cut, gx, gy):
+def distance_field(mask, h, w, gx, gy):
     """Shortest 8-connected distance from every cell to (gx, gy) (moves are symmetric); inf if cut off."""
-    h, w = occ.shape
     g = np.full(h * w, np.inf)
     closed = np.zeros(h * w, dtype=np.bool_)
-    hf = np.empty(1024)
-    hg = np.empty(1024)
-    hv = np.empty(1024, dtype=np.int64)
+    heap = np.empty((h * w, 3))
     s = gy * w + gx
     g[s] = 0.0
-    hf, hg, hv, n = _push(hf, hg, hv, 0, 0.0, 0.0, s)
+    n = _push(heap, 0, 0.0, 0.0, s)
     while n > 0:
-        u = hv[0]
-        gu = hf[0]
-        n = _pop(hf, hg, hv, n)
+        u = int(heap[0, 2])
+        gu = heap[0, 0]
+        n = _pop(heap, n)
         if closed[u]:
             continue
         closed[u] = True
         ux = u % w
         uy = u // w
+        moves = mask[u]
         for d in range(8):
-            if not move_ok(occ, cut, ux, uy, d):
+            if not (moves >> d) & 1:
                 continue
             v = (uy + DY[d]) * w + ux + DX[d]
             nd = gu + COST[d]
             if nd < g[v]:
                 g[v] = nd
-                hf, hg, hv, n = _push(hf, hg, hv, n, nd, nd, v)
+                if n == heap.shape[0]:
+                    heap = _grow(heap)
+                n = _push(heap, n, nd, nd, v)
     return g.reshape(h, w)
 
 
 @numba.njit(cache=True)
-def thetastar(occ, cut, sx, sy, gx, gy):
+def thetastar(occ, cut, mask, sx, sy, gx, gy, g, parent, heap):
     """Theta* with re-opening: any-angle parents through line of sight, never longer than the octile optimum.
 
     Nodes are re-opened when their g improves and the search stops only when the smallest f on the
@@ -185,24 +192,19 @@ def thetastar(occ, cut, sx, sy, gx, gy):
     than any 8-connected path (each grid move is still relaxed), which plain Theta* does not promise.
     """
     h, w = occ.shape
-    n_nodes = h * w
-    g = np.full(n_nodes, np.inf)
-    parent = np.full(n_nodes, -1, dtype=np.int64)
-    hf = np.empty(1024)
-    hg = np.empty(1024)
-    hv = np.empty(1024, dtype=np.int64)
+    g[:] = np.inf
     s = sy * w + sx
     goal = gy * w + gx
     g[s] = 0.0
     parent[s] = s
     closed_rule = not cut
-    hf, hg, hv, n = _push(hf, hg, hv, 0, math.hypot(gx - sx, gy - sy), 0.0, s)
+    n = _push(heap, 0, math.hypot(gx - sx, gy - sy), 0.0, s)
     expanded = 0
     while n > 0:
-        f_min = hf[0]
-        u = hv[0]
-        gu = hg[0]
-        n = _pop(hf, hg, hv, n)
+        f_min = heap[0, 0]
+        u = int(heap[0, 2])
+        gu = heap[0, 1]
+        n = _pop(heap, n)
         if gu > g[u]:
             continue
         if f_min >= g[goal] - 1e-12:
@@ -213,8 +215,9 @@ def thetastar(occ, cut, sx, sy, gx, gy):
         p = parent[u]
         px = p % w
         py = p // w
+        moves = mask[u]
         for d in range(8):
-            if not move_ok(occ, cut, ux, uy, d):
+            if not (moves >> d) & 1:
                 continue
             vx = ux + DX[d]
             vy = uy + DY[d]
@@ -229,17 +232,17 @@ def thetastar(occ, cut, sx, sy, gx, gy):
             if cand < g[v] - 1e-12:
                 g[v] = cand
                 parent[v] = par
-                hf, hg, hv, n = _push(hf, hg, hv, n, cand + math.hypot(gx - vx, gy - vy), cand, v)
-    return g[goal], parent, expanded
+                if n == heap.shape[0]:
+                    heap = _grow(heap)
+                n = _push(heap, n, cand + math.hypot(gx - vx, gy - vy), cand, v)
+    return g[goal], expanded, heap
 
 
 @numba.njit(cache=True)
 def trace(parent, w, sx, sy, gx, gy):
-    """Cells [K, 2] from start to goal following parent pointers (empty if the goal has no parent)."""
+    """Cells [K, 2] from start to goal following parent pointers; call only when the goal was reached."""
     s = sy * w + sx
     v = gy * w + gx
-    if v != s and parent[v] < 0:
-        return np.empty((0, 2), dtype=np.int64)
     count = 1
     u = v
     while u != s:
@@ -253,3 +256,25 @@ def trace(parent, w, sx, sy, gx, gy):
         if u != s:
             u = parent[u]
     return out
+
+
+class Workspace:
+    """Search arrays for one map size, reused across queries: fresh arrays cost page faults per query."""
+
+    _cache: dict[tuple[int, int], "Workspace"] = {}
+
+    def __init__(self, h: int, w: int) -> None:
+        n = h * w
+        self.g = np.empty(n)
+        self.parent = np.empty(n, dtype=np.int64)
+        self.closed = np.empty(n, dtype=np.bool_)
+        self.heap = np.empty((n, 3))
+
+    @classmethod
+    def for_shape(cls, h: int, w: int) -> "Workspace":
+        ws = cls._cache.get((h, w))
+        if ws is None:
+            if len(cls._cache) > 8:
+                cls._cache.clear()
+            ws = cls._cache[(h, w)] = cls(h, w)
+        return ws

@@ -12,6 +12,7 @@ from planbench_search import kernels
 
 
 def _result(problem: Problem, length: float, parent: np.ndarray, expanded: int, t0: float) -> PlanResult:
+    """Wrap a kernel's answer; the path is traced only when the goal was reached."""
     m = problem.map
     elapsed = time.perf_counter() - t0
     if not np.isfinite(length):
@@ -31,8 +32,12 @@ class AStar(Planner):
     def plan(self, problem: Problem, *, seed: int = 0, budget: float | None = None) -> PlanResult:
         t0 = time.perf_counter()
         (sx, sy), (gx, gy) = problem.start, problem.goal
-        length, parent, expanded = kernels.astar(problem.map.occupied, problem.map.cut, sx, sy, gx, gy, self.heuristic)
-        return _result(problem, length, parent, expanded, t0)
+        ws = kernels.Workspace.for_shape(problem.map.height, problem.map.width)
+        m = problem.map
+        length, expanded, ws.heap = kernels.astar(
+            m.move_mask, m.width, sx, sy, gx, gy, self.heuristic, ws.g, ws.parent, ws.closed, ws.heap
+        )
+        return _result(problem, length, ws.parent, expanded, t0)
 
 
 class Dijkstra(AStar):
@@ -51,20 +56,15 @@ class ThetaStar(Planner):
     def plan(self, problem: Problem, *, seed: int = 0, budget: float | None = None) -> PlanResult:
         t0 = time.perf_counter()
         (sx, sy), (gx, gy) = problem.start, problem.goal
-        length, parent, expanded = kernels.thetastar(problem.map.occupied, problem.map.cut, sx, sy, gx, gy)
-        res = _result(problem, length, parent, expanded, t0)
+        ws = kernels.Workspace.for_shape(problem.map.height, problem.map.width)
+        m = problem.map
+        length, expanded, ws.heap = kernels.thetastar(m.occupied, m.cut, m.move_mask, sx, sy, gx, gy, ws.g, ws.parent, ws.heap)
+        res = _result(problem, length, ws.parent, expanded, t0)
         if res.path is not None:  # any-angle: a polyline through cell centres, not a grid path
             res.path = Path(points=res.path.points)
         return res
 
 
-def optimum(problem: Problem) -> float:
-    """Exact 8-connected optimum of ``problem`` under its map's corner rule (inf when unreachable)."""
-    (sx, sy), (gx, gy) = problem.start, problem.goal
-    length, _, _ = kernels.astar(problem.map.occupied, problem.map.cut, sx, sy, gx, gy, kernels.H_OCTILE)
-    return float(length)
-
-
 def distances_to(grid, goal: tuple[int, int]) -> np.ndarray:
     """Obstacle-aware distance [H, W] from every cell to ``goal`` (one reverse Dijkstra)."""
-    return kernels.distance_field(grid.occupied, grid.cut, int(goal[0]), int(goal[1]))
+    return kernels.distance_field(grid.move_mask, grid.height, grid.width, int(goal[0]), int(goal[1]))

@@ -1,0 +1,114 @@
+"""The CLI: JSON output of `plan`, `plugins`, `check-map`, and one clear line with exit 2 for each bad input."""
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from tests.conftest import shared_map
+
+
+def run_cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "planbench.cli", *map(str, args)], capture_output=True, text=True, cwd=cwd)
+
+
+def test_plan_json_fields(tmp_path):
+    m = shared_map("iqaco/map_base_40.txt")
+    plot = tmp_path / "p.png"
+    r = run_cli("plan", m, "--start", "0,0", "--goal", "39,39", "--planner", "astar", "--corner", "cut", "--json", "--plot", plot)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    for key in ("status", "valid", "reason", "length", "turns", "iterations", "convergence_generation", "time_s", "path"):
+        assert key in out
+    assert out["valid"] and out["status"] == "solved"
+    assert out["length"] == pytest.approx(12 + 33 * math.sqrt(2))
+    assert out["path"][0] == [0, 0] and out["path"][-1] == [39, 39]
+    assert plot.stat().st_size > 1000
+
+
+def test_plugins_lists_builtins():
+    r = run_cli("plugins")
+    assert r.returncode == 0
+    for name in ("astar", "dijkstra", "thetastar", "text", "movingai", "ros", "image", "length", "turns"):
+        assert name in r.stdout
+
+
+def test_check_map_reports_both_rules():
+    r = run_cli("check-map", shared_map("iqaco/map_base_40.txt"), "--start", "0,0", "--goal", "39,39")
+    assert r.returncode == 0
+    assert "obstacle ratio 0.206" in r.stdout
+    assert "58.669048" in r.stdout and "65.698485" in r.stdout
+
+
+def _bad(tmp_path, content, name="m.txt"):
+    f = tmp_path / name
+    f.write_text(content)
+    return f
+
+
+OPEN = "0000\n0000\n0000\n"
+WALL = "0100\n0100\n0100\n"
+
+
+@pytest.mark.parametrize(
+    "content, name, extra, needle",
+    [
+        ("", "m.txt", [], "empty"),
+        ("000\n00\n", "m.txt", [], "ragged"),
+        ("000\n0a0\n", "m.txt", [], "unknown cell"),
+        ("type octile\nheight 3\nwidth 2\nmap\n..\n..\n", "m.map", [], "declares height"),
+        (OPEN, "m.txt", ["--start", "9,0"], "outside"),
+        ("1000\n0000\n", "m.txt", [], "obstacle"),
+        (WALL, "m.txt", ["--goal", "3,2"], "unreachable"),
+        (OPEN, "m.txt", ["--planner", "nosuch"], "unknown planner 'nosuch'"),
+        (OPEN, "m.txt", ["--param", "bogus=1"], "unknown parameter 'bogus'"),
+        (OPEN, "m.txt", ["--start", "a,b"], "two whole numbers"),
+        (OPEN, "m.txt", ["--param", "novalue"], "NAME=VALUE"),
+    ],
+)
+def test_bad_input_one_line_exit_2(tmp_path, content, name, extra, needle):
+    f = _bad(tmp_path, content, name)
+    args = {"--start": "0,0", "--goal": "1,1", "--planner": "astar"}
+    rest = []
+    it = iter(extra)
+    for k in it:
+        v = next(it, None)
+        if k in args:
+            args[k] = v
+        else:
+            rest += [k] + ([v] if v is not None else [])
+    flat = [x for kv in args.items() for x in kv]
+    r = run_cli("plan", f, *flat, *rest)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert "Traceback" not in r.stderr and needle in lines[0]
+
+
+def test_ill_typed_parameter_exit_2(tmp_path):
+    # A planner with typed parameters: the smoother-less `plan` with an int param given a word.
+    from planbench.core.interfaces import make_params
+    from planbench.errors import ParameterError
+    from dataclasses import dataclass
+
+    @dataclass(frozen=True)
+    class P:
+        ants: int = 50
+        rho: float = 0.5
+        elite: bool = False
+
+    assert make_params("planner 'x'", P, {"ants": "7", "rho": "0.25", "elite": "true"}) == P(7, 0.25, True)
+    with pytest.raises(ParameterError, match="'ants' expects int"):
+        make_params("planner 'x'", P, {"ants": "many"})
+    with pytest.raises(ParameterError, match="allowed: ants, elite, rho"):
+        make_params("planner 'x'", P, {"alpha": 1})
+
+
+def test_missing_map_and_usage_errors(tmp_path):
+    r = run_cli("plan", tmp_path / "none.txt", "--start", "0,0", "--goal", "1,1", "--planner", "astar")
+    assert r.returncode == 2 and "no such map file" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    r = run_cli("plan", tmp_path / "none.txt")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--planner" in r.stderr

@@ -1,0 +1,53 @@
+"""A real out-of-tree plugin distribution, built and installed by pip, shows up and plans."""
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+TOY = pathlib.Path(__file__).parent / "toy_plugin"
+
+
+@pytest.fixture(scope="module")
+def toy_site(tmp_path_factory):
+    target = tmp_path_factory.mktemp("site")
+    src = tmp_path_factory.mktemp("src") / "toy"
+    shutil.copytree(TOY, src)  # pip builds in the source tree; keep the checkout clean
+    r = subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation", "--target", str(target), str(src)],
+        capture_output=True, text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    assert any(p.name.startswith("planbench_toy-0.1.0") for p in target.iterdir())
+    return target
+
+
+def _cli(site, *args):
+    env = dict(os.environ, PYTHONPATH=str(site))
+    return subprocess.run([sys.executable, "-m", "planbench.cli", *map(str, args)], capture_output=True, text=True, env=env)
+
+
+def test_toy_plugin_listed_and_plans(toy_site, tmp_path):
+    r = _cli(toy_site, "plugins")
+    assert r.returncode == 0 and "toy-bfs" in r.stdout and "planbench-toy" in r.stdout
+    assert "diagonal_moves (bool) = True" in r.stdout
+    f = tmp_path / "m.txt"
+    f.write_text("00000\n01110\n00000\n")
+    r = _cli(toy_site, "plan", f, "--start", "0,0", "--goal", "4,2", "--planner", "toy-bfs", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["valid"] and out["path"][0] == [0, 0] and out["path"][-1] == [4, 2]
+    # Without diagonals the toy needs 4 + 2 moves; the referee still accepts the path.
+    r = _cli(toy_site, "plan", f, "--start", "0,0", "--goal", "4,2", "--planner", "toy-bfs", "--param", "diagonal_moves=false", "--json")
+    out = json.loads(r.stdout)
+    assert out["valid"] and out["length"] == 6.0
+
+
+def test_toy_plugin_absent_without_install():
+    r = subprocess.run([sys.executable, "-m", "planbench.cli", "plugins"], capture_output=True, text=True)
+    assert "toy-bfs" not in r.stdout
