@@ -94,7 +94,10 @@ def _cmd_plan(args) -> int:
     reg = registry()
     planner_cls = reg.planner(args.planner)
     planner = planner_cls.configure(parse_params(args.param))
-    smoother = reg.smoother(args.smoother).configure(parse_params(args.smoother_param)) if args.smoother else None
+    smoother_name = args.smoother or planner.default_smoother()
+    if smoother_name == "none":
+        smoother_name = None
+    smoother = reg.smoother(smoother_name).configure(parse_params(args.smoother_param)) if smoother_name else None
     problem = load_problem(args.map, args.start, args.goal, args.corner)
     require_reachable(problem)
     out = run_once(planner, problem, reg.metrics, seed=args.seed, budget=args.budget, smoother=smoother)
@@ -105,7 +108,7 @@ def _cmd_plan(args) -> int:
         if out.path is not None:
             paths.append((args.planner, np.asarray(out.path, dtype=float) + 0.5))
         if out.smoothed and out.smoothed.get("path"):
-            paths.append((f"{args.planner} + {args.smoother}", np.asarray(out.smoothed["path"], dtype=float) + 0.5))
+            paths.append((f"{args.planner} + {smoother_name}", np.asarray(out.smoothed["path"], dtype=float) + 0.5))
         save_path_plot(args.plot, problem, paths, title=f"{args.planner} on {problem.label}: length {out.length:.3f}")
     if args.json:
         print(json.dumps(out.as_json()))
@@ -162,7 +165,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--budget", type=float, default=None, help="time budget in seconds")
     s.add_argument("--corner", choices=("cut", "no-cut"), default=None, help="corner-cutting rule (default: the map's)")
-    s.add_argument("--smoother")
+    s.add_argument("--smoother", help="smoother to apply ('none' to skip a planner's default, e.g. NMS-EACO's bezier)")
     s.add_argument("--smoother-param", action="append", metavar="K=V")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--plot", metavar="FILE.png")

@@ -9,7 +9,7 @@ from typing import Literal
 import numpy as np
 
 from planbench.errors import ProblemError
-from planbench.core.raycast import as_points, polyline_collides, segment_collides
+from planbench.core.raycast import as_points, clearance_at, polyline_collides, segment_collides
 
 CornerRule = Literal["no-cut", "cut"]
 CORNER_RULES: tuple[str, ...] = ("no-cut", "cut")
@@ -123,31 +123,9 @@ class GridMap:
         mask.setflags(write=False)
         return mask
 
-    @cached_property
-    def _obstacle_tree(self):
-        from scipy.spatial import cKDTree
-
-        h, w = self.occupied.shape
-        ys, xs = np.nonzero(self.occupied)
-        # The outside of the map is a wall: a ring of virtual occupied cells stands for it.
-        ring = [(x, -1) for x in range(-1, w + 1)] + [(x, h) for x in range(-1, w + 1)]
-        ring += [(-1, y) for y in range(h)] + [(w, y) for y in range(h)]
-        cells = np.vstack([np.column_stack([xs, ys]), np.array(ring)]).astype(np.float64)
-        return cKDTree(cells + 0.5), cells
-
     def clearance(self, points) -> np.ndarray:
         """Exact distance from each point to the nearest occupied square (or the map edge)."""
-        tree, cells = self._obstacle_tree
-        pts = as_points(points)
-        d_centre, _ = tree.query(pts)
-        out = np.empty(len(pts))
-        for i, (p, dc) in enumerate(zip(pts, np.atleast_1d(d_centre))):
-            # The nearest square is among the squares whose centre lies within dc + sqrt(2)/2.
-            idx = tree.query_ball_point(p, dc + SQRT2 / 2 + 1e-12)
-            c = cells[idx] + 0.5
-            gap = np.maximum(np.abs(c - p) - 0.5, 0.0)
-            out[i] = float(np.sqrt((gap**2).sum(axis=1)).min())
-        return out
+        return clearance_at(self.occupied, as_points(points))
 
     def cell_of(self, point) -> tuple[int, int]:
         return int(math.floor(point[0])), int(math.floor(point[1]))

@@ -132,6 +132,10 @@ class Planner(ABC):
     def plan(self, problem: Problem, *, seed: int = 0, budget: float | None = None) -> PlanResult:
         """Plan on ``problem``; ``budget`` is a wall-clock limit in seconds where the planner honours one."""
 
+    def default_smoother(self) -> str | None:
+        """A smoother the harness applies when none is asked for (NMS-EACO's Bezier step); None by default."""
+        return None
+
 
 class Smoother(ABC):
     """Post-processes a path; must return a collision-free path or raise PluginError saying why not."""

@@ -101,3 +101,41 @@ def polyline_collides(occ, pts, closed: bool) -> int:
 def as_points(pts) -> np.ndarray:
     """Waypoints as a C-contiguous float64 [N, 2] array, the layout the kernels expect."""
     return np.ascontiguousarray(np.asarray(pts, dtype=np.float64).reshape(-1, 2))
+
+
+@numba.njit(cache=True)
+def clearance_at(occ, pts):
+    """Exact distance from each point to the nearest occupied square or the map edge.
+
+    Searches rings of cells around each point's cell, stopping once a ring cannot hold anything
+    closer than the best found (a square k rings away is at least k - 1 away).
+    """
+    h, w = occ.shape
+    out = np.empty(pts.shape[0])
+    for i in range(pts.shape[0]):
+        px = pts[i, 0]
+        py = pts[i, 1]
+        best = min(min(px, w - px), min(py, h - py))  # the outside of the map is a wall
+        if best <= 0.0:
+            out[i] = 0.0
+            continue
+        cx = int(math.floor(px))
+        cy = int(math.floor(py))
+        r = 0
+        while r - 1 < best and r <= max(h, w):
+            for y in range(cy - r, cy + r + 1):
+                if y < 0 or y >= h:
+                    continue
+                step = 1 if (y == cy - r or y == cy + r) else 2 * r
+                x = cx - r
+                while x <= cx + r:
+                    if 0 <= x < w and occ[y, x]:
+                        gx = max(x - px, 0.0, px - (x + 1))
+                        gy = max(y - py, 0.0, py - (y + 1))
+                        d = math.sqrt(gx * gx + gy * gy)
+                        if d < best:
+                            best = d
+                    x += step if step > 0 else 1
+            r += 1
+        out[i] = best
+    return out

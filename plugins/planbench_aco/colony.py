@@ -1,0 +1,92 @@
+"""From a parameter dataclass to the engine's arrays and back to a PlanResult."""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from planbench.core.model import Path, PlanResult, Problem
+from planbench_aco import engine as E
+from planbench_search import distances_to
+
+HEUR = {"goal": E.HEUR_GOAL_INV, "step": E.HEUR_STEP_INV}
+DEPOSIT = {"all": E.DEP_ALL, "iteration-best": E.DEP_ITER_BEST, "best-so-far": E.DEP_BEST_SO_FAR}
+
+
+def goal_distances(problem: Problem, kind: str) -> np.ndarray:
+    """d_jE for every cell, flattened: straight-line, octile, or obstacle-aware (one reverse Dijkstra)."""
+    m = problem.map
+    gx, gy = problem.goal
+    if kind == "geodesic":
+        return np.ascontiguousarray(distances_to(m, problem.goal).reshape(-1))
+    ys, xs = np.mgrid[0 : m.height, 0 : m.width]
+    dx, dy = np.abs(xs - gx), np.abs(ys - gy)
+    if kind == "octile":
+        d = dx + dy + (math.sqrt(2) - 2) * np.minimum(dx, dy)
+    else:
+        d = np.hypot(dx, dy)
+    return np.ascontiguousarray(d.reshape(-1).astype(np.float64))
+
+
+def turn_factors(p) -> np.ndarray:
+    """F[k] for a turn of k * 45 degrees: mu^nu (Eq. 12) times phi^gamma (Eq. 14); 0 forbids the move."""
+    f = np.ones(5)
+    for k in range(5):
+        if p.nonholonomic:
+            f[k] *= E.eq12_mu(k * math.pi / 4, p.max_turn == "right-angle") ** p.nu  # Eqs. 11-12
+        if p.smoothing_factor:
+            f[k] *= E.eq14_phi(k == 0, p.chi) ** p.gamma_smooth  # Eqs. 13-14
+    return f
+
+
+def first_heading(problem: Problem, p) -> int:
+    """Direction code (0 = east, counter-clockwise in screen axes) the ant faces before moving, or -1."""
+    if p.first_heading != "goal" or not (p.nonholonomic or p.smoothing_factor):
+        return -1
+    (sx, sy), (gx, gy) = problem.start, problem.goal
+    return int(round(math.atan2(gy - sy, gx - sx) / (math.pi / 4))) % 8
+
+
+def engine_arrays(p) -> tuple[np.ndarray, np.ndarray]:
+    """Pack a parameter dataclass into the engine's float and int arrays."""
+    P = np.zeros(E.N_P)
+    S = np.zeros(E.N_S, dtype=np.int64)
+    P[E.P_ALPHA], P[E.P_BETA], P[E.P_RHO], P[E.P_Q], P[E.P_TAU0] = p.alpha, p.beta, p.rho, p.Q, p.tau0
+    P[E.P_EPS], P[E.P_GAMMA_TURN] = p.epsilon, p.gamma_turn
+    S[E.S_ANTS], S[E.S_ITERS] = p.ants, p.iterations
+    S[E.S_HEUR] = E.HEUR_EQ5 if p.astar_heuristic else HEUR[p.heuristic]
+    S[E.S_UMODE] = E.U_EXPONENT if p.u_mode == "exponent" else E.U_FACTOR
+    S[E.S_EPSMODE] = E.EPS_RISING if p.epsilon_mode == "rising" else E.EPS_CONST
+    S[E.S_UPDATE] = E.UPD_NMS if p.enhanced_update else E.UPD_AS
+    S[E.S_DEPOSIT] = DEPOSIT[p.deposit]
+    S[E.S_GOAL_TAKE] = int(p.goal_take)
+    return P, S
+
+
+def run(problem: Problem, p, seed: int, P: np.ndarray | None = None, S: np.ndarray | None = None) -> PlanResult:
+    """One seeded colony run on ``problem``; the history is the best length so far per iteration."""
+    t0 = time.perf_counter()
+    if P is None or S is None:
+        P, S = engine_arrays(p)
+    m = problem.map
+    (sx, sy), (gx, gy) = problem.start, problem.goal
+    dist = goal_distances(problem, p.d_je if p.astar_heuristic else "euclidean")
+    cells, best, h_best, h_iter, h_mean, h_dead, h_ok, steps, _ = E.run_colony(
+        m.move_mask, m.width, sy * m.width + sx, gy * m.width + gx, dist, turn_factors(p), first_heading(problem, p),
+        P, S, int(seed) % 2**32,
+    )
+    elapsed = time.perf_counter() - t0
+    info = {
+        "ant_steps": int(steps),
+        "deadlocks": int(h_dead.sum()),
+        "iteration_best": h_iter.tolist(),
+        "iteration_mean": h_mean.tolist(),
+        "deadlocks_per_iteration": h_dead.tolist(),
+        "arrivals_per_iteration": h_ok.tolist(),
+    }
+    if not math.isfinite(best):
+        info["reason"] = f"no ant reached the goal in {p.iterations} iterations ({int(h_dead.sum())} deadlocks)"
+        return PlanResult(None, "failed", h_best, p.iterations, elapsed, info)
+    xy = np.column_stack([cells % m.width, cells // m.width])
+    return PlanResult(Path.from_cells(xy), "solved", h_best, p.iterations, elapsed, info)
