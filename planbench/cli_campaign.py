@@ -1,6 +1,62 @@
-"""Campaign commands of the CLI (run, results, report, export); filled in by the harness."""
+"""Campaign commands of the CLI: run, results (report, reproduce and export are added by their modules)."""
 from __future__ import annotations
+
+import sys
+from pathlib import Path as FsPath
+
+DEFAULT_STORE = "results.sqlite"
+
+
+def _cmd_run(args) -> int:
+    from planbench.harness import load_spec, make_executor, run_campaign
+    from planbench.registry import registry
+
+    reg = registry()
+    spec = load_spec(args.spec, reg)
+    store = args.store or str(FsPath(args.spec).with_suffix(".sqlite"))
+    executor = make_executor(args.workers, args.dask, serial=args.serial)
+    s = run_campaign(spec, store, executor, reg, quiet=args.quiet)
+    print(f"campaign {spec.name}: {s.total} runs, {s.skipped} already in {store}, {s.ran} computed, {s.failed} failed or invalid")
+    return 0
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return "nan" if v != v else f"{v:.3f}"
+    return str(v)
+
+
+def _cmd_results(args) -> int:
+    from planbench.harness import aggregate_table, load_runs
+
+    table = aggregate_table(load_runs(args.store, args.campaign))
+    if args.csv:
+        table.to_csv(sys.stdout, index=False, float_format="%.6g")
+        return 0
+    cols = ["map", "label", "planner", "runs", "success_rate", "best_length", "mean_length", "std_length", "mean_turns",
+            "mean_convergence_generation", "gap_to_optimum", "median_time_s"]
+    head = ["map", "label", "planner", "runs", "success", "best", "mean", "std", "turns", "conv", "gap %", "median s"]
+    rows = [[_fmt(r[c]) for c in cols] for _, r in table.iterrows()]
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
+    print("  ".join(h.ljust(w) for h, w in zip(head, widths)))
+    for r in rows:
+        print("  ".join(v.ljust(w) for v, w in zip(r, widths)))
+    return 0
 
 
 def add_commands(sub) -> None:
     """Register the campaign sub-commands on the ``planbench`` parser."""
+    s = sub.add_parser("run", help="run (or resume) a campaign spec into a SQLite store")
+    s.add_argument("spec")
+    s.add_argument("--store", help="SQLite file (default: the spec's name with .sqlite)")
+    s.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    s.add_argument("--dask", metavar="ADDR", help="tcp://HOST:PORT of a Dask scheduler, or 'local' for an embedded cluster")
+    s.add_argument("--serial", action="store_true", help="run in this process (no isolation; for debugging)")
+    s.add_argument("--quiet", action="store_true", help="no progress output")
+    s.set_defaults(func=_cmd_run)
+
+    s = sub.add_parser("results", help="aggregate table per map and planner from a store")
+    s.add_argument("store")
+    s.add_argument("--campaign")
+    s.add_argument("--csv", action="store_true", help="CSV on stdout")
+    s.set_defaults(func=_cmd_results)

@@ -32,6 +32,17 @@ class RunOutcome:
     history_time: list[float] | None = None
     smoothed: dict[str, Any] | None = None
     info: dict[str, Any] = field(default_factory=dict)
+    grid_path: bool = False
+    headings: list[float] | None = None
+    min_turn_radius: float | None = None
+
+    def to_path(self) -> Path | None:
+        """The returned path rebuilt from its plain form, claims included, for an independent re-check."""
+        if self.path is None:
+            return None
+        if self.grid_path:
+            return Path.from_cells(self.path)
+        return Path(np.asarray(self.path, dtype=float) + 0.5, headings=self.headings, min_turn_radius=self.min_turn_radius)
 
     @property
     def length(self) -> float:
@@ -88,6 +99,9 @@ def evaluate_result(result: PlanResult, problem: Problem, metrics, smoother: Smo
         history=[float(v) for v in result.history],
         history_time=None if result.history_time is None else [float(v) for v in result.history_time],
         info={k: v for k, v in result.info.items() if isinstance(v, (int, float, str, bool))},
+        grid_path=result.path is not None and result.path.cells is not None,
+        headings=None if result.path is None or result.path.headings is None else result.path.headings.tolist(),
+        min_turn_radius=None if result.path is None else result.path.min_turn_radius,
     )
     if smoother is not None and valid:
         out.smoothed = smooth_and_measure(smoother, result.path, problem, metrics)

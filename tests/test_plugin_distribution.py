@@ -2,33 +2,14 @@
 from __future__ import annotations
 
 import json
-import os
-import pathlib
-import shutil
 import subprocess
 import sys
 
-import pytest
-
-TOY = pathlib.Path(__file__).parent / "toy_plugin"
-
-
-@pytest.fixture(scope="module")
-def toy_site(tmp_path_factory):
-    target = tmp_path_factory.mktemp("site")
-    src = tmp_path_factory.mktemp("src") / "toy"
-    shutil.copytree(TOY, src)  # pip builds in the source tree; keep the checkout clean
-    r = subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation", "--target", str(target), str(src)],
-        capture_output=True, text=True,
-    )
-    assert r.returncode == 0, r.stderr
-    assert any(p.name.startswith("planbench_toy-0.1.0") for p in target.iterdir())
-    return target
+from tests.conftest import toy_env
 
 
 def _cli(site, *args):
-    env = dict(os.environ, PYTHONPATH=str(site))
+    env = toy_env(site)
     return subprocess.run([sys.executable, "-m", "planbench.cli", *map(str, args)], capture_output=True, text=True, env=env)
 
 

@@ -132,6 +132,15 @@ class Planner(ABC):
     def plan(self, problem: Problem, *, seed: int = 0, budget: float | None = None) -> PlanResult:
         """Plan on ``problem``; ``budget`` is a wall-clock limit in seconds where the planner honours one."""
 
+    def warm_up(self) -> None:
+        """Load compiled code before the first timed run (the harness calls it once per process)."""
+        from planbench.core.gridmap import GridMap
+        from planbench.core.model import Problem
+
+        import numpy as np
+
+        self.plan(Problem(GridMap(np.zeros((3, 3), bool)), (0, 0), (2, 2)), seed=0)
+
     def default_smoother(self) -> str | None:
         """A smoother the harness applies when none is asked for (NMS-EACO's Bezier step); None by default."""
         return None

@@ -38,6 +38,74 @@ class Bfs(pb.Planner):
         return pb.PlanResult(path, "solved", history=[path.length], iterations=1)
 
 
+
+
+@dataclass(frozen=True)
+class FaultParams:
+    seconds: float = field(default=30.0, metadata={"doc": "how long toy-sleep sleeps"})
+
+
+class Raises(pb.Planner):
+    """Always raises: the harness must record an error run and carry on."""
+
+    name = "toy-raise"
+    Params = FaultParams
+
+    def warm_up(self):
+        pass
+
+    def plan(self, problem, *, seed=0, budget=None):
+        raise RuntimeError(f"toy planner failure on seed {seed}")
+
+
+class Sleeps(pb.Planner):
+    """Sleeps past any sensible time limit: the harness must kill it and record a timeout."""
+
+    name = "toy-sleep"
+    Params = FaultParams
+
+    def warm_up(self):
+        pass
+
+    def plan(self, problem, *, seed=0, budget=None):
+        import time
+
+        time.sleep(self.params.seconds)
+        return Bfs().plan(problem, seed=seed)
+
+
+class Aborts(pb.Planner):
+    """Kills its own process: the harness must record a crash and carry on."""
+
+    name = "toy-abort"
+    Params = FaultParams
+
+    def warm_up(self):
+        pass
+
+    def plan(self, problem, *, seed=0, budget=None):
+        import os
+
+        os.abort()
+
+
+class Cheats(pb.Planner):
+    """Claims a path straight through obstacles: the referee must reject it."""
+
+    name = "toy-cheat"
+    Params = FaultParams
+
+    def warm_up(self):
+        pass
+
+    def plan(self, problem, *, seed=0, budget=None):
+        import numpy as np
+
+        pts = np.array([problem.start_point, problem.goal_point])
+        return pb.PlanResult(pb.Path(pts), "solved", history=[1.0], iterations=1)
+
+
 @pb.hookimpl
 def register_planners(register):
-    register(Bfs)
+    for cls in (Bfs, Raises, Sleeps, Aborts, Cheats):
+        register(cls)

@@ -1,0 +1,60 @@
+"""Execute one task in the current process: the same code path for every executor."""
+from __future__ import annotations
+
+import math
+import os
+import socket
+import time
+from typing import Any
+
+from planbench.errors import PlanbenchError
+from planbench.evaluate import run_once
+from planbench.harness.tasks import Task
+
+_planners: dict[tuple, Any] = {}
+_warm: set[str] = set()
+
+
+def _cached(kind: str, name: str, params: dict, build):
+    key = (kind, name, repr(sorted(params.items())))
+    obj = _planners.get(key)
+    if obj is None:
+        if len(_planners) > 64:
+            _planners.clear()
+        obj = _planners[key] = build()
+    return obj
+
+
+def execute_task(task: Task) -> dict[str, Any]:
+    """Run one task and return its record (plain data). Never raises for a planner's fault."""
+    from planbench.registry import registry
+
+    t0 = time.perf_counter()
+    reg = registry()
+    record: dict[str, Any] = {"key": task.key, "worker": f"{socket.gethostname()}:{os.getpid()}"}
+    try:
+        problem = task.problem()
+        planner = _cached("planner", task.planner, task.params, lambda: reg.planner(task.planner).configure(task.params))
+        if task.planner not in _warm:  # JIT/cache loading must not count as planning time
+            _warm.add(task.planner)
+            try:
+                planner.warm_up()
+            except Exception:
+                pass  # a planner that cannot warm up will show its real error in the run itself
+        smoother = None
+        if task.smoother:
+            smoother = _cached("smoother", task.smoother, task.smoother_params,
+                               lambda: reg.smoother(task.smoother).configure(task.smoother_params))
+        out = run_once(planner, problem, reg.metrics, seed=task.seed, budget=task.budget, smoother=smoother)
+        record["outcome"] = out
+    except PlanbenchError as exc:
+        record["error"] = str(exc)
+    except Exception as exc:  # the harness must survive anything a plugin does
+        record["error"] = f"{type(exc).__name__}: {exc}"
+    record["wall_s"] = time.perf_counter() - t0
+    return record
+
+
+def failure_record(task: Task, status: str, reason: str, wall_s: float = math.nan) -> dict[str, Any]:
+    """The record of a run that did not finish normally (timeout, crash, error)."""
+    return {"key": task.key, "status": status, "reason": reason, "wall_s": wall_s}

@@ -1,0 +1,71 @@
+"""pandas views of a store: tidy runs, long-format histories, and the aggregate table per map and planner."""
+from __future__ import annotations
+
+import json
+import sqlite3
+from pathlib import Path as FsPath
+
+import numpy as np
+import pandas as pd
+
+from planbench.errors import StoreError
+from planbench.harness.store import Store
+from planbench.metrics import STD_DDOF
+
+AGG_COLUMNS = ["map", "planner", "label", "runs", "success_rate", "best_length", "mean_length", "mean_turns",
+               "mean_convergence_generation", "std_length", "gap_to_optimum", "median_time_s", "optimum",
+               "smoothed_mean_length", "smoothed_max_curvature", "smoothed_valid_rate"]
+
+
+def load_runs(path: str | FsPath, campaign: str | None = None) -> pd.DataFrame:
+    """One row per run (tidy); JSON columns stay strings except ``params``, decoded to dicts."""
+    store = Store(path, create=False)
+    try:
+        q = "SELECT * FROM runs" + (" WHERE campaign = ?" if campaign else "") + " ORDER BY campaign, map, label, seed, problem"
+        df = pd.read_sql_query(q, store.db, params=(campaign,) if campaign else None)
+    except (sqlite3.DatabaseError, pd.errors.DatabaseError) as exc:
+        raise StoreError(f"{path}: cannot read runs ({exc})") from None
+    finally:
+        store.close()
+    if campaign and df.empty:
+        raise StoreError(f"{path}: no runs for campaign {campaign!r}")
+    df["valid"] = df["valid"].fillna(0).astype(bool)
+    return df
+
+
+def load_histories(runs: pd.DataFrame) -> pd.DataFrame:
+    """Long format: one row per (run, iteration) with the best cost so far (and its time when known)."""
+    rows = []
+    for r in runs.itertuples():
+        if not r.history:
+            continue
+        hist = json.loads(r.history)
+        times = json.loads(r.history_time) if isinstance(r.history_time, str) else None
+        for i, v in enumerate(hist):
+            rows.append((r.key, r.map, r.label, r.seed, i + 1, np.nan if v is None else v,
+                         times[i] if times and i < len(times) else np.nan))
+    return pd.DataFrame(rows, columns=["key", "map", "label", "seed", "iteration", "best", "time_s"])
+
+
+def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
+    """The paper's five metrics plus success rate, gap to optimum and median time, per map and label."""
+    out = []
+    for (m, label), g in runs.groupby(["map", "label"], sort=False):
+        ok = g[g["valid"]]
+        n = len(ok)
+        opt = g["optimum"].iloc[0]
+        mean = ok["length"].mean() if n else np.nan
+        sm = ok[ok["smoothed_valid"] == 1] if "smoothed_valid" in ok else ok.iloc[0:0]
+        out.append({
+            "map": m, "planner": g["planner"].iloc[0], "label": label, "runs": len(g),
+            "success_rate": n / len(g), "best_length": ok["length"].min() if n else np.nan, "mean_length": mean,
+            "mean_turns": ok["turns"].mean() if n else np.nan,
+            "mean_convergence_generation": ok["convergence_generation"].mean() if n else np.nan,
+            "std_length": ok["length"].std(ddof=STD_DDOF) if n > 1 else (0.0 if n else np.nan),
+            "gap_to_optimum": 100.0 * (mean - opt) / opt if n and opt and np.isfinite(opt) else np.nan,
+            "median_time_s": g["time_s"].median(), "optimum": opt,
+            "smoothed_mean_length": sm["smoothed_length"].mean() if len(sm) else np.nan,
+            "smoothed_max_curvature": sm["smoothed_max_curvature"].max() if len(sm) else np.nan,
+            "smoothed_valid_rate": len(sm) / n if n and g["smoother"].notna().any() else np.nan,
+        })
+    return pd.DataFrame(out, columns=AGG_COLUMNS)

@@ -1,0 +1,215 @@
+"""Campaign specs in TOML: parsed, validated before any run, with errors that name the key.
+
+See ``reports/example.toml`` for an annotated example. Paths in a spec are relative to the spec file.
+"""
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path as FsPath
+from typing import Any
+
+from planbench.core.gridmap import CORNER_RULES
+from planbench.errors import PlanbenchError, SpecError
+
+CAMPAIGN_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "time_limit": (int, float), "description": str}
+MAP_KEYS = {"file": str, "scen": str, "name": str, "corner": str, "start": list, "goal": list, "buckets": list,
+            "every": int, "lines": list, "limit": int, "start_heading": (int, float), "goal_heading": (int, float)}
+PLANNER_KEYS = {"name": str, "label": str, "params": dict, "smoother": str, "smoother_params": dict, "runs": int}
+TOP_KEYS = {"campaign": dict, "maps": list, "planners": list}
+DEFAULT_TIME_LIMIT = 300.0
+
+
+@dataclass(frozen=True)
+class MapEntry:
+    """One map of a campaign: a map file with start/goal, or a .scen file with a line selection."""
+
+    path: FsPath
+    name: str
+    corner: str | None
+    start: tuple[int, int] | None = None
+    goal: tuple[int, int] | None = None
+    scen: bool = False
+    buckets: tuple[int, ...] | None = None
+    every: int = 1
+    lines: tuple[int, ...] | None = None
+    limit: int | None = None
+    start_heading: float | None = None
+    goal_heading: float | None = None
+
+
+@dataclass(frozen=True)
+class PlannerEntry:
+    """One planner configuration: registered name, report label, parameter overrides, optional smoother."""
+
+    name: str
+    label: str
+    params: dict[str, Any] = field(default_factory=dict)
+    smoother: str | None = None
+    smoother_params: dict[str, Any] = field(default_factory=dict)
+    runs: int | None = None
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    """A validated campaign: what to run, how often, with which seeds and limits."""
+
+    name: str
+    maps: tuple[MapEntry, ...]
+    planners: tuple[PlannerEntry, ...]
+    runs: int = 1
+    seed: int = 0
+    budget: float | None = None
+    time_limit: float = DEFAULT_TIME_LIMIT
+    source: str = ""
+    path: FsPath | None = None
+    description: str = ""
+
+
+def _where(section: str, i: int | None) -> str:
+    return f"[[{section}]] #{i + 1}" if i is not None else f"[{section}]"
+
+
+def _check_keys(file: FsPath, where: str, table: dict, allowed: dict) -> None:
+    for key, value in table.items():
+        if key not in allowed:
+            raise SpecError(f"{file}: {where}: unknown key {key!r}; allowed: {', '.join(sorted(allowed))}")
+        want = allowed[key]
+        if isinstance(value, bool) and want in (int, (int, float)):
+            raise SpecError(f"{file}: {where}: {key} must be a number, got {value!r}")
+        if not isinstance(value, want):
+            names = "/".join(t.__name__ for t in (want if isinstance(want, tuple) else (want,)))
+            raise SpecError(f"{file}: {where}: {key} must be {names}, got {type(value).__name__} {value!r}")
+
+
+def _cell(file: FsPath, where: str, key: str, value) -> tuple[int, int]:
+    if not (isinstance(value, list) and len(value) == 2 and all(isinstance(v, int) and not isinstance(v, bool) for v in value)):
+        raise SpecError(f"{file}: {where}: {key} must be [x, y] with whole numbers, got {value!r}")
+    return int(value[0]), int(value[1])
+
+
+def _int_list(file: FsPath, where: str, key: str, value) -> tuple[int, ...]:
+    if not all(isinstance(v, int) and not isinstance(v, bool) for v in value):
+        raise SpecError(f"{file}: {where}: {key} must be a list of whole numbers, got {value!r}")
+    return tuple(value)
+
+
+def _map_entry(file: FsPath, i: int, t: dict) -> MapEntry:
+    where = _where("maps", i)
+    _check_keys(file, where, t, MAP_KEYS)
+    if ("file" in t) == ("scen" in t):
+        raise SpecError(f"{file}: {where}: give exactly one of 'file' (a map) or 'scen' (a Moving AI scenario)")
+    rel = t.get("file") or t["scen"]
+    path = (file.parent / rel).resolve()
+    if not path.is_file():
+        raise SpecError(f"{file}: {where}: map file {rel!r} not found (looked at {path})")
+    corner = t.get("corner")
+    if corner is not None and corner not in CORNER_RULES:
+        raise SpecError(f"{file}: {where}: corner must be one of {', '.join(CORNER_RULES)}, got {corner!r}")
+    scen = "scen" in t
+    if scen:
+        for k in ("start", "goal"):
+            if k in t:
+                raise SpecError(f"{file}: {where}: {k} comes from the scenario lines; remove it or use 'file'")
+    else:
+        for k in ("start", "goal"):
+            if k not in t:
+                raise SpecError(f"{file}: {where}: missing key {k!r} ([x, y]) for map {rel!r}")
+        for k in ("buckets", "every", "lines", "limit"):
+            if k in t:
+                raise SpecError(f"{file}: {where}: {k} selects scenario lines; it needs 'scen', not 'file'")
+    if t.get("every", 1) < 1 or t.get("limit", 1) < 1:
+        raise SpecError(f"{file}: {where}: every and limit must be >= 1")
+    return MapEntry(
+        path=path,
+        name=t.get("name", path.stem),
+        corner=corner,
+        start=_cell(file, where, "start", t["start"]) if "start" in t else None,
+        goal=_cell(file, where, "goal", t["goal"]) if "goal" in t else None,
+        scen=scen,
+        buckets=_int_list(file, where, "buckets", t["buckets"]) if "buckets" in t else None,
+        every=t.get("every", 1),
+        lines=_int_list(file, where, "lines", t["lines"]) if "lines" in t else None,
+        limit=t.get("limit"),
+        start_heading=float(t["start_heading"]) if "start_heading" in t else None,
+        goal_heading=float(t["goal_heading"]) if "goal_heading" in t else None,
+    )
+
+
+def _planner_entry(file: FsPath, i: int, t: dict, registry) -> PlannerEntry:
+    where = _where("planners", i)
+    _check_keys(file, where, t, PLANNER_KEYS)
+    if "name" not in t:
+        raise SpecError(f"{file}: {where}: missing key 'name' (a planner from `planbench plugins`)")
+    try:
+        cls = registry.planner(t["name"])
+        cls.configure(t.get("params", {}))  # validates names and types now, before any run
+        smoother = t.get("smoother")
+        if smoother not in (None, "none"):
+            registry.smoother(smoother).configure(t.get("smoother_params", {}))
+    except PlanbenchError as exc:
+        raise SpecError(f"{file}: {where}: {exc}") from None
+    if t.get("runs", 1) < 1:
+        raise SpecError(f"{file}: {where}: runs must be >= 1")
+    return PlannerEntry(
+        name=t["name"],
+        label=t.get("label", t["name"]),
+        params=dict(t.get("params", {})),
+        smoother=t.get("smoother"),
+        smoother_params=dict(t.get("smoother_params", {})),
+        runs=t.get("runs"),
+    )
+
+
+def parse_spec(text: str, file: FsPath, registry) -> CampaignSpec:
+    """Validate a spec's text; every problem is a SpecError naming the file, the table and the key."""
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(f"{file}: not valid TOML ({exc})") from None
+    _check_keys(file, "top level", doc, TOP_KEYS)
+    camp = doc.get("campaign", {})
+    _check_keys(file, "[campaign]", camp, CAMPAIGN_KEYS)
+    if not doc.get("maps"):
+        raise SpecError(f"{file}: no [[maps]] entries; a campaign needs at least one map")
+    if not doc.get("planners"):
+        raise SpecError(f"{file}: no [[planners]] entries; a campaign needs at least one planner")
+    for section in ("maps", "planners"):
+        for i, t in enumerate(doc[section]):
+            if not isinstance(t, dict):
+                raise SpecError(f"{file}: {section} must be an array of tables ([[{section}]]), entry {i + 1} is {t!r}")
+    maps = tuple(_map_entry(file, i, t) for i, t in enumerate(doc["maps"]))
+    planners = tuple(_planner_entry(file, i, t, registry) for i, t in enumerate(doc["planners"]))
+    labels = [p.label for p in planners]
+    dup = {x for x in labels if labels.count(x) > 1}
+    if dup:
+        raise SpecError(f"{file}: planner label {sorted(dup)[0]!r} is used twice; labels name the rows of the report")
+    runs = camp.get("runs", 1)
+    if runs < 1:
+        raise SpecError(f"{file}: [campaign]: runs must be >= 1, got {runs}")
+    budget = camp.get("budget")
+    if budget is not None and budget <= 0:
+        raise SpecError(f"{file}: [campaign]: budget must be > 0 seconds, got {budget}")
+    limit = float(camp.get("time_limit", DEFAULT_TIME_LIMIT))
+    if limit <= 0:
+        raise SpecError(f"{file}: [campaign]: time_limit must be > 0 seconds, got {limit}")
+    return CampaignSpec(
+        name=camp.get("name", file.stem),
+        maps=maps,
+        planners=planners,
+        runs=runs,
+        seed=camp.get("seed", 0),
+        budget=float(budget) if budget is not None else None,
+        time_limit=limit,
+        source=text,
+        path=file,
+        description=camp.get("description", ""),
+    )
+
+
+def load_spec(path: str | FsPath, registry) -> CampaignSpec:
+    """Read and validate a spec file."""
+    p = FsPath(path)
+    if not p.is_file():
+        raise SpecError(f"{p}: no such campaign spec")
+    return parse_spec(p.read_text(encoding="utf-8"), p.resolve(), registry)

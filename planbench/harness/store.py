@@ -1,0 +1,146 @@
+"""The result store: one SQLite file (WAL), one transaction per finished run, keyed by run key.
+
+A run is inserted once (INSERT OR IGNORE on its key), so a resumed or repeated campaign never
+duplicates a run and never loses one that was committed. The spec that produced the runs is kept.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sqlite3
+import time
+from pathlib import Path as FsPath
+from typing import Any, Iterable
+
+from planbench.errors import StoreError
+from planbench.harness.tasks import Task
+
+SCHEMA = """
+CREATE TABLE IF NOT EXISTS campaigns (
+    name TEXT PRIMARY KEY, spec TEXT NOT NULL, spec_path TEXT, created REAL, updated REAL
+);
+CREATE TABLE IF NOT EXISTS runs (
+    key TEXT PRIMARY KEY, campaign TEXT NOT NULL, map TEXT, problem TEXT, corner TEXT,
+    start_x INTEGER, start_y INTEGER, goal_x INTEGER, goal_y INTEGER, optimum REAL,
+    planner TEXT, planner_version TEXT, label TEXT, params TEXT, smoother TEXT, seed INTEGER, budget REAL,
+    status TEXT NOT NULL, valid INTEGER, reason TEXT,
+    length REAL, turns REAL, max_curvature REAL, min_clearance REAL,
+    convergence_generation REAL, iterations INTEGER, time_s REAL, wall_s REAL,
+    smoothed_valid INTEGER, smoothed_length REAL, smoothed_max_curvature REAL, smoothed_min_clearance REAL,
+    smoothed_reason TEXT, path TEXT, smoothed_path TEXT, history TEXT, history_time TEXT, info TEXT,
+    worker TEXT, finished REAL
+);
+CREATE INDEX IF NOT EXISTS runs_campaign ON runs (campaign, map, label);
+"""
+
+COLUMNS = (
+    "key", "campaign", "map", "problem", "corner", "start_x", "start_y", "goal_x", "goal_y", "optimum",
+    "planner", "planner_version", "label", "params", "smoother", "seed", "budget", "status", "valid", "reason",
+    "length", "turns", "max_curvature", "min_clearance", "convergence_generation", "iterations", "time_s",
+    "wall_s", "smoothed_valid", "smoothed_length", "smoothed_max_curvature", "smoothed_min_clearance",
+    "smoothed_reason", "path", "smoothed_path", "history", "history_time", "info", "worker", "finished",
+)
+
+
+def _num(v) -> float | None:
+    if v is None:
+        return None
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+class Store:
+    """A campaign result store in one SQLite file."""
+
+    def __init__(self, path: str | FsPath, create: bool = True) -> None:
+        self.path = FsPath(path)
+        if not create and not self.path.is_file():
+            raise StoreError(f"{self.path}: no such result store (run a campaign first: planbench run SPEC --store {self.path})")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.db = sqlite3.connect(str(self.path), timeout=30.0, isolation_level=None)
+            self.db.execute("PRAGMA journal_mode=WAL")
+            self.db.execute("PRAGMA synchronous=NORMAL")
+            self.db.executescript(SCHEMA)
+        except sqlite3.DatabaseError as exc:
+            raise StoreError(f"{self.path}: not a planbench result store ({exc})") from None
+
+    def close(self) -> None:
+        self.db.close()
+
+    def __enter__(self) -> "Store":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def save_spec(self, name: str, spec_text: str, spec_path: str) -> None:
+        now = time.time()
+        with self.db:
+            self.db.execute("BEGIN")
+            self.db.execute(
+                "INSERT INTO campaigns (name, spec, spec_path, created, updated) VALUES (?, ?, ?, ?, ?) "
+                "ON CONFLICT(name) DO UPDATE SET spec = excluded.spec, spec_path = excluded.spec_path, updated = excluded.updated",
+                (name, spec_text, spec_path, now, now),
+            )
+
+    def done_keys(self, keys: Iterable[str] | None = None) -> set[str]:
+        rows = self.db.execute("SELECT key FROM runs").fetchall()
+        have = {r[0] for r in rows}
+        return have if keys is None else have & set(keys)
+
+    def add(self, task: Task, record: dict[str, Any]) -> bool:
+        """Insert one finished run in its own transaction; False when the key was already there."""
+        row = self._row(task, record)
+        with self.db:
+            self.db.execute("BEGIN IMMEDIATE")
+            cur = self.db.execute(
+                f"INSERT OR IGNORE INTO runs ({', '.join(COLUMNS)}) VALUES ({', '.join('?' * len(COLUMNS))})",
+                [row.get(c) for c in COLUMNS],
+            )
+        return cur.rowcount == 1
+
+    @staticmethod
+    def _row(task: Task, record: dict[str, Any]) -> dict[str, Any]:
+        row: dict[str, Any] = {
+            "key": task.key, "campaign": task.campaign, "map": task.map_name, "problem": task.problem_name,
+            "corner": task.diagonal, "start_x": task.start[0], "start_y": task.start[1], "goal_x": task.goal[0],
+            "goal_y": task.goal[1], "optimum": _num(task.optimum), "planner": task.planner,
+            "planner_version": task.planner_version, "label": task.label, "params": json.dumps(task.params, sort_keys=True),
+            "smoother": task.smoother, "seed": task.seed, "budget": task.budget, "wall_s": _num(record.get("wall_s")),
+            "worker": record.get("worker"), "finished": time.time(),
+        }
+        out = record.get("outcome")
+        if out is None:
+            row.update(status=record.get("status", "error"), valid=0, reason=record.get("reason") or record.get("error", ""))
+            return row
+        m = out.metrics
+        row.update(
+            status=out.status, valid=int(out.valid), reason=out.reason, length=_num(m.get("length")),
+            turns=_num(m.get("turns")), max_curvature=_num(m.get("max_curvature")), min_clearance=_num(m.get("min_clearance")),
+            convergence_generation=_num(out.convergence_generation), iterations=out.iterations, time_s=_num(out.time_s),
+            path=json.dumps(out.path) if out.path is not None else None,
+            history=json.dumps([_num(v) for v in out.history]),
+            history_time=json.dumps(out.history_time) if out.history_time is not None else None,
+            info=json.dumps(out.info, sort_keys=True),
+        )
+        s = out.smoothed
+        if s is not None:
+            row.update(
+                smoothed_valid=int(bool(s.get("valid"))), smoothed_length=_num(s.get("length")),
+                smoothed_max_curvature=_num(s.get("max_curvature")), smoothed_min_clearance=_num(s.get("min_clearance")),
+                smoothed_reason=s.get("reason", ""), smoothed_path=json.dumps(s.get("path")) if s.get("path") else None,
+            )
+        return row
+
+    def campaigns(self) -> list[str]:
+        return [r[0] for r in self.db.execute("SELECT DISTINCT campaign FROM runs ORDER BY campaign")]
+
+    def spec_of(self, name: str) -> str | None:
+        row = self.db.execute("SELECT spec FROM campaigns WHERE name = ?", (name,)).fetchone()
+        return row[0] if row else None
+
+    def count(self, campaign: str | None = None) -> int:
+        if campaign is None:
+            return self.db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+        return self.db.execute("SELECT COUNT(*) FROM runs WHERE campaign = ?", (campaign,)).fetchone()[0]

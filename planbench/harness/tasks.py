@@ -1,0 +1,129 @@
+"""Runs as self-contained tasks: (problem, planner config, smoother, seed), each with a stable key.
+
+A task carries the map itself (packed occupancy), so a worker on another machine needs no files and
+no shared state. The key hashes the map's content, the problem, the planner's name, version and fully
+resolved parameters, the smoother, the seed and the budget: rerunning a spec finds its finished runs.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from planbench.core.gridmap import GridMap
+from planbench.core.model import Problem
+from planbench.formats import format_for, read_map
+from planbench.harness.spec import CampaignSpec, MapEntry, PlannerEntry
+
+
+@dataclass(frozen=True)
+class Task:
+    """Everything one run needs, as plain picklable data."""
+
+    key: str
+    campaign: str
+    map_name: str
+    problem_name: str
+    shape: tuple[int, int]
+    occupied: bytes
+    diagonal: str
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    planner: str
+    label: str
+    params: dict[str, Any]
+    smoother: str | None
+    smoother_params: dict[str, Any]
+    seed: int
+    budget: float | None
+    time_limit: float
+    optimum: float
+    planner_version: str = "1"
+    start_heading: float | None = None
+    goal_heading: float | None = None
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def problem(self) -> Problem:
+        """Rebuild the Problem from the packed map."""
+        h, w = self.shape
+        occ = np.unpackbits(np.frombuffer(self.occupied, dtype=np.uint8), count=h * w).reshape(h, w).astype(bool)
+        grid = GridMap(occ, name=self.map_name, diagonal=self.diagonal)
+        return Problem(grid, self.start, self.goal, self.start_heading, self.goal_heading, name=self.problem_name,
+                       optimum=self.optimum)
+
+
+def pack(grid: GridMap) -> bytes:
+    return np.packbits(grid.occupied.reshape(-1)).tobytes()
+
+
+def _resolved(cls, overrides: dict) -> dict:
+    return dataclasses.asdict(cls.configure(overrides).params)
+
+
+def run_key(payload: dict) -> str:
+    """A stable hash of what determines a run's result."""
+    return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:32]
+
+
+def problems_of(entry: MapEntry, registry) -> list[tuple[GridMap, str, tuple, tuple]]:
+    """The (map, problem name, start, goal) of one spec map entry; .scen lines filtered by the selection."""
+    grid = read_map(entry.path, registry.formats, diagonal=entry.corner)
+    grid = GridMap(grid.occupied, name=entry.name, diagonal=grid.diagonal, resolution=grid.resolution, origin=grid.origin)
+    if not entry.scen:
+        return [(grid, entry.name, entry.start, entry.goal)]
+    lines = format_for(entry.path, registry.formats).scenarios(entry.path)
+    chosen = [s for s in lines if entry.buckets is None or s.bucket in entry.buckets]
+    if entry.lines is not None:
+        wanted = set(entry.lines)
+        chosen = [s for s in chosen if s.index in wanted]
+    chosen = chosen[:: entry.every]
+    if entry.limit is not None:
+        chosen = chosen[: entry.limit]
+    return [(grid, f"{entry.name}#{s.index}", s.start, s.goal) for s in chosen]
+
+
+def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
+    """All tasks of a campaign, in a stable order (map, problem, planner, seed).
+
+    ``optimum_of(problem)`` gives the exact optimum recorded with each run (the oracle's job).
+    """
+    tasks: list[Task] = []
+    for entry in spec.maps:
+        for grid, pname, start, goal in problems_of(entry, registry):
+            problem = Problem(grid, start, goal, entry.start_heading, entry.goal_heading, name=pname)
+            best = float(optimum_of(problem))
+            packed = pack(grid)
+            map_hash = hashlib.sha256(packed + str(grid.occupied.shape).encode()).hexdigest()[:16]
+            for pe in spec.planners:
+                tasks.extend(_planner_tasks(spec, registry, pe, grid, pname, problem, best, packed, map_hash))
+    return tasks
+
+
+def _planner_tasks(spec: CampaignSpec, registry, pe: PlannerEntry, grid, pname, problem, best, packed, map_hash):
+    cls = registry.planner(pe.name)
+    planner = cls.configure(pe.params)
+    smoother = pe.smoother if pe.smoother is not None else planner.default_smoother()
+    if smoother == "none":
+        smoother = None
+    sm_params = _resolved(registry.smoother(smoother), pe.smoother_params) if smoother else {}
+    sm_version = registry.smoother(smoother).version if smoother else None
+    params = dataclasses.asdict(planner.params)
+    for i in range(pe.runs or spec.runs):
+        seed = spec.seed + i
+        payload = {
+            "map": map_hash, "diagonal": grid.diagonal, "start": problem.start, "goal": problem.goal,
+            "headings": [problem.start_heading, problem.goal_heading], "planner": pe.name, "version": cls.version,
+            "params": params, "smoother": [smoother, sm_version, sm_params], "seed": seed, "budget": spec.budget,
+        }
+        yield Task(
+            key=run_key(payload), campaign=spec.name, map_name=grid.name, problem_name=pname,
+            shape=grid.occupied.shape, occupied=packed, diagonal=grid.diagonal, start=problem.start, goal=problem.goal,
+            planner=pe.name, label=pe.label, params=dict(pe.params), smoother=smoother, smoother_params=dict(pe.smoother_params),
+            seed=seed, budget=spec.budget, time_limit=spec.time_limit, optimum=best if math.isfinite(best) else math.inf,
+            planner_version=cls.version, start_heading=problem.start_heading, goal_heading=problem.goal_heading,
+        )

@@ -1,0 +1,288 @@
+"""The campaign harness: equal results across executors (real Dask), resume after SIGKILL, fault isolation, spec errors."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planbench import registry
+from planbench.harness import (DaskExecutor, PoolExecutor, SerialExecutor, Store, aggregate_table, expand, load_runs,
+                               load_spec, run_campaign)
+from planbench.oracle import optimum
+from tests.conftest import toy_env
+
+BIN = Path(sys.executable).parent
+
+
+def _map(tmp_path: Path, n=20, ratio=0.2, seed=3) -> Path:
+    rng = np.random.default_rng(seed)
+    occ = rng.random((n, n)) < ratio
+    occ[0, 0] = occ[-1, -1] = False
+    f = tmp_path / f"m{n}.txt"
+    f.write_text("\n".join("".join("1" if v else "0" for v in row) for row in occ) + "\n")
+    return f
+
+
+def _spec(tmp_path: Path, body: str, name="spec.toml") -> Path:
+    f = tmp_path / name
+    f.write_text(body)
+    return f
+
+
+def _campaign(tmp_path, runs=3) -> Path:
+    m = _map(tmp_path)
+    return _spec(tmp_path, f"""
+[campaign]
+name = "equal"
+runs = {runs}
+seed = 11
+
+[[maps]]
+file = "{m.name}"
+corner = "cut"
+start = [0, 0]
+goal = [19, 19]
+
+[[planners]]
+name = "aco"
+label = "Alg.1"
+params = {{ iterations = 20 }}
+
+[[planners]]
+name = "nms-eaco"
+label = "Alg.5"
+params = {{ iterations = 20 }}
+
+[[planners]]
+name = "thetastar"
+""")
+
+
+def _by_key(store: Path) -> dict:
+    df = load_runs(store)
+    cols = ["status", "valid", "length", "turns", "convergence_generation", "path", "history", "smoothed_length"]
+    clean = lambda v: None if isinstance(v, float) and v != v else v  # noqa: E731  (NaN != NaN)
+    return {r["key"]: tuple(clean(r[c]) for c in cols) for _, r in df.iterrows()}
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def dask_cluster():
+    """A real `dask scheduler` and two `dask worker` processes on loopback, stopped afterwards."""
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    procs = [subprocess.Popen([str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        from dask.distributed import Client
+
+        deadline = time.time() + 60
+        while True:
+            try:
+                client = Client(addr, timeout=2)
+                break
+            except OSError:
+                if time.time() > deadline:
+                    raise
+                time.sleep(0.5)
+        for _ in range(2):
+            procs.append(subprocess.Popen(
+                [str(BIN / "dask"), "worker", addr, "--nthreads", "1", "--nworkers", "1", "--no-dashboard", "--host", "127.0.0.1"],
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        client.wait_for_workers(2, timeout=90)
+        assert len(client.scheduler_info()["workers"]) == 2
+        client.close()
+        yield addr
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+def test_same_metrics_serial_pool_and_dask(tmp_path, dask_cluster):
+    reg = registry()
+    spec = load_spec(_campaign(tmp_path), reg)
+    results = {}
+    for name, ex in (("serial", SerialExecutor()), ("pool", PoolExecutor(2)), ("dask", DaskExecutor(dask_cluster))):
+        s = run_campaign(spec, tmp_path / f"{name}.sqlite", ex, reg, quiet=True)
+        assert (s.total, s.ran, s.failed) == (9, 9, 0)
+        results[name] = _by_key(tmp_path / f"{name}.sqlite")
+    assert len(results["serial"]) == 9
+    assert results["serial"] == results["pool"] == results["dask"]
+    workers = set(load_runs(tmp_path / "dask.sqlite")["worker"])
+    assert len(workers) >= 2  # both Dask workers' sandboxes did runs
+
+
+def test_rerun_computes_only_missing_and_aggregates(tmp_path):
+    reg = registry()
+    spec = load_spec(_campaign(tmp_path, runs=2), reg)
+    store = tmp_path / "s.sqlite"
+    assert run_campaign(spec, store, SerialExecutor(), reg, quiet=True).ran == 6
+    again = run_campaign(spec, store, SerialExecutor(), reg, quiet=True)
+    assert (again.skipped, again.ran) == (6, 0)
+    bigger = load_spec(_campaign(tmp_path, runs=3), reg)
+    assert run_campaign(bigger, store, SerialExecutor(), reg, quiet=True).ran == 3  # seeds 11, 12 are reused
+    table = aggregate_table(load_runs(store))
+    assert list(table["runs"]) == [3, 3, 3] and (table["success_rate"] == 1.0).all()
+    opt = optimum(expand(bigger, reg, optimum)[0].problem())
+    assert table.loc[table.label == "thetastar", "best_length"].iloc[0] <= opt + 1e-9
+    assert (table["best_length"] >= table.loc[table.label == "thetastar", "best_length"].iloc[0] - 1e-9).all()
+
+
+def test_sigkill_mid_campaign_then_resume(tmp_path):
+    m = _map(tmp_path, n=30, ratio=0.15)
+    spec = _spec(tmp_path, f"""
+[campaign]
+name = "resume"
+runs = 40
+[[maps]]
+file = "{m.name}"
+corner = "cut"
+start = [0, 0]
+goal = [29, 29]
+[[planners]]
+name = "aco"
+params = {{ iterations = 40 }}
+""")
+    store = tmp_path / "r.sqlite"
+    runner = subprocess.Popen([sys.executable, "-m", "planbench.cli", "run", str(spec), "--store", str(store), "--workers", "1", "--quiet"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    n = 0
+    while time.time() < deadline and n < 8:
+        time.sleep(0.05)
+        if store.exists():
+            try:
+                with sqlite3.connect(store) as db:
+                    n = db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+            except sqlite3.OperationalError:
+                pass
+    os.kill(runner.pid, signal.SIGKILL)
+    runner.wait()
+    with sqlite3.connect(store) as db:
+        before = dict(db.execute("SELECT key, finished FROM runs").fetchall())
+    assert 8 <= len(before) < 40, len(before)
+    r = subprocess.run([sys.executable, "-m", "planbench.cli", "run", str(spec), "--store", str(store), "--workers", "2", "--quiet"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert f"{len(before)} already in" in r.stdout and f"{40 - len(before)} computed" in r.stdout
+    with sqlite3.connect(store) as db:
+        rows = db.execute("SELECT key, finished FROM runs").fetchall()
+        seeds = sorted(s for (s,) in db.execute("SELECT seed FROM runs"))
+    assert len(rows) == 40 and len({k for k, _ in rows}) == 40 and seeds == list(range(40))
+    after = dict(rows)
+    assert all(after[k] == t for k, t in before.items())  # finished runs were not recomputed
+
+
+def test_faulty_plugins_recorded_and_campaign_carries_on(tmp_path, toy_site):
+    m = _map(tmp_path, n=12, ratio=0.1)
+    spec = _spec(tmp_path, f"""
+[campaign]
+name = "faults"
+runs = 2
+time_limit = 3
+[[maps]]
+file = "{m.name}"
+start = [0, 0]
+goal = [11, 11]
+[[planners]]
+name = "toy-raise"
+[[planners]]
+name = "toy-sleep"
+[[planners]]
+name = "toy-abort"
+[[planners]]
+name = "toy-cheat"
+[[planners]]
+name = "toy-bfs"
+[[planners]]
+name = "astar"
+""")
+    store = tmp_path / "f.sqlite"
+    t0 = time.time()
+    r = subprocess.run([sys.executable, "-m", "planbench.cli", "run", str(spec), "--store", str(store), "--workers", "2"],
+                       capture_output=True, text=True, env=toy_env(toy_site))
+    assert r.returncode == 0, r.stderr
+    assert time.time() - t0 < 60
+    df = load_runs(store)
+    assert len(df) == 12
+    by = {lab: g for lab, g in df.groupby("label")}
+    assert set(by["toy-raise"]["status"]) == {"error"}
+    assert all("RuntimeError: toy planner failure on seed" in x for x in by["toy-raise"]["reason"])
+    assert set(by["toy-sleep"]["status"]) == {"timeout"} and all("3 s time limit" in x for x in by["toy-sleep"]["reason"])
+    assert set(by["toy-abort"]["status"]) == {"crashed"} and all("SIGABRT" in x for x in by["toy-abort"]["reason"])
+    assert set(by["toy-cheat"]["status"]) == {"invalid"} and all("hits an obstacle" in x for x in by["toy-cheat"]["reason"])
+    assert by["toy-bfs"]["valid"].all() and by["astar"]["valid"].all()
+    assert "8 failed or invalid" in r.stdout
+
+
+@pytest.mark.parametrize(
+    "body, needle",
+    [
+        ('[campaign]\nnmae = "x"\n', "unknown key 'nmae'"),
+        ('[[maps]]\nfile = "missing.txt"\nstart = [0, 0]\ngoal = [1, 1]\n[[planners]]\nname = "astar"\n', "not found"),
+        ('[campaign]\nruns = "many"\n[[maps]]\nfile = "m20.txt"\nstart = [0,0]\ngoal=[1,1]\n[[planners]]\nname="astar"\n', "runs must be int"),
+        ('[[maps]]\nfile = "m20.txt"\nstart = [0,0]\ngoal=[1,1]\n[[planners]]\nname="nosuch"\n', "unknown planner 'nosuch'"),
+        ('[[maps]]\nfile = "m20.txt"\nstart = [0,0]\ngoal=[1,1]\n[[planners]]\nname="aco"\nparams={antz=3}\n', "unknown parameter 'antz'"),
+        ('[[maps]]\nfile = "m20.txt"\nstart = [0,0]\ngoal=[1,1]\n[[planners]]\nname="aco"\nparams={ants="x"}\n', "'ants' expects int"),
+        ('[[maps]]\nfile = "m20.txt"\nstart = [0]\ngoal=[1,1]\n[[planners]]\nname="aco"\n', "start must be [x, y]"),
+        ('[[maps]]\nfile = "m20.txt"\ncorner = "sometimes"\nstart = [0,0]\ngoal=[1,1]\n[[planners]]\nname="aco"\n', "corner must be one of"),
+        ("this is not toml", "not valid TOML"),
+    ],
+)
+def test_malformed_spec_fails_before_any_run(tmp_path, body, needle):
+    _map(tmp_path)
+    spec = _spec(tmp_path, body)
+    store = tmp_path / "never.sqlite"
+    r = subprocess.run([sys.executable, "-m", "planbench.cli", "run", str(spec), "--store", str(store)], capture_output=True, text=True)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in r.stderr
+    assert not store.exists()
+
+
+def test_scen_selection_and_results_csv(tmp_path):
+    from tests.conftest import shared_map
+
+    scen = shared_map("movingai/random-32-32-20-random-1.scen")
+    spec = _spec(tmp_path, f"""
+[campaign]
+name = "scen"
+[[maps]]
+scen = "{scen}"
+buckets = [3, 4]
+every = 2
+limit = 5
+[[planners]]
+name = "astar"
+""")
+    store = tmp_path / "scen.sqlite"
+    reg = registry()
+    run_campaign(load_spec(spec, reg), store, SerialExecutor(), reg, quiet=True)
+    df = load_runs(store)
+    assert len(df) == 5 and (df["length"] - df["optimum"]).abs().max() < 1e-9
+    r = subprocess.run([sys.executable, "-m", "planbench.cli", "results", str(store), "--csv"], capture_output=True, text=True)
+    head = r.stdout.splitlines()[0].split(",")
+    for col in ("map", "planner", "label", "runs", "success_rate", "best_length", "mean_length", "mean_turns",
+                "mean_convergence_generation", "std_length", "gap_to_optimum", "median_time_s"):
+        assert col in head
+    with Store(store) as s:
+        assert "buckets = [3, 4]" in s.spec_of("scen")
