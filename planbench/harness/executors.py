@@ -76,12 +76,18 @@ class PoolExecutor:
 _local = threading.local()
 
 
-def dask_execute(task: Task) -> dict:
-    """Run a task inside a Dask worker, through a sandbox owned by the worker thread."""
+def dask_execute(tasks: list[Task]) -> list[dict]:
+    """Run a chunk of tasks inside a Dask worker, each through the sandbox owned by the worker thread."""
     box = getattr(_local, "sandbox", None)
     if box is None:
         box = _local.sandbox = Sandbox()
-    return box.execute(task)
+    return [box.execute(t) for t in tasks]
+
+
+def chunks(tasks: list[Task], workers: int, most: int = 16) -> list[list[Task]]:
+    """Group tasks so each Dask worker gets at least 4 chunks: fewer scheduler round trips per run."""
+    size = max(1, min(most, len(tasks) // (4 * workers)))
+    return [tasks[i : i + size] for i in range(0, len(tasks), size)]
 
 
 class DaskExecutor:
@@ -112,14 +118,16 @@ class DaskExecutor:
         except (OSError, TimeoutError) as exc:
             raise PlanbenchError(f"cannot reach the Dask scheduler at {self.address!r}: {exc}") from None
         try:
-            futures = {client.submit(dask_execute, t, key=f"planbench-run-{t.key}", pure=False, retries=0): t for t in tasks}
+            n_workers = max(1, len(client.scheduler_info().get("workers", {})) or self.workers)
+            futures = {client.submit(dask_execute, c, key=f"planbench-runs-{c[0].key}-{len(c)}", pure=False, retries=0): c
+                       for c in chunks(tasks, n_workers)}
             for fut in as_completed(futures):
-                t = futures[fut]
+                chunk = futures[fut]
                 try:
-                    rec = fut.result()
-                except Exception as exc:  # a Dask worker died or the task could not be shipped
-                    rec = failure_record(t, "crashed", f"Dask task failed: {type(exc).__name__}: {exc}")
-                yield t, rec
+                    recs = fut.result()
+                except Exception as exc:  # a Dask worker died or the chunk could not be shipped
+                    recs = [failure_record(t, "crashed", f"Dask task failed: {type(exc).__name__}: {exc}") for t in chunk]
+                yield from zip(chunk, recs)
         finally:
             client.close()
             if cluster is not None:

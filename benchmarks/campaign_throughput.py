@@ -1,0 +1,79 @@
+"""Campaign throughput with 1 and 2 workers (process pool and Dask LocalCluster) on a CPU-bound ACO campaign,
+and the harness overhead per run beyond the planner's own time.
+
+Targets: overhead <= 5 ms per run; 2 workers >= 1.7x one worker. Worker start-up (a fresh interpreter
+that imports planbench and loads the compiled kernels) is measured separately and reported apart.
+"""
+from __future__ import annotations
+
+import pathlib
+import tempfile
+import time
+
+import numpy as np
+
+from planbench import registry
+from planbench.harness import DaskExecutor, PoolExecutor, SerialExecutor, load_runs, load_spec, run_campaign
+
+RUNS = 240
+SPEC = """
+[campaign]
+name = "throughput"
+runs = {runs}
+[[maps]]
+file = "{map}"
+corner = "cut"
+start = [0, 0]
+goal = [39, 39]
+[[planners]]
+name = "aco"
+"""
+
+
+def make_map(folder: pathlib.Path) -> pathlib.Path:
+    rng = np.random.default_rng(5)
+    occ = rng.random((40, 40)) < 0.2
+    occ[0, 0] = occ[-1, -1] = False
+    f = folder / "bench40.txt"
+    f.write_text("\n".join("".join("1" if v else "0" for v in row) for row in occ) + "\n")
+    return f
+
+
+def timed(spec_file, store, executor):
+    """Elapsed seconds, steady-state runs/s (between the first and last stored run), median cycle, median planner time."""
+    reg = registry()
+    spec = load_spec(spec_file, reg)
+    t0 = time.perf_counter()
+    run_campaign(spec, store, executor, reg, quiet=True)
+    elapsed = time.perf_counter() - t0
+    df = load_runs(store)
+    fin = np.sort(df["finished"].to_numpy())
+    steady = (len(fin) - 1) / (fin[-1] - fin[0])
+    cycle = float(np.median(np.diff(fin)))
+    return elapsed, steady, cycle, float(df["time_s"].median()), len(df)
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as d:
+        d = pathlib.Path(d)
+        m = make_map(d)
+        big = d / "big.toml"
+        big.write_text(SPEC.format(runs=RUNS, map=m))
+        print(f"ACO campaign: {RUNS} runs of 'aco' (50 ants x 50 iterations) on a 40x40 map, this machine")
+        el, rate, cycle, plan, n = timed(big, d / "serial.sqlite", SerialExecutor())
+        print(f"serial (in-process): {el:6.2f} s, {rate:6.1f} runs/s; per run {1e3 / rate:6.2f} ms of which planner "
+              f"{plan * 1e3:6.2f} ms (median) -> harness overhead {(1 / rate - plan) * 1e3:5.2f} ms/run")
+        for name, ex in (("pool", PoolExecutor), ("dask local", lambda n: DaskExecutor("local", n))):
+            rates = {}
+            for workers in (1, 2):
+                el, rate, cycle, plan, n = timed(big, d / f"{name}{workers}.sqlite", ex(workers))
+                rates[workers] = rate
+                over = (workers / rate - plan) * 1e3
+                extra = f", overhead {over:5.2f} ms/run beyond the planner's median {plan * 1e3:.2f} ms"
+                print(f"{name:<10} {workers} worker{'s' if workers > 1 else ' '}: {el:6.2f} s in all (start-up included), "
+                      f"steady {rate:6.1f} runs/s{extra}")
+            print(f"{name:<10} speed-up 2 vs 1 workers (steady state): {rates[2] / rates[1]:.2f}x")
+
+
+if __name__ == "__main__":
+    main()
