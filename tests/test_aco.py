@@ -66,12 +66,23 @@ def test_eq15_bezier():
 
 # ---- engine behaviour
 
+def final_tau(problem, setup, seed=0):
+    """The pheromone [cells, 8] (IQACO: node values [cells]) after a run, straight from the engine."""
+    m = problem.map
+    tau_init = setup.tau_init if setup.tau_init is not None else np.full(m.width * m.height * 8, setup.P[E.P_TAU0])
+    (sx, sy), (gx, gy) = problem.start, problem.goal
+    out = E.run_colony(m.move_mask, m.width, sy * m.width + sx, gy * m.width + gx, setup.dist_goal, setup.turn_factor,
+                       setup.first_prev, tau_init, setup.log_eta, setup.log_eta_turn, setup.log_static, setup.align, setup.P,
+                       setup.S, seed)
+    return out[-1].reshape(m.height * m.width, -1)
+
+
 def _open(n=20, rule="cut"):
     return Problem(GridMap(np.zeros((n, n), bool), diagonal=rule), (0, 0), (n - 1, n - 1))
 
 
 def _run(problem, seed=0, **kw):
-    return colony.run(problem, AcoParams(**kw), seed)
+    return colony.run(problem, colony.aco_setup(problem, AcoParams(**kw)), seed)
 
 
 def test_same_seed_same_run_bit_for_bit_other_seed_differs():
@@ -121,14 +132,8 @@ def test_pheromone_deposits_follow_eqs_3_4_and_8_10():
     occ = np.ones((1, 6), bool)
     occ[0, :] = False
     p = Problem(GridMap(occ), (0, 0), (5, 0))
-    args = lambda **kw: colony.engine_arrays(AcoParams(ants=1, **kw))  # noqa: E731
-
     def tau_after(iterations, **kw):
-        P, S = args(iterations=iterations, **kw)
-        m = p.map
-        out = E.run_colony(m.move_mask, m.width, 0, 5, colony.goal_distances(p, "euclidean"), colony.turn_factors(AcoParams()),
-                           -1, P, S, 0)
-        return out[-1].reshape(6, 8)
+        return final_tau(p, colony.aco_setup(p, AcoParams(ants=1, iterations=iterations, **kw)))
 
     east = 0
     t = tau_after(1)  # Eq. 3-4: 0.5 * 1 + 20 / 5

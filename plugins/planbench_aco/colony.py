@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -48,13 +49,36 @@ def first_heading(problem: Problem, p) -> int:
     return int(round(math.atan2(gy - sy, gx - sx) / (math.pi / 4))) % 8
 
 
-def engine_arrays(p) -> tuple[np.ndarray, np.ndarray]:
-    """Pack a parameter dataclass into the engine's float and int arrays."""
+@dataclass
+class EngineSetup:
+    """Everything ``engine.run_colony`` takes besides the map: what one variant's configuration compiles to."""
+
+    P: np.ndarray
+    S: np.ndarray
+    dist_goal: np.ndarray
+    turn_factor: np.ndarray = field(default_factory=lambda: np.ones(5))
+    first_prev: int = -1
+    tau_init: np.ndarray | None = None
+    log_eta: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    log_eta_turn: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    log_static: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    align: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+def base_arrays(ants: int, iterations: int) -> tuple[np.ndarray, np.ndarray]:
+    """Fresh parameter arrays with the colony size set and every strategy off."""
     P = np.zeros(E.N_P)
     S = np.zeros(E.N_S, dtype=np.int64)
+    S[E.S_ANTS], S[E.S_ITERS] = ants, iterations
+    S[E.S_GOAL_TAKE] = 1
+    return P, S
+
+
+def engine_arrays(p) -> tuple[np.ndarray, np.ndarray]:
+    """Pack an AcoParams (ACO, ACO1-4, NMS-EACO) into the engine's float and int arrays."""
+    P, S = base_arrays(p.ants, p.iterations)
     P[E.P_ALPHA], P[E.P_BETA], P[E.P_RHO], P[E.P_Q], P[E.P_TAU0] = p.alpha, p.beta, p.rho, p.Q, p.tau0
     P[E.P_EPS], P[E.P_GAMMA_TURN] = p.epsilon, p.gamma_turn
-    S[E.S_ANTS], S[E.S_ITERS] = p.ants, p.iterations
     S[E.S_HEUR] = E.HEUR_EQ5 if p.astar_heuristic else HEUR[p.heuristic]
     S[E.S_UMODE] = E.U_EXPONENT if p.u_mode == "exponent" else E.U_FACTOR
     S[E.S_EPSMODE] = E.EPS_RISING if p.epsilon_mode == "rising" else E.EPS_CONST
@@ -64,18 +88,25 @@ def engine_arrays(p) -> tuple[np.ndarray, np.ndarray]:
     return P, S
 
 
-def run(problem: Problem, p, seed: int, P: np.ndarray | None = None, S: np.ndarray | None = None) -> PlanResult:
+def aco_setup(problem: Problem, p) -> EngineSetup:
+    """The engine inputs of ACO, ACO1-ACO4 and NMS-EACO."""
+    P, S = engine_arrays(p)
+    return EngineSetup(P, S, goal_distances(problem, p.d_je if p.astar_heuristic else "euclidean"),
+                       turn_factors(p), first_heading(problem, p))
+
+
+def run(problem: Problem, setup: EngineSetup, seed: int) -> PlanResult:
     """One seeded colony run on ``problem``; the history is the best length so far per iteration."""
     t0 = time.perf_counter()
-    if P is None or S is None:
-        P, S = engine_arrays(p)
     m = problem.map
     (sx, sy), (gx, gy) = problem.start, problem.goal
-    dist = goal_distances(problem, p.d_je if p.astar_heuristic else "euclidean")
+    P, S = setup.P, setup.S
+    tau_init = setup.tau_init if setup.tau_init is not None else np.full(m.width * m.height * 8, P[E.P_TAU0])
     cells, best, h_best, h_iter, h_mean, h_dead, h_ok, steps, _ = E.run_colony(
-        m.move_mask, m.width, sy * m.width + sx, gy * m.width + gx, dist, turn_factors(p), first_heading(problem, p),
-        P, S, int(seed) % 2**32,
+        m.move_mask, m.width, sy * m.width + sx, gy * m.width + gx, setup.dist_goal, setup.turn_factor, setup.first_prev,
+        tau_init, setup.log_eta, setup.log_eta_turn, setup.log_static, setup.align, P, S, int(seed) % 2**32,
     )
+    iterations = int(S[E.S_ITERS])
     elapsed = time.perf_counter() - t0
     info = {
         "ant_steps": int(steps),
@@ -86,7 +117,7 @@ def run(problem: Problem, p, seed: int, P: np.ndarray | None = None, S: np.ndarr
         "arrivals_per_iteration": h_ok.tolist(),
     }
     if not math.isfinite(best):
-        info["reason"] = f"no ant reached the goal in {p.iterations} iterations ({int(h_dead.sum())} deadlocks)"
-        return PlanResult(None, "failed", h_best, p.iterations, elapsed, info)
+        info["reason"] = f"no ant reached the goal in {iterations} iterations ({int(h_dead.sum())} deadlocks)"
+        return PlanResult(None, "failed", h_best, iterations, elapsed, info)
     xy = np.column_stack([cells % m.width, cells // m.width])
-    return PlanResult(Path.from_cells(xy), "solved", h_best, p.iterations, elapsed, info)
+    return PlanResult(Path.from_cells(xy), "solved", h_best, iterations, elapsed, info)

@@ -7,8 +7,9 @@ bit for bit. The transition weight of move d from cell i is
 
     W[i, d] * F[turn]                                        (Eqs. 1, 11, 13)
 
-where W = tau^alpha * eta^beta is cached per cell for the current iteration (normalised per cell,
-which does not change a roulette over that cell's moves and keeps Eq. 5's exponentials in range),
+with W = tau^alpha * H, where H = eta^beta is cached per cell (per iteration when beta varies;
+normalised per cell, which does not change a roulette over that cell's moves and keeps Eq. 5's
+exponentials in range),
 and F is the turn-dependent product mu^nu * phi^gamma of Eqs. 12 and 14, looked up by the turn
 between the previous and the candidate move (0, 45, 90, 135 or 180 degrees).
 
@@ -25,24 +26,30 @@ import numpy as np
 from planbench_search.kernels import COST, DX, DY
 
 # ---- float parameters P[...]
-P_ALPHA, P_BETA, P_RHO, P_Q, P_TAU0, P_EPS, P_GAMMA_TURN, P_Q0, P_XI, P_TAU_MIN, P_TAU_MAX = range(11)
-P_ELITE_WEIGHT, P_SIGMA, P_EXT_FRACTION, P_NEG_FLOOR = range(11, 15)
-N_P = 16
+(P_ALPHA, P_BETA, P_RHO, P_Q, P_TAU0, P_EPS, P_GAMMA_TURN, P_Q0, P_XI, P_TAU_MIN, P_TAU_MAX, P_SIGMA, P_EXT_FRACTION,
+ P_NEG_FLOOR, P_KAPPA, P_LSG, P_PBEST, P_AVG, P_DISC_STRAIGHT, P_DISC_DIAG, P_EXT_START) = range(21)
+N_P = 24
 # ---- int parameters S[...]
-S_ANTS, S_ITERS, S_HEUR, S_UMODE, S_EPSMODE, S_UPDATE, S_DEPOSIT, S_GOAL_TAKE, S_REINIT = range(9)
-S_NEG_FEEDBACK, S_EXT_START = range(9, 11)
-N_S = 12
+(S_ANTS, S_ITERS, S_HEUR, S_UMODE, S_EPSMODE, S_UPDATE, S_DEPOSIT, S_GOAL_TAKE, S_REINIT, S_NEG_FEEDBACK, S_EXTENDED,
+ S_Q0MODE, S_CLAMP, S_TOPK, S_RULE) = range(15)
+N_S = 16
 
-# heuristic modes (S_HEUR)
-HEUR_GOAL_INV, HEUR_STEP_INV, HEUR_EQ5 = 0, 1, 2
+# heuristic modes (S_HEUR): built-in 1/d_jE, 1/d_ij, Eq. 5, or a per-edge table computed by the variant
+HEUR_GOAL_INV, HEUR_STEP_INV, HEUR_EQ5, HEUR_TABLE = 0, 1, 2, 3
 # how u of Eq. 6 enters Eq. 5 (S_UMODE)
-U_FACTOR, U_EXPONENT = 0, 1
+U_FACTOR, U_EXPONENT, U_IAACO = 0, 1, 2  # IAACO: eps(t) = exp(-2 (t / NC)^2) scales the exponent
 # epsilon of Eq. 5 (S_EPSMODE)
 EPS_CONST, EPS_RISING = 0, 1
 # pheromone update rules (S_UPDATE)
-UPD_AS, UPD_NMS, UPD_ACS = 0, 1, 2
+UPD_AS, UPD_NMS, UPD_ACS, UPD_MMAS, UPD_IAACO, UPD_QBACK = 0, 1, 2, 3, 4, 5
 # which ants deposit (S_DEPOSIT)
 DEP_ALL, DEP_ITER_BEST, DEP_BEST_SO_FAR = 0, 1, 2
+# exploitation probability schedules (S_Q0MODE): constant, IAACO's Gaussian decay, MAACO's V shape
+Q0_CONST, Q0_IAACO, Q0_MAACO = 0, 1, 2
+# pheromone bounds (S_CLAMP): none, static [tau_min, tau_max], MMAS's bounds from the best length
+CLAMP_NONE, CLAMP_STATIC, CLAMP_MMAS = 0, 1, 2
+# transition rules (S_RULE): pheromone roulette (Eqs. 1, 11, 13) or IQACO's node-value scores
+RULE_ACO, RULE_IQACO = 0, 1
 
 D_MIN = 0.5  # floor on d_jE in eta = 1/d_jE so the goal cell's eta stays finite
 
@@ -109,17 +116,28 @@ def _turn_index(prev: int, d: int) -> int:
 
 
 @numba.njit(cache=True)
-def _fill_row(i, w, mask, tau, dist_goal, P, S, beta_eff, eps, W):
-    """W[i*8 + d] for every legal move d of cell i, scaled so the largest is 1 (Eqs. 1-2, 5)."""
-    alpha = P[P_ALPHA]
+def _fill_row(i, w, mask, dist_goal, log_eta, log_eta_turn, log_static, S, beta_eff, eps, H, H2):
+    """Cache H[i*8 + d] = eta^beta (times a variant's fixed factors) for the legal moves of cell i.
+
+    The transition weight of a move is then tau^alpha * H (Eqs. 1-2, 5, 11, 13), so pheromone
+    changes (evaporation, ACS's local update) never invalidate the cache; a row is recomputed only
+    when beta changes (Eq. 6's u makes it change every iteration). Rows are scaled so their largest
+    entry is 1, which leaves a roulette over the cell's moves unchanged and keeps Eq. 5's
+    exponentials in range. With a turn table (MAACO) H2 holds the turning moves' values, scaled by
+    the same factor so the two can meet in one roulette. ``log_static`` adds fixed per-edge factors
+    (IAACO's angle guidance and obstacle exclusion) outside beta.
+    """
     mode = S[S_HEUR]
+    turn_table = log_eta_turn.shape[0] > 0
+    static = log_static.shape[0] > 0
     moves = mask[i]
-    lw = np.empty(8)
+    lw = np.full(8, -np.inf)
+    lw2 = np.full(8, -np.inf)
     top = -np.inf
     for d in range(8):
-        lw[d] = -np.inf
         if not (moves >> d) & 1:
             continue
+        e = i * 8 + d
         j = i + DY[d] * w + DX[d]
         dj = dist_goal[j]
         if not math.isfinite(dj):
@@ -128,26 +146,57 @@ def _fill_row(i, w, mask, tau, dist_goal, P, S, beta_eff, eps, W):
             le = -math.log(max(dj, D_MIN))
         elif mode == HEUR_STEP_INV:
             le = -math.log(COST[d])  # Eq. 2
-        else:
+        elif mode == HEUR_EQ5:
             le = eq5_log_eta(COST[d], dj, eps)  # Eq. 5; u is folded into beta_eff or cancels
-        v = alpha * math.log(tau[i * 8 + d]) + beta_eff * le
-        lw[d] = v
-        if v > top:
-            top = v
+        else:
+            le = log_eta[e]
+        extra = log_static[e] if static else 0.0
+        if le > -np.inf:
+            lw[d] = beta_eff * le + extra
+            top = max(top, lw[d])
+        if turn_table and log_eta_turn[e] > -np.inf:
+            lw2[d] = beta_eff * log_eta_turn[e] + extra
+            top = max(top, lw2[d])
     for d in range(8):
-        W[i * 8 + d] = math.exp(lw[d] - top) if lw[d] > -np.inf else 0.0
+        H[i * 8 + d] = math.exp(lw[d] - top) if lw[d] > -np.inf else 0.0
+        if turn_table:
+            H2[i * 8 + d] = math.exp(lw2[d] - top) if lw2[d] > -np.inf else 0.0
 
 
 @numba.njit(cache=True)
-def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, P, S, seed):
+def _q0_at(S, P, n_it, iters):
+    """Exploitation probability for iteration n_it (ACS constant, IAACO decay, MAACO V shape)."""
+    q0 = P[P_Q0]
+    mode = S[S_Q0MODE]
+    if mode == Q0_IAACO:
+        return q0 * math.exp(-0.5 * (n_it / iters) ** 2)
+    if mode == Q0_MAACO:
+        turn = 0.7 * iters
+        if n_it <= turn:
+            return q0 * (1.0 - n_it / turn)
+        return q0 * (n_it - turn) / (iters - turn)
+    return q0
+
+
+@numba.njit(cache=True)
+def _deposit(tau, cells, dirs, k, steps, amount):
+    for s in range(steps):
+        tau[cells[k, s] * 8 + dirs[k, s]] += amount
+
+
+@numba.njit(cache=True)
+def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, tau_init, log_eta, log_eta_turn, log_static, align,
+               P, S, seed):
     """Run all iterations of one colony.
 
-    Returns (best cells, best length, best-so-far, iteration best, iteration mean, deadlocks per
-    iteration, arrivals per iteration, total ant steps, final pheromone).
-
     ``turn_factor[k]`` multiplies a move that turns by k * 45 degrees (0 forbids it); ``first_prev``
-    is the heading code assumed before the first move, or -1 for none (then no turn factor applies).
-    Histories per iteration: best so far, iteration best, iteration mean, deadlocked ants.
+    is the heading code assumed before the first move, or -1 for none. ``tau_init`` is the initial
+    pheromone per edge; ``log_eta`` / ``log_eta_turn`` a variant's own heuristic per edge (HEUR_TABLE);
+    ``log_static`` fixed per-edge log factors;
+    ``align`` per-edge goal alignment for MAACO's top-k candidate rule (empty when unused).
+    Returns (best cells, best length, best-so-far, iteration best, iteration mean, deadlocks per
+    iteration, arrivals per iteration, total ant steps, final trail). The trail is the pheromone per
+    edge, or IQACO's node values per cell under UPD_QBACK.
     """
     np.random.seed(seed)
     n_cells = mask.shape[0]
@@ -157,13 +206,18 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, P, S, s
     rho = P[P_RHO]
     Q = P[P_Q]
     tau0 = P[P_TAU0]
-    tau_min = P[P_TAU_MIN]
-    tau_max = P[P_TAU_MAX]
-    q0 = P[P_Q0]
     xi = P[P_XI]
-    tau = np.full(n_cells * 8, tau0)
-    W = np.zeros(n_cells * 8)
+    upd = S[S_UPDATE]
+    rule = S[S_RULE]
+    topk = S[S_TOPK]
+    turn_table = log_eta_turn.shape[0] > 0
+    tau = tau_init.copy()
+    H = np.zeros(n_cells * 8)
+    H2 = np.zeros(n_cells * 8 if turn_table else 0)
     row_iter = np.full(n_cells, -1, dtype=np.int64)
+    beta_varies = S[S_UMODE] != U_FACTOR or S[S_EPSMODE] == EPS_RISING
+    qv = np.zeros(n_cells)  # IQACO's node values
+    qv[goal] = 1.0
     visited = np.zeros(n_cells, dtype=np.int64)
     max_len = n_cells + 1
     cells = np.empty((ants, max_len), dtype=np.int64)
@@ -171,10 +225,13 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, P, S, s
     steps = np.zeros(ants, dtype=np.int64)
     lengths = np.full(ants, np.inf)
     turns = np.zeros(ants, dtype=np.int64)
+    extended = np.zeros(ants, dtype=np.bool_)
     best_cells = np.empty(max_len, dtype=np.int64)
     best_dirs = np.empty(max_len, dtype=np.int64)
     best_steps = -1
     best_len = np.inf
+    tau_max = P[P_TAU_MAX]
+    tau_min = P[P_TAU_MIN]
     h_best = np.full(iters, np.nan)
     h_iter = np.full(iters, np.nan)
     h_mean = np.full(iters, np.nan)
@@ -185,14 +242,25 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, P, S, s
     walk_id = 0
     total_steps = 0
     since_improve = 0
+    n_ext = int(round(P[P_EXT_FRACTION] * ants)) if S[S_EXTENDED] == 1 else 0
     for it in range(iters):
         n_it = it + 1
         u = eq6_u(n_it, iters)  # Eq. 6
-        beta_eff = P[P_BETA] * u if S[S_UMODE] == U_EXPONENT else P[P_BETA]
+        if S[S_UMODE] == U_EXPONENT:
+            beta_eff = P[P_BETA] * u
+        elif S[S_UMODE] == U_IAACO:
+            beta_eff = P[P_BETA] * math.exp(-2.0 * (n_it / iters) ** 2)
+        else:
+            beta_eff = P[P_BETA]
         eps = P[P_EPS] * n_it / iters if S[S_EPSMODE] == EPS_RISING else P[P_EPS]
+        q0 = _q0_at(S, P, n_it, iters)
+        ext_on = n_ext > 0 and n_it > P[P_EXT_START] * iters
         dead = 0
         for k in range(ants):
             walk_id += 1
+            is_ext = ext_on and k >= ants - n_ext
+            extended[k] = is_ext
+            wk = (k + 1) / ants  # IQACO: this ant's weight on node values and its greed
             cur = start
             prev = first_prev
             visited[cur] = walk_id
@@ -202,35 +270,67 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, P, S, s
             cells[k, 0] = start
             lengths[k] = np.inf
             while cur != goal:
-                if row_iter[cur] != it:
-                    _fill_row(cur, w, mask, tau, dist_goal, P, S, beta_eff, eps, W)
-                    row_iter[cur] = it
+                stamp = it if beta_varies else 0
+                if rule == RULE_ACO and row_iter[cur] != stamp:
+                    _fill_row(cur, w, mask, dist_goal, log_eta, log_eta_turn, log_static, S, beta_eff, eps, H, H2)
+                    row_iter[cur] = stamp
+                a_k = 0.0 if is_ext else alpha  # extended ants ignore the trail
                 moves = mask[cur]
                 total = 0.0
                 goal_dir = -1
+                n_cand = 0
                 best_d = -1
-                best_wt = -1.0
+                best_wt = 0.0
                 for d in range(8):
                     wt = 0.0
                     if (moves >> d) & 1:
                         v = cur + offs[d]
                         if visited[v] != walk_id:
-                            wt = W[cur * 8 + d]
+                            e = cur * 8 + d
+                            if rule == RULE_IQACO:
+                                wt = (1.0 - wk) / max(dist_goal[v], D_MIN) + wk * (1.0 + qv[v])
+                            else:
+                                wt = H2[e] if (turn_table and prev >= 0 and d != prev) else H[e]
+                                if a_k == 1.0:
+                                    wt *= tau[e]
+                                elif a_k != 0.0:
+                                    wt *= tau[e] ** a_k
                             if prev >= 0:
                                 wt *= turn_factor[_turn_index(prev, d)]
-                            if wt > 0.0 and v == goal:
-                                goal_dir = d
+                            if wt > 0.0:
+                                n_cand += 1
+                                total += wt
+                                if wt > best_wt:
+                                    best_wt = wt
+                                    best_d = d
+                                if v == goal:
+                                    goal_dir = d
                     weights[d] = wt
-                    total += wt
-                    if wt > best_wt:
-                        best_wt = wt
-                        best_d = d
+                if topk > 0 and n_cand > topk:  # MAACO: keep the k candidates best aligned with the goal
+                    for _ in range(n_cand - topk):
+                        worst = -1
+                        for d in range(8):
+                            if weights[d] > 0.0 and (worst < 0 or align[cur * 8 + d] < align[cur * 8 + worst]):
+                                worst = d
+                        weights[worst] = 0.0
+                    total = 0.0
+                    best_wt = 0.0
+                    goal_dir = -1
+                    for d in range(8):
+                        if weights[d] > 0.0:
+                            total += weights[d]
+                            if weights[d] > best_wt:
+                                best_wt = weights[d]
+                                best_d = d
+                            if cur + offs[d] == goal:
+                                goal_dir = d
                 if total <= 0.0:
                     break  # deadlock: no allowed move
+                greedy = wk if rule == RULE_IQACO else q0
                 if goal_dir >= 0 and S[S_GOAL_TAKE] == 1:
                     d = goal_dir
-                elif q0 > 0.0 and np.random.random() < q0:
-                    d = best_d  # pseudo-random proportional rule (ACS)
+                elif greedy > 0.0 and np.random.random() < greedy:
+                    d = best_d  # pseudo-random proportional rule
                 else:
                     r = np.random.random() * total
                     d = -1
@@ -244,10 +344,9 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, P, S, s
                 if prev >= 0 and d != prev:
                     z += 1
                 dirs[k, n] = d
-                if xi > 0.0:  # ACS local update, then this cell's cached weights are stale
+                if xi > 0.0 and not is_ext:  # ACS local update
                     e = cur * 8 + d
                     tau[e] = (1.0 - xi) * tau[e] + xi * tau0
-                    row_iter[cur] = -1
                 length += COST[d]
                 cur = cur + offs[d]
                 visited[cur] = walk_id
@@ -264,6 +363,8 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, P, S, s
         # ---- iteration statistics
         ib = -1
         ib_len = np.inf
+        iw = -1
+        iw_len = -1.0
         acc_len = 0.0
         n_ok = 0
         for k in range(ants):
@@ -273,6 +374,9 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, P, S, s
                 if lengths[k] < ib_len:
                     ib_len = lengths[k]
                     ib = k
+                if lengths[k] > iw_len:
+                    iw_len = lengths[k]
+                    iw = k
         prev_best = best_len
         if ib >= 0 and ib_len < best_len - 1e-12:
             best_len = ib_len
@@ -287,45 +391,86 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, P, S, s
         h_mean[it] = acc_len / n_ok if n_ok > 0 else np.nan
         h_dead[it] = dead
         h_ok[it] = n_ok
-        # ---- global pheromone update
-        upd = S[S_UPDATE]
+        # ---- global update
+        if upd == UPD_QBACK:
+            # IQACO: back-propagate node values along every successful path, q_j = max(q_j, d q_(j+1)).
+            for k in range(ants):
+                if lengths[k] == np.inf:
+                    continue
+                for s in range(steps[k] - 1, -1, -1):
+                    disc = P[P_DISC_DIAG] if (dirs[k, s] & 1) == 1 else P[P_DISC_STRAIGHT]
+                    c = cells[k, s]
+                    cand = disc * qv[cells[k, s + 1]]
+                    if cand > qv[c]:
+                        qv[c] = cand
+            continue
         if upd == UPD_ACS:
-            # Only the best-so-far tour: tau <- (1 - rho) tau + rho / L_best on its edges.
+            # Only the best-so-far tour: tau <- (1 - rho) tau + rho Q / L_best on its edges.
+            for s in range(best_steps if best_steps >= 0 else 0):
+                e = best_cells[s] * 8 + best_dirs[s]
+                tau[e] = (1.0 - rho) * tau[e] + rho * Q / best_len
+        elif upd == UPD_IAACO:
             if best_steps >= 0:
+                r = min(1.0, P[P_KAPPA] * P[P_LSG] / best_len)  # adaptive evaporation
+                tau *= 1.0 - r
+                for k in range(ants):
+                    if lengths[k] < np.inf and not extended[k]:
+                        _deposit(tau, cells, dirs, k, steps[k], r * Q / lengths[k])
+                bonus = r * (Q / best_len) * (best_len + iw_len) / 2.0
                 for s in range(best_steps):
-                    e = best_cells[s] * 8 + best_dirs[s]
-                    tau[e] = (1.0 - rho) * tau[e] + rho * Q / best_len
+                    tau[best_cells[s] * 8 + best_dirs[s]] += bonus
+                if iw >= 0 and iw != ib:
+                    for s in range(steps[iw]):
+                        e = cells[iw, s] * 8 + dirs[iw, s]
+                        tau[e] = max(tau[e] - r * Q / iw_len, P[P_NEG_FLOOR])
         else:
             tau *= 1.0 - rho  # Eqs. 3 and 8
             dep = S[S_DEPOSIT]
             if dep == DEP_BEST_SO_FAR:
                 if best_steps >= 0:
-                    amount = Q / best_len
                     for s in range(best_steps):
-                        tau[best_cells[s] * 8 + best_dirs[s]] += amount
+                        tau[best_cells[s] * 8 + best_dirs[s]] += Q / best_len
             else:
                 for k in range(ants):
-                    if lengths[k] == np.inf or (dep == DEP_ITER_BEST and k != ib):
+                    if lengths[k] == np.inf or extended[k] or (dep == DEP_ITER_BEST and k != ib):
                         continue
                     if upd == UPD_NMS:
                         amount = rho * eq9_deposit(Q, lengths[k], P[P_GAMMA_TURN], turns[k])  # Eqs. 8-9
                     else:
                         amount = Q / lengths[k]  # Eq. 4
-                    for s in range(steps[k]):
-                        tau[cells[k, s] * 8 + dirs[k, s]] += amount
+                    _deposit(tau, cells, dirs, k, steps[k], amount)
             if upd == UPD_NMS and ib >= 0 and ib_len < prev_best:
                 amount = eq7_q(n_it, iters, ib_len, prev_best) * eq10_elite(Q, ib_len)  # Eqs. 7, 8, 10
-                for s in range(steps[ib]):
-                    tau[cells[ib, s] * 8 + dirs[ib, s]] += amount
-        if tau_max > 0.0:
+                _deposit(tau, cells, dirs, ib, steps[ib], amount)
+        if n_ext > 0:
+            # Extended ants walk apart from the trail; a path of theirs that beats the best so far joins it.
+            for k in range(ants):
+                if extended[k] and lengths[k] < prev_best:
+                    _deposit(tau, cells, dirs, k, steps[k], Q / lengths[k])
+        if S[S_NEG_FEEDBACK] == 1 and iw >= 0 and iw != ib:
+            # Negative feedback on the worst path, weighted up as the run goes on (balancing factor).
+            sigma = P[P_SIGMA] * n_it / iters
+            for s in range(steps[iw]):
+                e = cells[iw, s] * 8 + dirs[iw, s]
+                tau[e] = max(tau[e] - sigma * Q / iw_len, P[P_NEG_FLOOR])
+        if S[S_CLAMP] == CLAMP_MMAS and best_steps > 0:
+            tau_max = 1.0 / (rho * best_len)
+            pdec = P[P_PBEST] ** (1.0 / best_steps)
+            tau_min = tau_max * (1.0 - pdec) / ((P[P_AVG] - 1.0) * pdec)
+        if S[S_CLAMP] != CLAMP_NONE and tau_max > 0.0:
             for e in range(tau.shape[0]):
                 if tau[e] > tau_max:
                     tau[e] = tau_max
                 elif tau[e] < tau_min:
                     tau[e] = tau_min
         if S[S_REINIT] > 0 and since_improve >= S[S_REINIT]:
-            tau[:] = tau_max if tau_max > 0.0 else tau0
+            # Stagnation: start the trail afresh (at tau_max where bounds are kept, as MMAS does).
+            if tau_max > 0.0:
+                tau[:] = tau_max
+            else:
+                tau[:] = tau_init
             since_improve = 0
+    trail = qv if upd == UPD_QBACK else tau
     if best_steps < 0:
-        return np.empty(0, dtype=np.int64), np.inf, h_best, h_iter, h_mean, h_dead, h_ok, total_steps, tau
-    return best_cells[: best_steps + 1].copy(), best_len, h_best, h_iter, h_mean, h_dead, h_ok, total_steps, tau
+        return np.empty(0, dtype=np.int64), np.inf, h_best, h_iter, h_mean, h_dead, h_ok, total_steps, trail
+    return best_cells[: best_steps + 1].copy(), best_len, h_best, h_iter, h_mean, h_dead, h_ok, total_steps, trail

@@ -16,8 +16,12 @@ class EnginePlanner(Planner):
     Params = AcoParams
     version = "1"
 
+    def setup(self, problem: Problem) -> colony.EngineSetup:
+        """Compile this planner's parameters into engine inputs for ``problem``."""
+        return colony.aco_setup(problem, self.params)
+
     def plan(self, problem: Problem, *, seed: int = 0, budget: float | None = None) -> PlanResult:
-        return colony.run(problem, self.params, seed)
+        return colony.run(problem, self.setup(problem), seed)
 
     def default_smoother(self) -> str | None:
         return "bezier" if getattr(self.params, "bezier", False) else None

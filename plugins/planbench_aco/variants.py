@@ -1,0 +1,306 @@
+"""Published ACO variants on the one engine: ACS, MMAS, IAACO, MAACO, IQACO, and Alg. 2 (nf-aco).
+
+Each planner's docstring cites its source and lists what the implementation had to choose. Shared
+choices: every variant plans on the same 8-connected grid with the map's corner rule, drops
+deadlocked ants (counted), lets an ant next to the goal step into it, and seeds numba's generator.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from planbench.core.model import Problem
+from planbench_aco import colony, engine as E
+from planbench_aco.edges import Edges, log_or_inf, mean_branching, octile
+from planbench_aco.params import AcoParams
+from planbench_aco.planners import EnginePlanner
+
+
+def _p(default, doc):
+    return field(default=default, metadata={"doc": doc})
+
+
+def _check(pairs) -> None:
+    for ok, msg in pairs:
+        if not ok:
+            raise ValueError(msg)
+
+
+# ---------------------------------------------------------------- ACS
+@dataclass(frozen=True)
+class AcsParams:
+    ants: int = _p(50, "ants per iteration")
+    iterations: int = _p(50, "iterations")
+    beta: float = _p(2.0, "heuristic exponent (Dorigo & Gambardella: 2)")
+    rho: float = _p(0.1, "global evaporation on the best-so-far tour")
+    xi: float = _p(0.1, "local update strength")
+    q0: float = _p(0.9, "probability of the greedy (pseudo-random proportional) choice")
+
+    def __post_init__(self) -> None:
+        _check([(self.ants >= 1 and self.iterations >= 1, "ants and iterations must be >= 1"),
+                (0 < self.rho <= 1 and 0 <= self.xi <= 1, "rho in (0, 1] and xi in [0, 1]"),
+                (0 <= self.q0 <= 1, "q0 must lie in [0, 1]")])
+
+
+class Acs(EnginePlanner):
+    """Ant Colony System (Dorigo & Gambardella, IEEE TEC 1(1):53-66, 1997) on the grid.
+
+    Choices: eta = 1/d_jE (straight line to the goal); tau0 = 1 / (K * L_oct), the grid analogue of
+    1/(n L_nn), with L_oct the octile start-goal distance and K the number of moves of such a path;
+    the global update deposits rho / L_best on the best-so-far path only (Q = 1), with no evaporation
+    elsewhere, as in ACS.
+    """
+
+    name = "acs"
+    Params = AcsParams
+
+    def setup(self, problem: Problem) -> colony.EngineSetup:
+        p = self.params
+        P, S = colony.base_arrays(p.ants, p.iterations)
+        k = max(abs(problem.goal[0] - problem.start[0]), abs(problem.goal[1] - problem.start[1]), 1)
+        P[E.P_ALPHA], P[E.P_BETA], P[E.P_RHO], P[E.P_Q] = 1.0, p.beta, p.rho, 1.0
+        P[E.P_TAU0] = 1.0 / (k * max(octile(problem), 1.0))
+        P[E.P_XI], P[E.P_Q0] = p.xi, p.q0
+        S[E.S_HEUR], S[E.S_UPDATE] = E.HEUR_GOAL_INV, E.UPD_ACS
+        return colony.EngineSetup(P, S, colony.goal_distances(problem, "euclidean"))
+
+
+# ---------------------------------------------------------------- MMAS
+@dataclass(frozen=True)
+class MmasParams:
+    ants: int = _p(50, "ants per iteration")
+    iterations: int = _p(50, "iterations")
+    alpha: float = _p(1.0, "pheromone exponent")
+    beta: float = _p(2.0, "heuristic exponent")
+    rho: float = _p(0.02, "evaporation (Stuetzle & Hoos: 0.02)")
+    p_best: float = _p(0.05, "probability of building the best path at convergence, sets tau_min")
+    reinit_after: int = _p(20, "re-initialise the trail at tau_max after this many iterations without improvement (0: never)")
+    deposit: str = _p("iteration-best", "which ant deposits: iteration-best or best-so-far")
+
+    def __post_init__(self) -> None:
+        _check([(self.ants >= 1 and self.iterations >= 1, "ants and iterations must be >= 1"),
+                (0 < self.rho <= 1, "rho must lie in (0, 1]"), (0 < self.p_best < 1, "p_best must lie in (0, 1)"),
+                (self.reinit_after >= 0, "reinit_after must be >= 0"),
+                (self.deposit in ("iteration-best", "best-so-far"), "deposit must be iteration-best or best-so-far")])
+
+
+class Mmas(EnginePlanner):
+    """MAX-MIN Ant System (Stuetzle & Hoos, FGCS 16(8):889-914, 2000) on the grid.
+
+    Choices: eta = 1/d_jE; only the iteration-best ant deposits 1/L; after each update tau is clamped
+    to [tau_min, tau_max] with tau_max = 1/(rho L_best) and tau_min = tau_max (1 - p^(1/n)) /
+    ((avg - 1) p^(1/n)), n = moves of the best path, avg = the map's mean number of legal moves per
+    free cell; the trail starts at 1/(rho L_oct) (tau_max for the octile lower bound); stagnation is
+    read as `reinit_after` iterations without improvement, which resets the trail to tau_max.
+    """
+
+    name = "mmas"
+    Params = MmasParams
+
+    def setup(self, problem: Problem) -> colony.EngineSetup:
+        p = self.params
+        P, S = colony.base_arrays(p.ants, p.iterations)
+        P[E.P_ALPHA], P[E.P_BETA], P[E.P_RHO], P[E.P_Q] = p.alpha, p.beta, p.rho, 1.0
+        P[E.P_TAU0] = 1.0 / (p.rho * max(octile(problem), 1.0))
+        P[E.P_PBEST], P[E.P_AVG] = p.p_best, max(mean_branching(problem), 2.0)
+        S[E.S_HEUR], S[E.S_UPDATE] = E.HEUR_GOAL_INV, E.UPD_MMAS
+        S[E.S_DEPOSIT] = colony.DEPOSIT[p.deposit]
+        S[E.S_CLAMP], S[E.S_REINIT] = E.CLAMP_MMAS, p.reinit_after
+        return colony.EngineSetup(P, S, colony.goal_distances(problem, "euclidean"))
+
+
+# ---------------------------------------------------------------- IAACO
+@dataclass(frozen=True)
+class IaacoParams:
+    ants: int = _p(50, "ants per iteration (m)")
+    iterations: int = _p(30, "iterations (NC = 30 in the source)")
+    alpha: float = _p(1.0, "pheromone exponent")
+    beta: float = _p(7.0, "heuristic exponent")
+    lam: float = _p(7.0, "angle-guidance exponent (lambda)")
+    kappa: float = _p(0.9, "adaptive evaporation rho = kappa L_SG / J_best")
+    sigma1: float = _p(0.1, "weight of d_ij in eta")
+    sigma2: float = _p(0.9, "weight of d_jG in eta")
+    delta0: float = _p(0.15, "q0(t) = delta0 exp(-0.5 (t/NC)^2)")
+    Q: float = _p(2.5, "deposit constant (also tau0)")
+    rs: float = _p(0.5, "obstacle-exclusion radius Rs, cells")
+    xi_floor: float = _p(0.1, "obstacle-exclusion factor next to an obstacle (the source's 0 would seal corridors)")
+    angle_floor: float = _p(0.05, "smallest angle-guidance factor, so moves away from the goal stay possible")
+
+    def __post_init__(self) -> None:
+        _check([(self.ants >= 1 and self.iterations >= 1, "ants and iterations must be >= 1"),
+                (self.sigma1 >= 0 and self.sigma2 >= 0 and self.sigma1 + self.sigma2 > 0, "sigma1, sigma2 >= 0, not both 0"),
+                (0 < self.xi_floor <= 1 and 0 < self.angle_floor <= 1, "floors must lie in (0, 1]"),
+                (self.rs > 0 and self.Q > 0, "rs and Q must be > 0")])
+
+
+class Iaaco(EnginePlanner):
+    """IAACO (Miao et al., Computers & Industrial Engineering 156:107230, 2021), from a third-party description.
+
+    P ~ tau^alpha eta^beta mu^lambda xi with eta = 1/(sigma1 d_ij + sigma2 d_jG), pseudo-random
+    choice with q0(t) = delta0 exp(-0.5 (t/NC)^2), adaptive evaporation rho = kappa L_SG / J_best,
+    all valid ants deposit rho Q/L_k, the best path gets rho (Q/J_best)(J_best + J_worst)/2, the worst
+    loses rho Q/J_worst (floor 0.1). Choices: eps(t) = exp(-2 (t/NC)^2) scales beta (as a plain
+    factor it would cancel in the normalisation); mu = (1 + cos phi)/2 with phi the angle between the
+    move and the direction to the goal, floored at ``angle_floor``; xi uses the exact clearance d of
+    the target cell's centre: 1 if d > 2 Rs, Rs/d if Rs < d <= 2 Rs, ``xi_floor`` if d <= Rs; rho is
+    capped at 1; J_best is the best-so-far length and the bonus goes to its path.
+    """
+
+    name = "iaaco"
+    Params = IaacoParams
+
+    def setup(self, problem: Problem) -> colony.EngineSetup:
+        p = self.params
+        ed = Edges.of(problem)
+        P, S = colony.base_arrays(p.ants, p.iterations)
+        P[E.P_ALPHA], P[E.P_BETA], P[E.P_RHO], P[E.P_Q], P[E.P_TAU0] = p.alpha, p.beta, 0.0, p.Q, p.Q
+        P[E.P_Q0], P[E.P_KAPPA], P[E.P_NEG_FLOOR] = p.delta0, p.kappa, 0.1
+        (sx, sy), (gx, gy) = problem.start, problem.goal
+        P[E.P_LSG] = math.hypot(gx - sx, gy - sy)
+        S[E.S_HEUR], S[E.S_UPDATE], S[E.S_Q0MODE], S[E.S_UMODE] = E.HEUR_TABLE, E.UPD_IAACO, E.Q0_IAACO, E.U_IAACO
+        log_eta = log_or_inf(1.0 / (p.sigma1 * ed.step + p.sigma2 * ed.d_goal[ed.target] + 1e-9), ed.valid)
+        mu = np.maximum((1.0 + ed.goal_cos) / 2.0, p.angle_floor)
+        m = problem.map
+        centres = np.column_stack([np.arange(m.width * m.height) % m.width, np.arange(m.width * m.height) // m.width]) + 0.5
+        d = m.clearance(centres)
+        xi = np.where(d > 2 * p.rs, 1.0, np.where(d > p.rs, p.rs / np.maximum(d, 1e-12), p.xi_floor))
+        log_static = np.where(ed.valid, p.lam * np.log(mu) + np.log(xi[ed.target]), -np.inf)
+        return colony.EngineSetup(P, S, colony.goal_distances(problem, "euclidean"), log_eta=log_eta, log_static=log_static)
+
+
+# ---------------------------------------------------------------- MAACO
+@dataclass(frozen=True)
+class MaacoParams:
+    ants: int = _p(50, "ants per iteration (m)")
+    iterations: int = _p(30, "iterations (NC = 30 in the source)")
+    alpha: float = _p(1.0, "pheromone exponent")
+    beta: float = _p(7.0, "heuristic exponent")
+    rho: float = _p(0.2, "evaporation")
+    Q: float = _p(2.5, "deposit constant")
+    t0: float = _p(1.0, "scale of the initial pheromone tau0(i) = t0 d_SG / (d_Si + d_iG)")
+    q0: float = _p(0.5, "start value of the V-shaped exploitation schedule")
+    a: float = _p(1.0, "weight of the turn indicator c_j in eta")
+    wh_max: float = _p(0.9, "largest weight h of d_jT")
+    wh_min: float = _p(0.2, "smallest weight h of d_jT")
+    k: float = _p(1.0, "decay rate of h with the distance to the target")
+    candidates: int = _p(3, "unvisited neighbours best aligned with the goal that may be chosen")
+    p_best: float = _p(0.05, "MMAS-style bounds: p_best")
+
+    def __post_init__(self) -> None:
+        _check([(self.ants >= 1 and self.iterations >= 1, "ants and iterations must be >= 1"),
+                (0 < self.rho <= 1, "rho must lie in (0, 1]"), (0 <= self.wh_min <= self.wh_max <= 1, "0 <= wh_min <= wh_max <= 1"),
+                (1 <= self.candidates <= 8, "candidates must lie in 1..8"), (0 < self.p_best < 1, "p_best in (0, 1)")])
+
+
+class Maaco(EnginePlanner):
+    """MAACO (Wu et al., Expert Systems with Applications 215:119410, 2023), from a third-party description.
+
+    Non-uniform initial pheromone tau0(j) = t0 d_SG / (d_Sj + d_jG); only the `candidates` unvisited
+    neighbours best aligned with the goal direction may be chosen; q0 falls linearly to 0 at 0.7 NC,
+    then rises back to its start value at NC; eta = 1/(g d_sj + h d_jT + a c_j) with g = 1 - h;
+    MMAS-style bounds on tau. Choices: d_sj is read as the step length from the current node s (a
+    distance from the start would pull ants back); h = wh_max - (wh_max - wh_min) exp(-k d_jT / d_ST),
+    the dimensionless reading of the published formula; c_j = 1 when the move changes heading; all
+    successful ants deposit Q/L (the source does not say who deposits); bounds as in MMAS.
+    """
+
+    name = "maaco"
+    Params = MaacoParams
+
+    def setup(self, problem: Problem) -> colony.EngineSetup:
+        p = self.params
+        ed = Edges.of(problem)
+        P, S = colony.base_arrays(p.ants, p.iterations)
+        P[E.P_ALPHA], P[E.P_BETA], P[E.P_RHO], P[E.P_Q] = p.alpha, p.beta, p.rho, p.Q
+        P[E.P_Q0], P[E.P_PBEST], P[E.P_AVG] = p.q0, p.p_best, max(mean_branching(problem), 2.0)
+        S[E.S_HEUR], S[E.S_UPDATE], S[E.S_Q0MODE] = E.HEUR_TABLE, E.UPD_AS, E.Q0_MAACO
+        S[E.S_CLAMP], S[E.S_TOPK] = E.CLAMP_MMAS, p.candidates
+        d_sg = max(float(ed.d_start[problem.goal[1] * problem.map.width + problem.goal[0]]), 1.0)
+        d_jt = ed.d_goal[ed.target]
+        h = p.wh_max - (p.wh_max - p.wh_min) * np.exp(-p.k * d_jt / d_sg)
+        base = (1.0 - h) * ed.step + h * d_jt
+        log_eta = log_or_inf(1.0 / (base + 1e-9), ed.valid)
+        log_eta_turn = log_or_inf(1.0 / (base + p.a), ed.valid)
+        tau_cell = p.t0 * d_sg / np.maximum(ed.d_start + ed.d_goal, 1e-9)
+        tau_init = np.ascontiguousarray(tau_cell[ed.target])
+        return colony.EngineSetup(P, S, colony.goal_distances(problem, "euclidean"), tau_init=tau_init, log_eta=log_eta,
+                                  log_eta_turn=log_eta_turn, align=np.ascontiguousarray(ed.goal_cos))
+
+
+# ---------------------------------------------------------------- IQACO
+@dataclass(frozen=True)
+class IqacoParams:
+    ants: int = _p(50, "ants per iteration (m)")
+    iterations: int = _p(50, "iterations")
+    d_straight: float = _p(0.9, "discount of a straight move in the Q back-propagation")
+    d_diagonal: float = _p(0.85, "discount of a diagonal move")
+
+    def __post_init__(self) -> None:
+        _check([(self.ants >= 1 and self.iterations >= 1, "ants and iterations must be >= 1"),
+                (0 < self.d_straight < 1 and 0 < self.d_diagonal < 1, "discounts must lie in (0, 1)")])
+
+
+class Iqaco(EnginePlanner):
+    """IQACO (Li & Wang, Engineering Applications of Artificial Intelligence, 2025): a node Q-matrix replaces pheromone.
+
+    q = 1 at the goal; each successful path back-propagates q_j <- max(q_j, d q_(j+1)) with d = 0.9
+    for straight and 0.85 for diagonal moves; ant j of m uses w = (j+1)/m, scores each candidate
+    p = (1 - w)/d_goal + w (1 + q), and with probability 1 - w picks by roulette, else the argmax.
+    Choices: d_goal is the straight-line distance to the goal, floored at 0.5 cells; 50 iterations,
+    the comparison's budget (the source's code sets its own per map).
+    """
+
+    name = "iqaco"
+    Params = IqacoParams
+
+    def setup(self, problem: Problem) -> colony.EngineSetup:
+        p = self.params
+        P, S = colony.base_arrays(p.ants, p.iterations)
+        P[E.P_TAU0], P[E.P_DISC_STRAIGHT], P[E.P_DISC_DIAG] = 1.0, p.d_straight, p.d_diagonal
+        S[E.S_RULE], S[E.S_UPDATE] = E.RULE_IQACO, E.UPD_QBACK
+        return colony.EngineSetup(P, S, colony.goal_distances(problem, "euclidean"))
+
+
+# ---------------------------------------------------------------- Alg. 2: nf-aco
+@dataclass(frozen=True)
+class NfAcoParams(AcoParams):
+    """Basic ACO (Table 1) plus negative feedback and extended ants."""
+
+    sigma: float = _p(1.0, "balancing factor: the worst path loses sigma (N/N_max) Q / L_worst")
+    tau_floor: float = _p(0.01, "pheromone never drops below this under negative feedback")
+    extended_fraction: float = _p(0.2, "share of the colony that walks as extended ants")
+    extended_from: float = _p(0.5, "extended ants walk after this fraction of the iterations")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _check([(self.sigma >= 0 and self.tau_floor > 0, "sigma >= 0 and tau_floor > 0"),
+                (0 <= self.extended_fraction < 1 and 0 <= self.extended_from <= 1, "fractions must lie in [0, 1)")])
+
+
+class NfAco(EnginePlanner):
+    """Alg. 2, an INTERPRETATION of [18] built from the NMS-EACO paper's one sentence about it.
+
+    "A negative feedback balancing factor ... along with extended ants independent of the main
+    pheromone trail, helping to escape local optima in later stages." Choices: basic ACO with Table 1
+    parameters; negative feedback takes sigma (N/N_max) Q / L_worst from the worst successful path
+    each iteration (floor ``tau_floor``), so its weight grows as the run goes on (the balancing
+    factor); after ``extended_from`` of the iterations, ``extended_fraction`` of the ants walk with
+    alpha = 0 (no trail) and deposit nothing, unless a path of theirs beats the best so far, which
+    is then deposited (Q / L) on the main trail.
+    """
+
+    name = "nf-aco"
+    Params = NfAcoParams
+
+    def setup(self, problem: Problem) -> colony.EngineSetup:
+        p = self.params
+        s = colony.aco_setup(problem, p)
+        s.S[E.S_NEG_FEEDBACK], s.S[E.S_EXTENDED] = 1, 1
+        s.P[E.P_SIGMA], s.P[E.P_NEG_FLOOR] = p.sigma, p.tau_floor
+        s.P[E.P_EXT_FRACTION], s.P[E.P_EXT_START] = p.extended_fraction, p.extended_from
+        return s
+
+
+VARIANTS = (NfAco, Acs, Mmas, Iaaco, Maaco, Iqaco)
