@@ -20,7 +20,8 @@ FIRST_RUN = r"""
 import sys, time
 t0 = time.perf_counter()
 sys.path.insert(0, {root!r})
-from benchmarks.aco_speed import problem
+sys.path.insert(0, {bench!r})
+from aco_speed import problem
 from planbench import registry
 t1 = time.perf_counter()
 planner = registry().planner("nms-eaco")()
@@ -63,7 +64,7 @@ def main() -> None:
         dt = time.perf_counter() - t0
         times.append(dt)
         per_step.append(dt / res.info["ant_steps"])
-    r = subprocess.run([sys.executable, "-c", FIRST_RUN.format(root=str(ROOT))], capture_output=True, text=True, check=True)
+    r = subprocess.run([sys.executable, "-c", FIRST_RUN.format(root=str(ROOT), bench=str(ROOT / "benchmarks"))], capture_output=True, text=True, check=True)
     imports, first = map(float, r.stdout.split())
     print(f"NMS-EACO, Table 1 parameters (50 ants x 50 iterations) on {prob.label}, {RUNS} seeds")
     print(f"median per run        : {statistics.median(times) * 1e3:7.1f} ms   (target <= 60 ms)")
