@@ -33,14 +33,45 @@ def _cmd_results(args) -> int:
     if args.csv:
         table.to_csv(sys.stdout, index=False, float_format="%.6g")
         return 0
-    cols = ["map", "label", "planner", "runs", "success_rate", "best_length", "mean_length", "std_length", "mean_turns",
+    cols = ["experiment", "map", "label", "planner", "runs", "success_rate", "best_length", "mean_length", "std_length", "mean_turns",
             "mean_convergence_generation", "gap_to_optimum", "median_time_s"]
-    head = ["map", "label", "planner", "runs", "success", "best", "mean", "std", "turns", "conv", "gap %", "median s"]
+    head = ["experiment", "map", "label", "planner", "runs", "success", "best", "mean", "std", "turns", "conv", "gap %", "median s"]
     rows = [[_fmt(r[c]) for c in cols] for _, r in table.iterrows()]
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
     print("  ".join(h.ljust(w) for h, w in zip(head, widths)))
     for r in rows:
         print("  ".join(v.ljust(w) for v, w in zip(r, widths)))
+    return 0
+
+
+def _cmd_report(args) -> int:
+    from planbench.report import build_report
+
+    out = build_report(args.store, args.output, args.campaign)
+    print(f"report written to {out}/ (report.md, index.html, figures/, tables/)")
+    return 0
+
+
+REPORTS_DIR = FsPath(__file__).resolve().parents[1] / "reports"
+
+
+def _cmd_reproduce(args) -> int:
+    from planbench.errors import SpecError
+    from planbench.harness import load_spec, make_executor, run_campaign
+    from planbench.registry import registry
+    from planbench.report import build_report
+
+    spec_path = FsPath(args.spec) if args.spec else REPORTS_DIR / f"{args.which}.toml"
+    if not spec_path.is_file():
+        raise SpecError(f"{spec_path}: spec not found; run from a planbench checkout (pip install -e .) or pass --spec FILE")
+    store = FsPath(args.store) if args.store else spec_path.with_suffix(".sqlite")
+    out = FsPath(args.output) if args.output else spec_path.parent / spec_path.stem
+    reg = registry()
+    spec = load_spec(spec_path, reg)
+    s = run_campaign(spec, store, make_executor(args.workers, args.dask), reg, quiet=args.quiet)
+    print(f"campaign {spec.name}: {s.total} runs, {s.skipped} already in {store}, {s.ran} computed, {s.failed} failed or invalid")
+    build_report(store, out, spec.name)
+    print(f"report written to {out}/ (report.md, index.html, figures/, tables/)")
     return 0
 
 
@@ -60,3 +91,19 @@ def add_commands(sub) -> None:
     s.add_argument("--campaign")
     s.add_argument("--csv", action="store_true", help="CSV on stdout")
     s.set_defaults(func=_cmd_results)
+
+    s = sub.add_parser("report", help="write report.md, index.html, figures and tables from a store")
+    s.add_argument("store")
+    s.add_argument("--campaign")
+    s.add_argument("-o", "--output", required=True, help="output folder")
+    s.set_defaults(func=_cmd_report)
+
+    s = sub.add_parser("reproduce", help="run a bundled spec (reports/NAME.toml) and write its report")
+    s.add_argument("which", nargs="?", default="paper", choices=("paper", "head-to-head"))
+    s.add_argument("--spec", help="another spec file instead of reports/NAME.toml")
+    s.add_argument("--store", help="SQLite store (default: next to the spec)")
+    s.add_argument("-o", "--output", help="output folder (default: reports/NAME/)")
+    s.add_argument("--workers", type=int, default=None)
+    s.add_argument("--dask", metavar="ADDR")
+    s.add_argument("--quiet", action="store_true")
+    s.set_defaults(func=_cmd_reproduce)

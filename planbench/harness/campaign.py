@@ -60,12 +60,13 @@ def run_campaign(spec: CampaignSpec, store_path: str | FsPath, executor, registr
     tasks = expand(spec, registry, optimum)
     with Store(store_path) as store:
         store.save_spec(spec.name, spec.source, str(spec.path or ""))
-        done = store.done_keys(t.key for t in tasks)
-        seen: set[str] = set()
+        for t in {t.map_name: t for t in tasks}.values():
+            store.save_map(spec.name, t.map_name, t.shape, t.diagonal, t.occupied)
+        done = store.done(spec.name)
         todo = []
         for t in tasks:
-            if t.key not in done and t.key not in seen:
-                seen.add(t.key)
+            if (t.experiment, t.key) not in done:
+                done.add((t.experiment, t.key))
                 todo.append(t)
         progress = Progress(len(todo), label=spec.name, quiet=quiet)
         failed = 0

@@ -12,7 +12,7 @@ from planbench.errors import StoreError
 from planbench.harness.store import Store
 from planbench.metrics import STD_DDOF
 
-AGG_COLUMNS = ["map", "planner", "label", "runs", "success_rate", "best_length", "mean_length", "mean_turns",
+AGG_COLUMNS = ["experiment", "map", "planner", "label", "runs", "success_rate", "best_length", "mean_length", "mean_turns",
                "mean_convergence_generation", "std_length", "gap_to_optimum", "median_time_s", "optimum",
                "smoothed_mean_length", "smoothed_max_curvature", "smoothed_valid_rate"]
 
@@ -21,7 +21,7 @@ def load_runs(path: str | FsPath, campaign: str | None = None) -> pd.DataFrame:
     """One row per run (tidy); JSON columns stay strings except ``params``, decoded to dicts."""
     store = Store(path, create=False)
     try:
-        q = "SELECT * FROM runs" + (" WHERE campaign = ?" if campaign else "") + " ORDER BY campaign, map, label, seed, problem"
+        q = "SELECT * FROM runs" + (" WHERE campaign = ?" if campaign else "") + " ORDER BY campaign, experiment, rowid"
         df = pd.read_sql_query(q, store.db, params=(campaign,) if campaign else None)
     except (sqlite3.DatabaseError, pd.errors.DatabaseError) as exc:
         raise StoreError(f"{path}: cannot read runs ({exc})") from None
@@ -42,22 +42,22 @@ def load_histories(runs: pd.DataFrame) -> pd.DataFrame:
         hist = json.loads(r.history)
         times = json.loads(r.history_time) if isinstance(r.history_time, str) else None
         for i, v in enumerate(hist):
-            rows.append((r.key, r.map, r.label, r.seed, i + 1, np.nan if v is None else v,
+            rows.append((r.key, r.experiment, r.map, r.label, r.seed, i + 1, np.nan if v is None else v,
                          times[i] if times and i < len(times) else np.nan))
-    return pd.DataFrame(rows, columns=["key", "map", "label", "seed", "iteration", "best", "time_s"])
+    return pd.DataFrame(rows, columns=["key", "experiment", "map", "label", "seed", "iteration", "best", "time_s"])
 
 
 def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
     """The paper's five metrics plus success rate, gap to optimum and median time, per map and label."""
     out = []
-    for (m, label), g in runs.groupby(["map", "label"], sort=False):
+    for (ex, m, label), g in runs.groupby(["experiment", "map", "label"], sort=False):
         ok = g[g["valid"]]
         n = len(ok)
         opt = g["optimum"].iloc[0]
         mean = ok["length"].mean() if n else np.nan
         sm = ok[ok["smoothed_valid"] == 1] if "smoothed_valid" in ok else ok.iloc[0:0]
         out.append({
-            "map": m, "planner": g["planner"].iloc[0], "label": label, "runs": len(g),
+            "experiment": ex, "map": m, "planner": g["planner"].iloc[0], "label": label, "runs": len(g),
             "success_rate": n / len(g), "best_length": ok["length"].min() if n else np.nan, "mean_length": mean,
             "mean_turns": ok["turns"].mean() if n else np.nan,
             "mean_convergence_generation": ok["convergence_generation"].mean() if n else np.nan,

@@ -16,7 +16,9 @@ CAMPAIGN_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), 
 MAP_KEYS = {"file": str, "scen": str, "name": str, "corner": str, "start": list, "goal": list, "buckets": list,
             "every": int, "lines": list, "limit": int, "start_heading": (int, float), "goal_heading": (int, float)}
 PLANNER_KEYS = {"name": str, "label": str, "params": dict, "smoother": str, "smoother_params": dict, "runs": int}
-TOP_KEYS = {"campaign": dict, "maps": list, "planners": list}
+TOP_KEYS = {"campaign": dict, "maps": list, "planners": list, "experiments": list}
+EXPERIMENT_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "maps": list, "planners": list,
+                   "description": str, "paper_table": str}
 DEFAULT_TIME_LIMIT = 300.0
 
 
@@ -51,8 +53,8 @@ class PlannerEntry:
 
 
 @dataclass(frozen=True)
-class CampaignSpec:
-    """A validated campaign: what to run, how often, with which seeds and limits."""
+class Experiment:
+    """Every planner of the experiment on every map of it, ``runs`` seeds each (base seed ``seed``)."""
 
     name: str
     maps: tuple[MapEntry, ...]
@@ -60,14 +62,32 @@ class CampaignSpec:
     runs: int = 1
     seed: int = 0
     budget: float | None = None
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    """A validated campaign: one or more experiments, with a time limit per run."""
+
+    name: str
+    experiments: tuple[Experiment, ...]
     time_limit: float = DEFAULT_TIME_LIMIT
     source: str = ""
     path: FsPath | None = None
     description: str = ""
 
+    @property
+    def maps(self) -> tuple[MapEntry, ...]:
+        return tuple(m for e in self.experiments for m in e.maps)
 
-def _where(section: str, i: int | None) -> str:
-    return f"[[{section}]] #{i + 1}" if i is not None else f"[{section}]"
+    @property
+    def planners(self) -> tuple[PlannerEntry, ...]:
+        return tuple(p for e in self.experiments for p in e.planners)
+
+
+def _where(section: str, i: int | None, within: str = "") -> str:
+    here = f"[[{section}]] #{i + 1}" if i is not None else f"[{section}]"
+    return f"{within} {here}".strip()
 
 
 def _check_keys(file: FsPath, where: str, table: dict, allowed: dict) -> None:
@@ -94,8 +114,8 @@ def _int_list(file: FsPath, where: str, key: str, value) -> tuple[int, ...]:
     return tuple(value)
 
 
-def _map_entry(file: FsPath, i: int, t: dict) -> MapEntry:
-    where = _where("maps", i)
+def _map_entry(file: FsPath, i: int, t: dict, within: str = "") -> MapEntry:
+    where = _where("maps", i, within)
     _check_keys(file, where, t, MAP_KEYS)
     if ("file" in t) == ("scen" in t):
         raise SpecError(f"{file}: {where}: give exactly one of 'file' (a map) or 'scen' (a Moving AI scenario)")
@@ -136,8 +156,8 @@ def _map_entry(file: FsPath, i: int, t: dict) -> MapEntry:
     )
 
 
-def _planner_entry(file: FsPath, i: int, t: dict, registry) -> PlannerEntry:
-    where = _where("planners", i)
+def _planner_entry(file: FsPath, i: int, t: dict, registry, within: str = "") -> PlannerEntry:
+    where = _where("planners", i, within)
     _check_keys(file, where, t, PLANNER_KEYS)
     if "name" not in t:
         raise SpecError(f"{file}: {where}: missing key 'name' (a planner from `planbench plugins`)")
@@ -161,6 +181,38 @@ def _planner_entry(file: FsPath, i: int, t: dict, registry) -> PlannerEntry:
     )
 
 
+def _number(file: FsPath, where: str, table: dict, key: str, default, low: float, strict: bool = False):
+    v = table.get(key, default)
+    if v is not None and (v <= low if strict else v < low):
+        raise SpecError(f"{file}: {where}: {key} must be {'>' if strict else '>='} {low:g}, got {v}")
+    return v
+
+
+def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults: dict) -> Experiment:
+    for section in ("maps", "planners"):
+        if not t.get(section):
+            raise SpecError(f"{file}: {where}: no [[{section}]] entries; an experiment needs at least one")
+        for i, entry in enumerate(t[section]):
+            if not isinstance(entry, dict):
+                raise SpecError(f"{file}: {where}: {section} must be an array of tables, entry {i + 1} is {entry!r}")
+    maps = tuple(_map_entry(file, i, m, where) for i, m in enumerate(t["maps"]))
+    planners = tuple(_planner_entry(file, i, p, registry, where) for i, p in enumerate(t["planners"]))
+    labels = [p.label for p in planners]
+    dup = {x for x in labels if labels.count(x) > 1}
+    if dup:
+        raise SpecError(f"{file}: {where}: planner label {sorted(dup)[0]!r} is used twice; labels name the rows of the report")
+    budget = _number(file, where, t, "budget", defaults.get("budget"), 0, strict=True)
+    return Experiment(
+        name=name,
+        maps=maps,
+        planners=planners,
+        runs=_number(file, where, t, "runs", defaults.get("runs", 1), 1),
+        seed=t.get("seed", defaults.get("seed", 0)),
+        budget=float(budget) if budget is not None else None,
+        description=t.get("description", ""),
+    )
+
+
 def parse_spec(text: str, file: FsPath, registry) -> CampaignSpec:
     """Validate a spec's text; every problem is a SpecError naming the file, the table and the key."""
     try:
@@ -170,36 +222,35 @@ def parse_spec(text: str, file: FsPath, registry) -> CampaignSpec:
     _check_keys(file, "top level", doc, TOP_KEYS)
     camp = doc.get("campaign", {})
     _check_keys(file, "[campaign]", camp, CAMPAIGN_KEYS)
-    if not doc.get("maps"):
-        raise SpecError(f"{file}: no [[maps]] entries; a campaign needs at least one map")
-    if not doc.get("planners"):
-        raise SpecError(f"{file}: no [[planners]] entries; a campaign needs at least one planner")
-    for section in ("maps", "planners"):
-        for i, t in enumerate(doc[section]):
+    name = camp.get("name", file.stem)
+    defaults = {k: camp[k] for k in ("runs", "seed", "budget") if k in camp}
+    _number(file, "[campaign]", camp, "runs", 1, 1)
+    _number(file, "[campaign]", camp, "budget", None, 0, strict=True)
+    if "experiments" in doc:
+        if "maps" in doc or "planners" in doc:
+            raise SpecError(f"{file}: use either top-level [[maps]]/[[planners]] or [[experiments]], not both")
+        experiments = []
+        for i, t in enumerate(doc["experiments"]):
+            where = _where("experiments", i)
             if not isinstance(t, dict):
-                raise SpecError(f"{file}: {section} must be an array of tables ([[{section}]]), entry {i + 1} is {t!r}")
-    maps = tuple(_map_entry(file, i, t) for i, t in enumerate(doc["maps"]))
-    planners = tuple(_planner_entry(file, i, t, registry) for i, t in enumerate(doc["planners"]))
-    labels = [p.label for p in planners]
-    dup = {x for x in labels if labels.count(x) > 1}
-    if dup:
-        raise SpecError(f"{file}: planner label {sorted(dup)[0]!r} is used twice; labels name the rows of the report")
-    runs = camp.get("runs", 1)
-    if runs < 1:
-        raise SpecError(f"{file}: [campaign]: runs must be >= 1, got {runs}")
-    budget = camp.get("budget")
-    if budget is not None and budget <= 0:
-        raise SpecError(f"{file}: [campaign]: budget must be > 0 seconds, got {budget}")
-    limit = float(camp.get("time_limit", DEFAULT_TIME_LIMIT))
-    if limit <= 0:
-        raise SpecError(f"{file}: [campaign]: time_limit must be > 0 seconds, got {limit}")
+                raise SpecError(f"{file}: experiments must be an array of tables ([[experiments]]), entry {i + 1} is {t!r}")
+            _check_keys(file, where, t, EXPERIMENT_KEYS)
+            if "name" not in t:
+                raise SpecError(f"{file}: {where}: missing key 'name' (it names the experiment's part of the report)")
+            experiments.append(_experiment(file, where, t, registry, t["name"], defaults))
+        names = [e.name for e in experiments]
+        if len(set(names)) != len(names):
+            raise SpecError(f"{file}: two experiments share a name; each names its part of the report")
+    else:
+        if not doc.get("maps"):
+            raise SpecError(f"{file}: no [[maps]] entries; a campaign needs at least one map")
+        if not doc.get("planners"):
+            raise SpecError(f"{file}: no [[planners]] entries; a campaign needs at least one planner")
+        experiments = [_experiment(file, "top level", {"maps": doc["maps"], "planners": doc["planners"]}, registry, name, defaults)]
+    limit = float(_number(file, "[campaign]", camp, "time_limit", DEFAULT_TIME_LIMIT, 0, strict=True))
     return CampaignSpec(
-        name=camp.get("name", file.stem),
-        maps=maps,
-        planners=planners,
-        runs=runs,
-        seed=camp.get("seed", 0),
-        budget=float(budget) if budget is not None else None,
+        name=name,
+        experiments=tuple(experiments),
         time_limit=limit,
         source=text,
         path=file,

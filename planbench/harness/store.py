@@ -1,7 +1,9 @@
 """The result store: one SQLite file (WAL), one transaction per finished run, keyed by run key.
 
-A run is inserted once (INSERT OR IGNORE on its key), so a resumed or repeated campaign never
-duplicates a run and never loses one that was committed. The spec that produced the runs is kept.
+A run is inserted once (INSERT OR IGNORE on campaign, experiment and run key), so a resumed or
+repeated campaign never duplicates a run and never loses one that was committed. The same run key may
+appear in two experiments (e.g. the same ACO configuration in the ablation and the comparison); each
+experiment keeps its own copy so every table is computed from its own rows. The spec is kept too.
 """
 from __future__ import annotations
 
@@ -20,7 +22,7 @@ CREATE TABLE IF NOT EXISTS campaigns (
     name TEXT PRIMARY KEY, spec TEXT NOT NULL, spec_path TEXT, created REAL, updated REAL
 );
 CREATE TABLE IF NOT EXISTS runs (
-    key TEXT PRIMARY KEY, campaign TEXT NOT NULL, map TEXT, problem TEXT, corner TEXT,
+    key TEXT NOT NULL, campaign TEXT NOT NULL, experiment TEXT NOT NULL, map TEXT, problem TEXT, corner TEXT,
     start_x INTEGER, start_y INTEGER, goal_x INTEGER, goal_y INTEGER, optimum REAL,
     planner TEXT, planner_version TEXT, label TEXT, params TEXT, smoother TEXT, seed INTEGER, budget REAL,
     status TEXT NOT NULL, valid INTEGER, reason TEXT,
@@ -28,13 +30,18 @@ CREATE TABLE IF NOT EXISTS runs (
     convergence_generation REAL, iterations INTEGER, time_s REAL, wall_s REAL,
     smoothed_valid INTEGER, smoothed_length REAL, smoothed_max_curvature REAL, smoothed_min_clearance REAL,
     smoothed_reason TEXT, path TEXT, smoothed_path TEXT, history TEXT, history_time TEXT, info TEXT,
-    worker TEXT, finished REAL
+    worker TEXT, finished REAL,
+    PRIMARY KEY (campaign, experiment, key)
 );
-CREATE INDEX IF NOT EXISTS runs_campaign ON runs (campaign, map, label);
+CREATE TABLE IF NOT EXISTS maps (
+    campaign TEXT NOT NULL, name TEXT NOT NULL, width INTEGER, height INTEGER, corner TEXT, occupied BLOB,
+    PRIMARY KEY (campaign, name)
+);
+CREATE INDEX IF NOT EXISTS runs_campaign ON runs (campaign, experiment, map, label);
 """
 
 COLUMNS = (
-    "key", "campaign", "map", "problem", "corner", "start_x", "start_y", "goal_x", "goal_y", "optimum",
+    "key", "campaign", "experiment", "map", "problem", "corner", "start_x", "start_y", "goal_x", "goal_y", "optimum",
     "planner", "planner_version", "label", "params", "smoother", "seed", "budget", "status", "valid", "reason",
     "length", "turns", "max_curvature", "min_clearance", "convergence_generation", "iterations", "time_s",
     "wall_s", "smoothed_valid", "smoothed_length", "smoothed_max_curvature", "smoothed_min_clearance",
@@ -84,10 +91,9 @@ class Store:
                 (name, spec_text, spec_path, now, now),
             )
 
-    def done_keys(self, keys: Iterable[str] | None = None) -> set[str]:
-        rows = self.db.execute("SELECT key FROM runs").fetchall()
-        have = {r[0] for r in rows}
-        return have if keys is None else have & set(keys)
+    def done(self, campaign: str) -> set[tuple[str, str]]:
+        """(experiment, key) of the runs already stored for a campaign."""
+        return {(e, k) for e, k in self.db.execute("SELECT experiment, key FROM runs WHERE campaign = ?", (campaign,))}
 
     def add(self, task: Task, record: dict[str, Any]) -> bool:
         """Insert one finished run in its own transaction; False when the key was already there."""
@@ -103,7 +109,7 @@ class Store:
     @staticmethod
     def _row(task: Task, record: dict[str, Any]) -> dict[str, Any]:
         row: dict[str, Any] = {
-            "key": task.key, "campaign": task.campaign, "map": task.map_name, "problem": task.problem_name,
+            "key": task.key, "campaign": task.campaign, "experiment": task.experiment, "map": task.map_name, "problem": task.problem_name,
             "corner": task.diagonal, "start_x": task.start[0], "start_y": task.start[1], "goal_x": task.goal[0],
             "goal_y": task.goal[1], "optimum": _num(task.optimum), "planner": task.planner,
             "planner_version": task.planner_version, "label": task.label, "params": json.dumps(task.params, sort_keys=True),
@@ -132,6 +138,27 @@ class Store:
                 smoothed_reason=s.get("reason", ""), smoothed_path=json.dumps(s.get("path")) if s.get("path") else None,
             )
         return row
+
+    def save_map(self, campaign: str, name: str, shape: tuple[int, int], corner: str, packed: bytes) -> None:
+        """Keep the map itself, so a report can draw it without the original files."""
+        with self.db:
+            self.db.execute("BEGIN")
+            self.db.execute("INSERT OR REPLACE INTO maps VALUES (?, ?, ?, ?, ?, ?)",
+                            (campaign, name, shape[1], shape[0], corner, packed))
+
+    def load_map(self, campaign: str, name: str):
+        """The GridMap a campaign stored under ``name``."""
+        import numpy as np
+
+        from planbench.core.gridmap import GridMap
+
+        row = self.db.execute("SELECT width, height, corner, occupied FROM maps WHERE campaign = ? AND name = ?",
+                              (campaign, name)).fetchone()
+        if row is None:
+            raise StoreError(f"{self.path}: campaign {campaign!r} has no map {name!r}")
+        w, h, corner, packed = row
+        occ = np.unpackbits(np.frombuffer(packed, dtype=np.uint8), count=w * h).reshape(h, w).astype(bool)
+        return GridMap(occ, name=name, diagonal=corner)
 
     def campaigns(self) -> list[str]:
         return [r[0] for r in self.db.execute("SELECT DISTINCT campaign FROM runs ORDER BY campaign")]

@@ -18,7 +18,7 @@ import numpy as np
 from planbench.core.gridmap import GridMap
 from planbench.core.model import Problem
 from planbench.formats import format_for, read_map
-from planbench.harness.spec import CampaignSpec, MapEntry, PlannerEntry
+from planbench.harness.spec import CampaignSpec, Experiment, MapEntry, PlannerEntry
 
 
 @dataclass(frozen=True)
@@ -27,6 +27,7 @@ class Task:
 
     key: str
     campaign: str
+    experiment: str
     map_name: str
     problem_name: str
     shape: tuple[int, int]
@@ -93,18 +94,22 @@ def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
     ``optimum_of(problem)`` gives the exact optimum recorded with each run (the oracle's job).
     """
     tasks: list[Task] = []
-    for entry in spec.maps:
-        for grid, pname, start, goal in problems_of(entry, registry):
-            problem = Problem(grid, start, goal, entry.start_heading, entry.goal_heading, name=pname)
-            best = float(optimum_of(problem))
-            packed = pack(grid)
-            map_hash = hashlib.sha256(packed + str(grid.occupied.shape).encode()).hexdigest()[:16]
-            for pe in spec.planners:
-                tasks.extend(_planner_tasks(spec, registry, pe, grid, pname, problem, best, packed, map_hash))
+    optima: dict[tuple, float] = {}
+    for ex in spec.experiments:
+        for entry in ex.maps:
+            for grid, pname, start, goal in problems_of(entry, registry):
+                problem = Problem(grid, start, goal, entry.start_heading, entry.goal_heading, name=pname)
+                packed = pack(grid)
+                map_hash = hashlib.sha256(packed + str(grid.occupied.shape).encode()).hexdigest()[:16]
+                where = (map_hash, grid.diagonal, problem.start, problem.goal)
+                if where not in optima:
+                    optima[where] = float(optimum_of(problem))
+                for pe in ex.planners:
+                    tasks.extend(_planner_tasks(spec, ex, registry, pe, grid, pname, problem, optima[where], packed, map_hash))
     return tasks
 
 
-def _planner_tasks(spec: CampaignSpec, registry, pe: PlannerEntry, grid, pname, problem, best, packed, map_hash):
+def _planner_tasks(spec: CampaignSpec, ex: Experiment, registry, pe: PlannerEntry, grid, pname, problem, best, packed, map_hash):
     cls = registry.planner(pe.name)
     planner = cls.configure(pe.params)
     smoother = pe.smoother if pe.smoother is not None else planner.default_smoother()
@@ -113,17 +118,17 @@ def _planner_tasks(spec: CampaignSpec, registry, pe: PlannerEntry, grid, pname, 
     sm_params = _resolved(registry.smoother(smoother), pe.smoother_params) if smoother else {}
     sm_version = registry.smoother(smoother).version if smoother else None
     params = dataclasses.asdict(planner.params)
-    for i in range(pe.runs or spec.runs):
-        seed = spec.seed + i
+    for i in range(pe.runs or ex.runs):
+        seed = ex.seed + i
         payload = {
             "map": map_hash, "diagonal": grid.diagonal, "start": problem.start, "goal": problem.goal,
             "headings": [problem.start_heading, problem.goal_heading], "planner": pe.name, "version": cls.version,
-            "params": params, "smoother": [smoother, sm_version, sm_params], "seed": seed, "budget": spec.budget,
+            "params": params, "smoother": [smoother, sm_version, sm_params], "seed": seed, "budget": ex.budget,
         }
         yield Task(
-            key=run_key(payload), campaign=spec.name, map_name=grid.name, problem_name=pname,
+            key=run_key(payload), campaign=spec.name, experiment=ex.name, map_name=grid.name, problem_name=pname,
             shape=grid.occupied.shape, occupied=packed, diagonal=grid.diagonal, start=problem.start, goal=problem.goal,
             planner=pe.name, label=pe.label, params=dict(pe.params), smoother=smoother, smoother_params=dict(pe.smoother_params),
-            seed=seed, budget=spec.budget, time_limit=spec.time_limit, optimum=best if math.isfinite(best) else math.inf,
+            seed=seed, budget=ex.budget, time_limit=spec.time_limit, optimum=best if math.isfinite(best) else math.inf,
             planner_version=cls.version, start_heading=problem.start_heading, goal_heading=problem.goal_heading,
         )

@@ -1,0 +1,239 @@
+"""Build a report from a store: report.md, a self-contained index.html, figures/*.png and tables/*.csv."""
+from __future__ import annotations
+
+import base64
+import html
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path as FsPath
+
+import numpy as np
+import pandas as pd
+
+from planbench.errors import StoreError
+from planbench.harness.results import aggregate_table, load_histories, load_runs
+from planbench.harness.store import Store
+from planbench.report import figures, tables
+
+
+@dataclass
+class Section:
+    """One part of the report: a heading, paragraphs, tables and figures, in order."""
+
+    title: str
+    level: int = 2
+    blocks: list = field(default_factory=list)
+
+    def text(self, s: str) -> None:
+        self.blocks.append(("text", s))
+
+    def table(self, name: str, df: pd.DataFrame, caption: str = "") -> None:
+        self.blocks.append(("table", name, df, caption))
+
+    def figure(self, path: FsPath, caption: str) -> None:
+        self.blocks.append(("figure", path, caption))
+
+    def items(self, lines: list[str]) -> None:
+        self.blocks.append(("list", lines))
+
+
+def _slug(s: str) -> str:
+    return re.sub(r"[^a-z0-9]+", "-", s.lower()).strip("-")
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, (float, np.floating)):
+        if not math.isfinite(v):
+            return "-"
+        if abs(v) < 5e-5:
+            v = 0.0
+        return f"{v:.4g}" if abs(v) < 1e-2 and v != 0 else f"{v:.2f}"
+    return str(v)
+
+
+def md_table(df: pd.DataFrame) -> str:
+    head = "| " + " | ".join(map(str, df.columns)) + " |"
+    rule = "|" + "|".join("---" for _ in df.columns) + "|"
+    rows = ["| " + " | ".join(_fmt(v).replace("|", "/") for v in r) + " |" for r in df.itertuples(index=False)]
+    return "\n".join([head, rule, *rows])
+
+
+def html_table(df: pd.DataFrame) -> str:
+    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(_fmt(v))}</td>" for v in r) + "</tr>" for r in df.itertuples(index=False))
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+def _experiments_meta(spec_text: str | None) -> dict[str, dict]:
+    if not spec_text:
+        return {}
+    doc = tomllib.loads(spec_text)
+    if "experiments" in doc:
+        return {e["name"]: e for e in doc["experiments"]}
+    name = doc.get("campaign", {}).get("name", "")
+    return {name: {"name": name}}
+
+
+def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str | None = None,
+                 intro: str = "") -> FsPath:
+    """Write the report of one campaign (the store's only one when ``campaign`` is None)."""
+    with Store(store_path, create=False) as store:
+        names = store.campaigns()
+        if campaign is None:
+            if len(names) != 1:
+                raise StoreError(f"{store_path}: holds campaigns {names}; choose one with --campaign")
+            campaign = names[0]
+        elif campaign not in names:
+            raise StoreError(f"{store_path}: no campaign {campaign!r}; it holds {', '.join(names) or 'none'}")
+        spec_text = store.spec_of(campaign)
+        runs = load_runs(store_path, campaign)
+        grids = {m: store.load_map(campaign, m) for m in dict.fromkeys(runs["map"])}
+    out = FsPath(out_dir)
+    (out / "figures").mkdir(parents=True, exist_ok=True)
+    (out / "tables").mkdir(parents=True, exist_ok=True)
+    for old in list((out / "figures").glob("*.png")) + list((out / "tables").glob("*.csv")):
+        old.unlink()
+    meta = _experiments_meta(spec_text)
+    camp_doc = tomllib.loads(spec_text).get("campaign", {}) if spec_text else {}
+    hist = load_histories(runs)
+    agg = aggregate_table(runs)
+    sections = [_overview(campaign, camp_doc, runs, intro)]
+    for ex in dict.fromkeys(runs["experiment"]):
+        sections += _experiment_sections(ex, meta.get(ex, {}), runs[runs["experiment"] == ex], hist[hist["experiment"] == ex],
+                                         agg[agg["experiment"] == ex], grids, out)
+    sections.append(_failures(runs))
+    title = f"planbench report: {campaign}"
+    _write_markdown(out / "report.md", title, sections, out)
+    _write_html(out / "index.html", title, sections)
+    return out
+
+
+def _overview(campaign: str, camp: dict, runs: pd.DataFrame, intro: str) -> Section:
+    s = Section("Overview")
+    if camp.get("description"):
+        s.text(camp["description"] + ".")
+    if intro:
+        s.text(intro)
+    counts = runs["status"].value_counts().to_dict()
+    s.text(f"{len(runs)} runs in campaign `{campaign}`: " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())) + ". "
+           "Every path was re-checked by the referee (exact cell traversal, endpoints, grid moves); a rejected path "
+           "counts as a failure, never as a result. Metrics are computed by the harness the same way for every planner: "
+           "length in cells, turns = heading changes between consecutive segments, convergence generation = first "
+           "iteration reaching the run's final best, std = sample standard deviation (ddof 1) of the runs' lengths, "
+           "gap % = 100 (mean - A* optimum) / optimum.")
+    return s
+
+
+def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, out: FsPath) -> list[Section]:
+    paper_table = meta.get("paper_table", "")
+    head = Section(f"Experiment: {ex}")
+    if meta.get("description"):
+        head.text(meta["description"] + ".")
+    sections = [head]
+    ref = tables.reference_label(runs)
+    for m in dict.fromkeys(runs["map"]):
+        r_m, h_m, a_m = runs[runs["map"] == m], hist[hist["map"] == m], agg[agg["map"] == m]
+        s = Section(f"{ex}: {m}", level=3)
+        opt = a_m["optimum"].iloc[0]
+        grid = grids[m]
+        s.text(f"{grid.width}x{grid.height}, {grid.obstacle_ratio:.1%} obstacles, corner rule `{grid.diagonal}`, "
+               f"exact A* optimum {opt:.3f}.")
+        slug = _slug(f"{ex}-{m}")
+        main = tables.main_table(a_m)
+        s.table(f"{slug}-metrics", main, "Five metrics of the paper plus success rate, gap to the optimum, median time and, "
+                "where a smoother ran, the smoothed path's mean length and largest curvature.")
+        side = tables.beside_paper(a_m, m, paper_table)
+        if side is not None:
+            which = "Table 3" if paper_table == "3" else tables.PN.TABLE_OF_MAP.get(m, "")
+            s.table(f"{slug}-vs-paper", side, f"Ours beside the paper's {which} (the paper's maps are not ours: compare "
+                    "orderings and gaps, not absolute lengths).")
+        s.table(f"{slug}-medians", tables.medians(r_m), "Medians with percentile-bootstrap 95% confidence intervals.")
+        if ref is not None and len(set(r_m["label"])) > 1:
+            s.table(f"{slug}-tests", tables.comparisons(r_m, ref), "Two-sided Mann-Whitney U of NMS-EACO against each "
+                    "algorithm (successful runs), Holm-corrected per metric; A12 < 0.5 means NMS-EACO's values are lower.")
+        s.figure(figures.best_paths(r_m, grid, f"{m}: best path of each algorithm", out / "figures" / f"{slug}-paths.png"),
+                 "Best path of each algorithm (the paper's Figs. 5a-8a).")
+        if not h_m.empty:
+            s.figure(figures.convergence(h_m, f"{m}: convergence (median, IQR band)", out / "figures" / f"{slug}-convergence.png"),
+                     "Best length so far per iteration: median over runs with the interquartile band (Figs. 5b-8b).")
+        s.figure(figures.distributions(r_m, f"{m}: distributions over runs", out / "figures" / f"{slug}-distributions.png"),
+                 "Length, turns and convergence generation per algorithm.")
+        sm = r_m[(r_m["planner"] == "nms-eaco") & r_m["valid"] & (r_m["smoothed_valid"] == 1)]
+        if not sm.empty:
+            best = sm.loc[sm["length"].idxmin()]
+            s.figure(figures.smoothed_path(best, grid, f"{m}: NMS-EACO best path, Bezier-smoothed (Eq. 15)",
+                                           out / "figures" / f"{slug}-bezier.png"),
+                     "The paper's Fig. 9: the cubic Bezier smoothing of NMS-EACO's best path, coloured by curvature.")
+        sections.append(s)
+    if paper_table == "6-8" and ref is not None and agg["map"].nunique() > 1:
+        s = Section(f"{ex}: Table 9 and the paper's orderings", level=3)
+        s.table(f"{_slug(ex)}-table9", tables.table9(agg, ref), "Mean over the maps of (other - NMS-EACO); positive = "
+                "NMS-EACO lower. The paper's row is its Alg.4 - Alg.5.")
+        s.items(tables.orderings(agg, ref))
+        sections.append(s)
+    return sections
+
+
+def _failures(runs: pd.DataFrame) -> Section:
+    s = Section("Failed and rejected runs")
+    bad = runs[~runs["valid"]]
+    if bad.empty:
+        s.text("None: every run returned a path that passed the referee.")
+        return s
+    t = bad.groupby(["experiment", "map", "label", "status"]).agg(runs=("key", "size"), example=("reason", "first")).reset_index()
+    s.table("failures", t, "Runs without an accepted path, grouped; the reason is the first one recorded.")
+    return s
+
+
+def _write_markdown(path: FsPath, title: str, sections: list[Section], out: FsPath) -> None:
+    lines = [f"# {title}", ""]
+    for s in sections:
+        lines += ["#" * s.level + " " + s.title, ""]
+        for b in s.blocks:
+            if b[0] == "text":
+                lines += [b[1], ""]
+            elif b[0] == "list":
+                lines += [f"- {x}" for x in b[1]] + [""]
+            elif b[0] == "table":
+                _, name, df, caption = b
+                df.to_csv(out / "tables" / f"{name}.csv", index=False, float_format="%.6g")
+                lines += [md_table(df), "", f"*{caption}* (`tables/{name}.csv`)" if caption else "", ""]
+            elif b[0] == "figure":
+                _, fig, caption = b
+                lines += [f"![{caption}](figures/{fig.name})", "", f"*{caption}*", ""]
+    path.write_text("\n".join(lines), encoding="utf-8")
+
+
+CSS = """body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
+table{border-collapse:collapse;margin:.6em 0;font-size:13px}th,td{border:1px solid #ccc;padding:3px 7px;text-align:right}
+th{background:#eef3f8}td:first-child,th:first-child{text-align:left}figure{margin:1em 0}img{max-width:100%}
+figcaption,.caption{color:#555;font-size:13px}"""
+
+# Records, in the page itself, whether every figure decoded: a browser check reads data-images.
+CHECK = """<script>window.addEventListener('load',function(){var i=[].slice.call(document.images);
+var ok=i.filter(function(x){return x.complete&&x.naturalWidth>0}).length;
+document.body.setAttribute('data-images',ok+'/'+i.length);});</script>"""
+
+
+def _write_html(path: FsPath, title: str, sections: list[Section]) -> None:
+    parts = [f"<!doctype html><html lang='en'><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+             f"<style>{CSS}</style>{CHECK}</head><body><h1>{html.escape(title)}</h1>"]
+    for s in sections:
+        parts.append(f"<h{s.level}>{html.escape(s.title)}</h{s.level}>")
+        for b in s.blocks:
+            if b[0] == "text":
+                parts.append(f"<p>{html.escape(b[1])}</p>")
+            elif b[0] == "list":
+                parts.append("<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in b[1]) + "</ul>")
+            elif b[0] == "table":
+                parts.append(html_table(b[2]) + (f"<p class='caption'>{html.escape(b[3])}</p>" if b[3] else ""))
+            elif b[0] == "figure":
+                data = base64.b64encode(b[1].read_bytes()).decode()
+                parts.append(f"<figure><img alt='{html.escape(b[2])}' src='data:image/png;base64,{data}'>"
+                             f"<figcaption>{html.escape(b[2])}</figcaption></figure>")
+    parts.append("</body></html>")
+    path.write_text("\n".join(parts), encoding="utf-8")

@@ -1,0 +1,113 @@
+"""Statistics the paper lacks: medians with bootstrap CIs, Mann-Whitney U with Holm correction, A12.
+
+Holm's step-down correction and the Vargha-Delaney A12 are a few lines each and absent from scipy;
+everything else is scipy's.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+BOOTSTRAP_RESAMPLES = 2000
+BOOTSTRAP_SEED = 12345
+ALPHA = 0.05
+
+
+def median_ci(x, confidence: float = 0.95) -> tuple[float, float, float]:
+    """Median and its percentile-bootstrap CI (fixed seed, so a report is reproducible)."""
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    if len(x) == 0:
+        return (np.nan, np.nan, np.nan)
+    med = float(np.median(x))
+    if len(x) < 2 or np.all(x == x[0]):
+        return (med, med, med)
+    res = stats.bootstrap((x,), np.median, confidence_level=confidence, n_resamples=BOOTSTRAP_RESAMPLES,
+                          method="percentile", random_state=np.random.default_rng(BOOTSTRAP_SEED), vectorized=True)
+    return (med, float(res.confidence_interval.low), float(res.confidence_interval.high))
+
+
+def a12(x, y) -> float:
+    """Vargha-Delaney A12: probability that a value from x exceeds one from y (ties count half)."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if len(x) == 0 or len(y) == 0:
+        return np.nan
+    gt = (x[:, None] > y[None, :]).sum()
+    eq = (x[:, None] == y[None, :]).sum()
+    return float((gt + 0.5 * eq) / (len(x) * len(y)))
+
+
+def holm(pvalues) -> np.ndarray:
+    """Holm-Bonferroni adjusted p-values (step-down, monotone, capped at 1)."""
+    p = np.asarray(pvalues, dtype=float)
+    m = len(p)
+    order = np.argsort(p)
+    adj = np.empty(m)
+    running = 0.0
+    for rank, i in enumerate(order):
+        running = max(running, (m - rank) * p[i])
+        adj[i] = min(1.0, running)
+    return adj
+
+
+def magnitude(a: float) -> str:
+    """Vargha & Delaney's (2000) thresholds on |A12 - 0.5|: 0.06 small, 0.14 medium, 0.21 large."""
+    d = abs(a - 0.5)
+    if d >= 0.21:
+        return "large"
+    if d >= 0.14:
+        return "medium"
+    if d >= 0.06:
+        return "small"
+    return "negligible"
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """NMS-EACO (x) against one other algorithm (y) on one metric where lower is better."""
+
+    other: str
+    metric: str
+    n_x: int
+    n_y: int
+    u: float
+    p: float
+    p_holm: float
+    a12: float
+
+    @property
+    def verdict(self) -> str:
+        if not np.isfinite(self.p_holm):
+            return "not comparable (too few successful runs)"
+        words = {"length": ("shorter", "longer"), "turns": ("fewer turns", "more turns"),
+                 "convergence_generation": ("converges earlier", "converges later")}
+        better, worse = words.get(self.metric, ("lower", "higher"))
+        if self.a12 == 0.5:
+            direction = "no difference"
+        else:
+            direction = better if self.a12 < 0.5 else worse
+        sig = "significant" if self.p_holm < ALPHA else "not significant"
+        return f"{direction}, {sig}, {magnitude(self.a12)} effect"
+
+
+def compare(x, others: dict[str, np.ndarray], metric: str) -> list[Comparison]:
+    """Two-sided Mann-Whitney U of x against each sample in ``others``, Holm-corrected over the family."""
+    x = np.asarray(x, dtype=float)
+    rows = []
+    for name, y in others.items():
+        y = np.asarray(y, dtype=float)
+        if len(x) < 2 or len(y) < 2 or (np.all(x == x[0]) and np.all(y == x[0])):
+            u, p = (np.nan, 1.0) if len(x) >= 2 and len(y) >= 2 else (np.nan, np.nan)
+        else:
+            r = stats.mannwhitneyu(x, y, alternative="two-sided")
+            u, p = float(r.statistic), float(r.pvalue)
+        rows.append([name, u, p, a12(x, y), len(y)])
+    ps = np.array([r[2] for r in rows])
+    finite = np.isfinite(ps)
+    adj = np.full(len(ps), np.nan)
+    if finite.any():
+        adj[finite] = holm(ps[finite])
+    return [Comparison(name, metric, len(x), n, u, p, q, a) for (name, u, p, a, n), q in zip(rows, adj)]

@@ -1,0 +1,113 @@
+"""Paper-shaped tables from the aggregate table: ours beside the paper's where the paper has numbers."""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from planbench.report import paper_numbers as PN
+from planbench.report.stats import compare, median_ci
+
+MAIN_COLUMNS = {
+    "label": "algorithm", "runs": "runs", "success_rate": "success", "best_length": "best", "mean_length": "mean",
+    "std_length": "std", "mean_turns": "turns", "mean_convergence_generation": "conv. gen.", "gap_to_optimum": "gap %",
+    "median_time_ms": "median ms", "smoothed_mean_length": "smoothed length", "smoothed_max_curvature": "max curvature",
+}
+
+
+def main_table(agg: pd.DataFrame) -> pd.DataFrame:
+    """The paper's five metrics plus success rate, gap to the A* optimum, median time and the smoothed path."""
+    t = agg.copy()
+    t["median_time_ms"] = t["median_time_s"] * 1e3
+    t = t[list(MAIN_COLUMNS)].rename(columns=MAIN_COLUMNS)
+    if t["smoothed length"].isna().all():
+        t = t.drop(columns=["smoothed length", "max curvature"])
+    return t
+
+
+def beside_paper(agg: pd.DataFrame, map_name: str, paper_table: str) -> pd.DataFrame | None:
+    """Our numbers next to the paper's for the rows the paper has (Table 3 or Tables 6-8)."""
+    if paper_table == "3":
+        ref, cols = PN.TABLE3, PN.TABLE3_COLUMNS
+    elif paper_table == "6-8" and map_name in PN.TABLES_6_8:
+        ref, cols = PN.TABLES_6_8[map_name], PN.TABLES_6_8_COLUMNS
+    else:
+        return None
+    rows = []
+    for _, r in agg.iterrows():
+        key = PN.paper_key(r["label"])
+        if key not in ref:
+            continue
+        row = {"algorithm": r["label"]}
+        for c, paper in zip(cols, ref[key]):
+            short = c.replace("mean_convergence_generation", "conv").replace("_length", "").replace("mean_turns", "turns")
+            row[f"{short} (ours)"] = r[c]
+            row[f"{short} (paper)"] = paper
+        rows.append(row)
+    return pd.DataFrame(rows) if rows else None
+
+
+def medians(runs: pd.DataFrame) -> pd.DataFrame:
+    """Median and bootstrap 95% CI of length, turns and convergence generation per algorithm."""
+    rows = []
+    for label in dict.fromkeys(runs["label"]):
+        ok = runs[(runs["label"] == label) & runs["valid"]]
+        row = {"algorithm": label}
+        for col, name in (("length", "length"), ("turns", "turns"), ("convergence_generation", "conv. gen.")):
+            m, lo, hi = median_ci(ok[col].to_numpy())
+            row[f"{name} median"] = m
+            row[f"{name} 95% CI"] = f"[{lo:.2f}, {hi:.2f}]" if np.isfinite(lo) else "-"
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def reference_label(runs: pd.DataFrame, planner: str = "nms-eaco") -> str | None:
+    labels = runs.loc[runs["planner"] == planner, "label"]
+    return labels.iloc[0] if len(labels) else None
+
+
+def comparisons(runs: pd.DataFrame, ref: str) -> pd.DataFrame:
+    """NMS-EACO against every other algorithm: Mann-Whitney U (Holm per metric), A12 and a verdict."""
+    ok = runs[runs["valid"]]
+    x = ok[ok["label"] == ref]
+    others = [l for l in dict.fromkeys(runs["label"]) if l != ref]
+    rows = []
+    for col in ("length", "turns", "convergence_generation"):
+        for c in compare(x[col].to_numpy(), {l: ok.loc[ok["label"] == l, col].to_numpy() for l in others}, col):
+            rows.append({"metric": col.replace("_", " "), "against": c.other, "n": f"{c.n_x} vs {c.n_y}", "U": c.u,
+                         "p": c.p, "p (Holm)": c.p_holm, "A12": c.a12, "verdict": f"{ref}: {c.verdict}"})
+    return pd.DataFrame(rows)
+
+
+def table9(agg: pd.DataFrame, ref: str) -> pd.DataFrame:
+    """Mean over maps of (other - NMS-EACO) in the five metrics (the paper's Table 9 compares Alg.4)."""
+    cols = list(PN.TABLES_6_8_COLUMNS)
+    base = agg[agg["label"] == ref].set_index("map")[cols]
+    rows = []
+    for label in dict.fromkeys(agg["label"]):
+        if label == ref:
+            continue
+        other = agg[agg["label"] == label].set_index("map")[cols]
+        diff = (other - base).mean()
+        rows.append({"other algorithm": label, **{c: diff[c] for c in cols}})
+    rows.append({"other algorithm": "paper: Alg.4 - Alg.5", **dict(zip(cols, PN.TABLE9))})
+    return pd.DataFrame(rows).rename(columns={"best_length": "best", "mean_length": "mean", "mean_turns": "turns",
+                                              "mean_convergence_generation": "conv. gen.", "std_length": "std"})
+
+
+def orderings(agg: pd.DataFrame, ref: str) -> list[str]:
+    """Which of the paper's claims (NMS-EACO best in mean length, turns, convergence, std) hold per map."""
+    out = []
+    for m, g in agg.groupby("map", sort=False):
+        if ref not in set(g["label"]):
+            continue
+        r = g[g["label"] == ref].iloc[0]
+        for col, name in (("mean_length", "mean length"), ("mean_turns", "mean turns"),
+                          ("mean_convergence_generation", "mean convergence generation"), ("std_length", "std dev")):
+            others = g[g["label"] != ref]
+            best_other = others.loc[others[col].idxmin()] if others[col].notna().any() else None
+            if best_other is None:
+                continue
+            holds = r[col] <= best_other[col] + 1e-9
+            out.append(f"{m}: NMS-EACO lowest {name}: {'holds' if holds else 'does not hold'} "
+                       f"({r[col]:.2f} vs best other {best_other['label']} {best_other[col]:.2f})")
+    return out
