@@ -6,7 +6,8 @@ Definitions (documented once, used everywhere):
   waypoints and zero-length segments do not count. On a grid path this is the paper's "turn times".
 - convergence generation: the first iteration (1-based) whose best-so-far equals the run's final
   best (within 1e-9), i.e. when the run stopped improving.
-- max curvature: largest Menger curvature (1 / circumradius) over consecutive waypoint triples.
+- max curvature: largest Menger curvature (1 / circumradius) over consecutive waypoint triples; where a path
+  claims headings, triples at a cusp (the motion reverses along the heading) are skipped.
 - min clearance: smallest distance from the polyline, sampled every 0.05 cell, to an obstacle square.
 - std dev: sample standard deviation (ddof = 1) of the runs' best lengths.
 - gap to optimum: 100 * (mean length - optimum) / optimum, in percent of the exact A* optimum.
@@ -45,6 +46,7 @@ def turns(path: Path, tol: float = TURN_TOL) -> int:
 
 
 def max_curvature(path: Path) -> float:
+    """Largest Menger curvature; on a path with headings, the cusps where it reverses are not curves."""
     p = path.points
     keep = np.ones(len(p), dtype=bool)
     keep[1:] = np.hypot(*np.diff(p, axis=0).T) > 1e-12
@@ -57,6 +59,12 @@ def max_curvature(path: Path) -> float:
     cross = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
     den = np.hypot(*a.T) * np.hypot(*b.T) * np.hypot(*c.T)
     k = np.where(den > 1e-15, 2.0 * cross / np.maximum(den, 1e-300), np.inf)
+    if path.headings is not None and len(path.headings) == len(keep):
+        h = path.headings[keep]
+        seg = np.diff(p, axis=0)
+        mid = h[:-1] + ((np.diff(h) + np.pi) % (2 * np.pi) - np.pi) / 2
+        forward = seg[:, 0] * np.cos(mid) + seg[:, 1] * np.sin(mid) >= 0
+        k = np.where(forward[:-1] != forward[1:], 0.0, k)  # a cusp: the car stops and reverses
     return float(k.max())
 
 

@@ -66,7 +66,7 @@ def write_frame(stream, obj: Any) -> None:
     stream.flush()
 
 
-def _signal_name(code: int) -> str:
+def signal_name(code: int) -> str:
     try:
         return signal.Signals(-code).name
     except ValueError:
@@ -134,7 +134,7 @@ class Sandbox:
             code = self.proc.wait() if self.proc is not None else None
             tail = self._stderr_tail()
             self._discard()
-            how = _signal_name(code) if code is not None and code < 0 else f"exit status {code}"
+            how = signal_name(code) if code is not None and code < 0 else f"exit status {code}"
             reason = f"worker process died ({how})" + (f": {tail}" if tail else "")
             return failure_record(task, "crashed", reason, time.monotonic() - t0)
 
