@@ -1,4 +1,4 @@
-"""Campaign commands of the CLI: run, results (report, reproduce and export are added by their modules)."""
+"""Campaign commands of the CLI: run, results, report, export and reproduce."""
 from __future__ import annotations
 
 import sys
@@ -52,6 +52,15 @@ def _cmd_report(args) -> int:
     return 0
 
 
+def _cmd_export(args) -> int:
+    from planbench.export_ompl import write_ompl_logs
+
+    for e in write_ompl_logs(args.store, args.output, args.campaign):
+        print(f"{e.path}: map {e.map}, {e.planners} planners, {e.runs} runs")
+    print("turn them into a Planner Arena database with: ompl_benchmark_statistics -d FILE.db LOG...")
+    return 0
+
+
 REPORTS_DIR = FsPath(__file__).resolve().parents[1] / "reports"
 
 
@@ -97,6 +106,13 @@ def add_commands(sub) -> None:
     s.add_argument("--campaign")
     s.add_argument("-o", "--output", required=True, help="output folder")
     s.set_defaults(func=_cmd_report)
+
+    s = sub.add_parser("export", help="write a store as OMPL benchmark logs (one per map) for ompl_benchmark_statistics")
+    s.add_argument("format", choices=["ompl"])
+    s.add_argument("store")
+    s.add_argument("--campaign")
+    s.add_argument("-o", "--output", required=True, help="log file (FILE.<map>.log per map when there are several)")
+    s.set_defaults(func=_cmd_export)
 
     s = sub.add_parser("reproduce", help="run a bundled spec (reports/NAME.toml) and write its report")
     s.add_argument("which", nargs="?", default="paper", choices=("paper", "head-to-head"))

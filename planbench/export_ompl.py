@@ -1,0 +1,158 @@
+"""A campaign as OMPL benchmark logs, so ``ompl_benchmark_statistics`` builds a Planner Arena database.
+
+OMPL's parser reads one experiment per file, so a campaign becomes one log per map: ``-o FILE.log``
+is used as is for a single map and as ``FILE.<map>.log`` for several. Each (experiment, label) on a
+map is a planner block; run properties use OMPL's names where one exists (``solved``, ``time``,
+``solution length``, ``correct solution``, ``simplified solution length``) and planbench's metrics
+otherwise. Progress rows carry ``time REAL``, ``best cost REAL`` and ``iterations INTEGER``: OMPL
+planners record a clock per iteration; ACO records none per generation, so its generations are
+placed evenly over the run's time (the generation is kept exactly in ``iterations``).
+"""
+from __future__ import annotations
+
+import json
+import math
+import platform
+import re
+from dataclasses import dataclass
+from pathlib import Path as FsPath
+
+import pandas as pd
+
+from planbench.harness.results import load_runs
+
+STATUSES = ("solved", "failed", "timeout", "error", "crashed", "invalid")
+RUN_PROPERTIES = (  # (name in the log, type, column or function of the run row)
+    ("time", "REAL", "time_s"),
+    ("solved", "BOOLEAN", lambda r: int(r.status == "solved")),
+    ("correct solution", "BOOLEAN", lambda r: int(bool(r.valid))),
+    ("status", "ENUM", lambda r: STATUSES.index(r.status) if r.status in STATUSES else None),
+    ("solution length", "REAL", "length"),
+    ("best cost", "REAL", "length"),
+    ("turns", "INTEGER", "turns"),
+    ("max curvature", "REAL", "max_curvature"),
+    ("min clearance", "REAL", "min_clearance"),
+    ("convergence generation", "REAL", "convergence_generation"),
+    ("iterations", "INTEGER", "iterations"),
+    ("gap to optimum", "REAL", lambda r: 100.0 * (r.length - r.optimum) / r.optimum if _finite(r.length) and _finite(r.optimum) and r.optimum > 0 else None),
+    ("simplified solution length", "REAL", "smoothed_length"),
+    ("simplified max curvature", "REAL", "smoothed_max_curvature"),
+    ("seed", "INTEGER", "seed"),
+)
+PROGRESS_PROPERTIES = (("time", "REAL"), ("best cost", "REAL"), ("iterations", "INTEGER"))
+
+
+def _finite(v) -> bool:
+    return v is not None and isinstance(v, (int, float)) and math.isfinite(v)
+
+
+def _value(v, kind: str) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return ""
+    if kind in ("INTEGER", "BOOLEAN", "ENUM"):
+        return str(int(round(float(v))))
+    return repr(float(v))
+
+
+def progress_samples(row) -> list[tuple[float, float | None, int]]:
+    """(time, best cost so far, iteration) at the first iteration and wherever the best changes, plus the last."""
+    if not isinstance(row.history, str) or not row.history:
+        return []
+    hist = [math.nan if v is None else float(v) for v in json.loads(row.history)]
+    if not hist:
+        return []
+    times = json.loads(row.history_time) if isinstance(row.history_time, str) and row.history_time else None
+    total = float(row.time_s) if _finite(row.time_s) else 0.0
+    out: list[tuple[float, float | None, int]] = []
+    best = math.inf
+    last_t = -1.0
+    for i, v in enumerate(hist):
+        if math.isfinite(v):
+            v = min(v, best)
+        changed = math.isfinite(v) and v < best
+        if math.isfinite(v):
+            best = v
+        if not (i == 0 or changed or i == len(hist) - 1):
+            continue
+        t = float(times[i]) if times and i < len(times) and times[i] is not None else total * (i + 1) / len(hist)
+        if t <= last_t:  # the database keys progress by (run, time)
+            t = math.nextafter(last_t, math.inf)
+        last_t = t
+        out.append((t, best if math.isfinite(best) else None, i + 1))
+    return out
+
+
+@dataclass(frozen=True)
+class Exported:
+    path: FsPath
+    map: str
+    planners: int
+    runs: int
+
+
+def _safe(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.+-]+", "_", name).strip("_") or "map"
+
+
+def _block(name: str, settings: dict, runs: pd.DataFrame) -> list[str]:
+    lines = [name, f"{len(settings)} common properties"]
+    lines += [f"{k} = {v}" for k, v in settings.items()]
+    lines.append(f"{len(RUN_PROPERTIES)} properties for each run")
+    lines += [f"{p} {t}" for p, t, _ in RUN_PROPERTIES]
+    lines.append(f"{len(runs)} runs")
+    for r in runs.itertuples():
+        vals = [_value(src(r) if callable(src) else getattr(r, src), t) for _, t, src in RUN_PROPERTIES]
+        lines.append("".join(v + "; " for v in vals))
+    lines.append(f"{len(PROGRESS_PROPERTIES)} progress properties for each run")
+    lines += [f"{p} {t}" for p, t in PROGRESS_PROPERTIES]
+    lines.append(f"{len(runs)} runs")
+    for r in runs.itertuples():
+        lines.append("".join(f"{_value(t, 'REAL')},{_value(c, 'REAL')},{i},;" for t, c, i in progress_samples(r)))
+    lines.append(".")
+    return lines
+
+
+def write_ompl_logs(store: str | FsPath, output: str | FsPath, campaign: str | None = None) -> list[Exported]:
+    """Write one OMPL benchmark log per map of the campaign; returns what was written."""
+    runs = load_runs(store, campaign)
+    out = FsPath(output)
+    maps = list(dict.fromkeys(runs["map"]))
+    several = len(maps) > 1
+    written = []
+    for m in maps:
+        mr = runs[runs["map"] == m]
+        blocks = list(mr.groupby(["experiment", "label"], sort=False))
+        multi_exp = mr["experiment"].nunique() > 1
+        first = mr.iloc[0]
+        budgets = [b for b in mr["budget"] if _finite(b)]
+        setup = [
+            f"planbench campaign {first.campaign}, map {m} ({first.corner} corner rule)",
+            f"start ({first.start_x},{first.start_y}) goal ({first.goal_x},{first.goal_y}) optimum {first.optimum}",
+        ]
+        lines = [
+            "planbench version 0.1.0",
+            f"Experiment {_safe(m)}",
+            f"Running on {_safe(platform.node())}",
+            "Starting at 1970-01-01 00:00:00",  # fixed, so a log is a function of the store alone
+            "<<<|", *setup, "|>>>",
+            f"{int(first.seed) if _finite(first.seed) else 0} is the random seed",
+            f"{max(budgets) if budgets else 0.0} seconds per run",
+            "0 MB per run",
+            f"{int(mr.groupby(['experiment', 'label']).size().max())} runs per planner",
+            f"{float(mr['wall_s'].fillna(mr['time_s']).fillna(0).sum())} seconds spent to collect the data",
+            "1 enum type",
+            "status|" + "|".join(STATUSES),
+            f"{len(blocks)} planners",
+        ]
+        for (exp, label), br in blocks:
+            planner = br.iloc[0].planner
+            name = f"{exp}/{label}" if multi_exp else str(label)
+            params = br.iloc[0].params
+            settings = {"planner": planner, "params": json.dumps(params, sort_keys=True) if not isinstance(params, str) else params,
+                        "smoother": br.iloc[0].smoother or "none"}
+            lines += _block(name, settings, br)
+        path = out.with_name(f"{out.stem}.{_safe(m)}{out.suffix or '.log'}") if several else out
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text("\n".join(lines) + "\n")
+        written.append(Exported(path, m, len(blocks), len(mr)))
+    return written
