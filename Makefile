@@ -22,6 +22,7 @@ test-all: $(STAMP)
 
 report: $(STAMP)
 	$(BIN)/planbench reproduce paper
+	$(BIN)/planbench reproduce head-to-head
 
 bench: $(STAMP)
 	for f in benchmarks/*.py; do $(BIN)/python $$f || exit 1; done

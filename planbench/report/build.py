@@ -162,6 +162,15 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, out: FsPat
                      "Best length so far per iteration: median over runs with the interquartile band (Figs. 5b-8b).")
         s.figure(figures.distributions(r_m, f"{m}: distributions over runs", out / "figures" / f"{slug}-distributions.png"),
                  "Length, turns and convergence generation per algorithm.")
+        radius = meta.get("turning_radius")
+        if radius:
+            s.table(f"{slug}-drivability", tables.drivability(r_m, float(radius)),
+                    f"The path a car would drive (smoothed where a smoother ran, else the planner's own): its length, its "
+                    f"largest curvature, and the share of runs whose curvature stays within 1/{radius:g} (2 % slack), "
+                    "i.e. drivable by the Ackermann car of turning radius {radius:g}.".replace("{radius:g}", f"{radius:g}"))
+            s.figure(figures.best_paths(tables.final_paths(r_m), grid, f"{m}: shortest final path of each algorithm",
+                                        out / "figures" / f"{slug}-final-paths.png", "final_path", "final_length", "final_valid"),
+                     "The shortest final (smoothed or kinematic) path of each algorithm.")
         sm = r_m[(r_m["planner"] == "nms-eaco") & r_m["valid"] & (r_m["smoothed_valid"] == 1)]
         if not sm.empty:
             best = sm.loc[sm["length"].idxmin()]

@@ -25,8 +25,9 @@ def _points(path_json: str | None) -> np.ndarray | None:
     return np.asarray(json.loads(path_json), dtype=float) + 0.5
 
 
-def best_paths(runs: pd.DataFrame, grid, title: str, out: FsPath) -> FsPath:
-    """Each algorithm's best valid path on the map (the paper's Figs. 5a-8a)."""
+def best_paths(runs: pd.DataFrame, grid, title: str, out: FsPath, path_col: str = "path", length_col: str = "length",
+               valid_col: str = "valid") -> FsPath:
+    """Each algorithm's best valid path on the map (the paper's Figs. 5a-8a); columns name which path."""
     plt = _pyplot()
     import seaborn as sns
 
@@ -35,12 +36,12 @@ def best_paths(runs: pd.DataFrame, grid, title: str, out: FsPath) -> FsPath:
     labels = list(dict.fromkeys(runs["label"]))
     colors = sns.color_palette("tab10", len(labels))
     for color, label in zip(colors, labels):
-        ok = runs[(runs["label"] == label) & runs["valid"]]
+        ok = runs[(runs["label"] == label) & runs["valid"] & runs[valid_col].astype(bool)]
         if ok.empty:
             continue
-        best = ok.loc[ok["length"].idxmin()]
-        pts = _points(best["path"])
-        ax.plot(pts[:, 0], pts[:, 1], lw=1.8, color=color, label=f"{label}: {best['length']:.2f}")
+        best = ok.loc[ok[length_col].idxmin()]
+        pts = _points(best[path_col])
+        ax.plot(pts[:, 0], pts[:, 1], lw=1.8, color=color, label=f"{label}: {best[length_col]:.2f}")
     start = runs.iloc[0]
     ax.plot(start["start_x"] + 0.5, start["start_y"] + 0.5, "o", color="tab:green", ms=8)
     ax.plot(start["goal_x"] + 0.5, start["goal_y"] + 0.5, "*", color="tab:red", ms=12)
@@ -64,6 +65,8 @@ def convergence(hist: pd.DataFrame, title: str, out: FsPath) -> FsPath:
             continue
         ax.plot(q.index, q[0.5], color=color, lw=1.6, label=label)
         ax.fill_between(q.index, q[0.25], q[0.75], color=color, alpha=0.18, lw=0)
+    if hist["iteration"].max() > 500:  # OMPL's thousands of iterations beside ACO's tens
+        ax.set_xscale("log")
     ax.set_xlabel("iteration")
     ax.set_ylabel("best length so far")
     ax.set_title(title)

@@ -111,3 +111,36 @@ def orderings(agg: pd.DataFrame, ref: str) -> list[str]:
             out.append(f"{m}: NMS-EACO lowest {name}: {'holds' if holds else 'does not hold'} "
                        f"({r[col]:.2f} vs best other {best_other['label']} {best_other[col]:.2f})")
     return out
+
+
+def final_paths(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per run, the path a robot would drive: the smoothed one where a smoother ran, else the planner's own."""
+    r = runs.copy()
+    smoothed = r["smoother"].fillna("").astype(bool)
+    r["final_valid"] = np.where(smoothed, r["smoothed_valid"].fillna(0).astype(bool), r["valid"])
+    r["final_length"] = np.where(smoothed, r["smoothed_length"], r["length"])
+    r["final_curvature"] = np.where(smoothed, r["smoothed_max_curvature"], r["max_curvature"])
+    r["final_path"] = np.where(smoothed, r["smoothed_path"], r["path"])
+    return r
+
+
+def drivability(runs: pd.DataFrame, turning_radius: float, slack: float = 1.02) -> pd.DataFrame:
+    """Head to head: success, final length and curvature, and the share of runs a car of this radius can drive."""
+    r = final_paths(runs)
+    limit = slack / turning_radius
+    rows = []
+    for label in dict.fromkeys(r["label"]):
+        g = r[r["label"] == label]
+        ok = g[g["valid"] & g["final_valid"]]
+        k = ok["final_curvature"].to_numpy(dtype=float)
+        rows.append({
+            "algorithm": label, "runs": len(g), "success": len(ok) / len(g) if len(g) else np.nan,
+            "final path": "smoothed" if g["smoother"].fillna("").astype(bool).any() else "own",
+            "mean length": ok["final_length"].mean() if len(ok) else np.nan,
+            "best length": ok["final_length"].min() if len(ok) else np.nan,
+            "median max curvature": float(np.median(k)) if len(k) else np.nan,
+            "worst max curvature": float(k.max()) if len(k) else np.nan,
+            f"drivable (r = {turning_radius:g})": float(np.mean(k <= limit)) * len(ok) / len(g) if len(g) and len(k) else 0.0,
+            "median ms": g["time_s"].median() * 1e3,
+        })
+    return pd.DataFrame(rows)
