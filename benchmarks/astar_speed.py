@@ -14,7 +14,7 @@ import numpy as np
 from planbench import GridMap, Problem
 from planbench_search import AStar
 
-SIZE, RATIO, QUERIES, NX_QUERIES, SEED = 512, 0.20, 40, 8, 7
+SIZE, RATIO, QUERIES, NX_QUERIES, SEED = 512, 0.20, 40, 16, 7
 
 
 def grid_graph(grid: GridMap) -> nx.Graph:
@@ -44,6 +44,8 @@ def main() -> None:
         r = planner.plan(Problem(grid, s, g))
         ours.append(time.perf_counter() - t0)
         lengths.append(r.path.length if r.path is not None else math.inf)
+    solvable = [i for i, L in enumerate(lengths) if math.isfinite(L)]
+    print(f"{len(solvable)} of {QUERIES} queries reachable; networkx runs on the first {NX_QUERIES} of those")
     graph = grid_graph(grid)
 
     def octile(a, b):
@@ -51,17 +53,20 @@ def main() -> None:
         return dx + dy + (math.sqrt(2) - 2) * min(dx, dy)
 
     theirs = []
-    for (s, g), ref in zip(pairs[:NX_QUERIES], lengths):
+    same = solvable[:NX_QUERIES]
+    for s, g, ref in ((*pairs[i], lengths[i]) for i in same):
         t0 = time.perf_counter()
         path = nx.astar_path(graph, s, g, heuristic=octile, weight="weight")
         theirs.append(time.perf_counter() - t0)
         got = sum(math.hypot(a[0] - b[0], a[1] - b[1]) for a, b in zip(path, path[1:]))
         assert abs(got - ref) < 1e-6, (got, ref)
     m_ours, m_nx = statistics.median(ours) * 1e3, statistics.median(theirs) * 1e3
-    print(f"A* on {SIZE}x{SIZE}, {RATIO:.0%} random obstacles, {QUERIES} queries (networkx: {NX_QUERIES})")
-    print(f"planbench astar : median {m_ours:8.2f} ms/query")
+    m_same = statistics.median(ours[i] for i in same) * 1e3
+    ratio = statistics.median(t / ours[i] for t, i in zip(theirs, same))
+    print(f"A* on {SIZE}x{SIZE}, {RATIO:.0%} random obstacles, {QUERIES} queries (networkx: the first {NX_QUERIES})")
+    print(f"planbench astar : median {m_ours:8.2f} ms/query ({m_same:.2f} ms on networkx's {NX_QUERIES})")
     print(f"networkx astar  : median {m_nx:8.2f} ms/query")
-    print(f"speed-up        : {m_nx / m_ours:8.1f}x  (same lengths, checked)")
+    print(f"speed-up        : {ratio:8.1f}x  median per query on the same queries (same lengths, checked)")
 
 
 if __name__ == "__main__":

@@ -108,13 +108,12 @@ def _octile(x0, y0, x1, y1) -> float:
 
 
 @numba.njit(cache=True)
-def astar(mask, w, sx, sy, gx, gy, heuristic, g, parent, closed, heap):
+def astar(mask, w, sx, sy, gx, gy, heuristic, g, parent, heap):
     """Octile A* (heuristic=1) or Dijkstra (0) over a move mask (GridMap.move_mask), in a reused workspace.
 
     Returns (length, expansions, heap); the heap is returned because it may have grown.
     """
     g[:] = np.inf
-    closed[:] = False
     s = sy * w + sx
     goal = gy * w + gx
     g[s] = 0.0
@@ -124,9 +123,8 @@ def astar(mask, w, sx, sy, gx, gy, heuristic, g, parent, closed, heap):
         u = int(heap[0, 2])
         gu = heap[0, 1]
         n = _pop(heap, n)
-        if closed[u] or gu > g[u]:
-            continue
-        closed[u] = True
+        if gu > g[u]:  # a stale entry: u was reached more cheaply since (the heuristic is consistent,
+            continue   # so the one entry with gu == g[u] is popped once and no closed set is needed)
         expanded += 1
         if u == goal:
             break
@@ -139,8 +137,6 @@ def astar(mask, w, sx, sy, gx, gy, heuristic, g, parent, closed, heap):
             vx = ux + DX[d]
             vy = uy + DY[d]
             v = vy * w + vx
-            if closed[v]:
-                continue
             nd = gu + COST[d]
             if nd < g[v]:
                 g[v] = nd
@@ -267,7 +263,6 @@ class Workspace:
         n = h * w
         self.g = np.empty(n)
         self.parent = np.empty(n, dtype=np.int64)
-        self.closed = np.empty(n, dtype=np.bool_)
         self.heap = np.empty((n, 3))
 
     @classmethod

@@ -35,7 +35,7 @@ class AStar(Planner):
         ws = kernels.Workspace.for_shape(problem.map.height, problem.map.width)
         m = problem.map
         length, expanded, ws.heap = kernels.astar(
-            m.move_mask, m.width, sx, sy, gx, gy, self.heuristic, ws.g, ws.parent, ws.closed, ws.heap
+            m.move_mask, m.width, sx, sy, gx, gy, self.heuristic, ws.g, ws.parent, ws.heap
         )
         return _result(problem, length, ws.parent, expanded, t0)
 
