@@ -18,7 +18,7 @@ from planbench import registry
 from planbench.harness import (DaskExecutor, PoolExecutor, SerialExecutor, Store, aggregate_table, expand, load_runs,
                                load_spec, run_campaign)
 from planbench.oracle import optimum
-from tests.conftest import toy_env
+from tests.conftest import shared_map, toy_env
 
 BIN = Path(sys.executable).parent
 
@@ -286,3 +286,18 @@ name = "astar"
         assert col in head
     with Store(store) as s:
         assert "buckets = [3, 4]" in s.spec_of("scen")
+
+
+def test_annotated_example_spec_is_valid_and_expands_as_documented(tmp_path):
+    shared_map("movingai/random-32-32-20-random-1.scen")  # the example's scenario map
+    reg = registry()
+    spec = load_spec(Path(__file__).resolve().parents[1] / "reports" / "example.toml", reg)
+    tasks = expand(spec, reg, optimum)
+    by_planner = {}
+    for t in tasks:
+        by_planner.setdefault(t.planner, set()).add(t.seed)
+    problems = {t.problem().label for t in tasks}
+    assert len(problems) == 5  # Map-1 plus 4 scenario lines (buckets 5 and 6, every 3rd, the first 4)
+    assert by_planner["astar"] == {100}  # runs = 1 on the planner entry
+    assert by_planner["nms-eaco"] == by_planner["ompl-bitstar"] == set(range(100, 105))
+    assert len(tasks) == 5 * (1 + 5 + 5)

@@ -77,6 +77,48 @@ def test_same_store_same_tables(store, tmp_path):
     assert (a / "report.md").read_text() == (b / "report.md").read_text()
 
 
+def test_tables_follow_the_spec_not_the_finishing_order(store, tmp_path):
+    """A pool finishes runs in another order than a serial run; the tables must not notice."""
+    import pandas as pd
+
+    from planbench.harness import PoolExecutor
+    from planbench.harness.store import Store
+
+    with Store(store, create=False) as st:
+        spec_text = st.spec_of("mini")
+    spec = tmp_path / "spec.toml"
+    spec.write_text(spec_text)
+    reg = registry()
+    run_campaign(load_spec(spec, reg), tmp_path / "pool.sqlite", PoolExecutor(2), reg, quiet=True)
+    a = build_report(store, tmp_path / "a")
+    b = build_report(tmp_path / "pool.sqlite", tmp_path / "b")
+    names = sorted(p.name for p in (a / "tables").iterdir())
+    assert names == sorted(p.name for p in (b / "tables").iterdir())
+    for n in names:
+        x, y = pd.read_csv(a / "tables" / n), pd.read_csv(b / "tables" / n)
+        keep = [c for c in x.columns if "ms" not in c and "time" not in c]
+        pd.testing.assert_frame_equal(x[keep], y[keep])
+    assert list(pd.read_csv(a / "tables" / "comparison-map-1-metrics.csv")["algorithm"]) == ["Alg.1 ACO", "ACS", "Alg.5 NMS-EACO"]
+
+
+def test_drivability_counts_runs_within_the_turning_radius():
+    import pandas as pd
+
+    from planbench.report.tables import drivability
+
+    runs = pd.DataFrame({
+        "label": ["grid", "grid", "car", "car"], "valid": [True, True, True, False], "smoother": ["bezier", "bezier", None, None],
+        "smoothed_valid": [1, 1, None, None], "smoothed_length": [10.0, 12.0, None, None], "smoothed_max_curvature": [0.5, 3.0, None, None],
+        "length": [11.0, 13.0, 14.0, None], "max_curvature": [9.0, 9.0, 0.66, None], "path": ["[]"] * 4, "smoothed_path": ["[]"] * 4,
+        "time_s": [0.001, 0.003, 1.0, 2.0],
+    })
+    t = drivability(runs, 1.5).set_index("algorithm")
+    assert t.loc["grid", "drivable (r = 1.5)"] == 0.5  # curvature 0.5 <= 1.02/1.5, 3.0 is not
+    assert t.loc["grid", "mean length"] == 11.0 and t.loc["grid", "final path"] == "smoothed"
+    assert t.loc["car", "success"] == 0.5 and t.loc["car", "drivable (r = 1.5)"] == 0.5
+    assert t.loc["car", "median max curvature"] == 0.66 and t.loc["car", "median ms"] == 1500.0
+
+
 def test_report_cli_errors(tmp_path):
     r = subprocess.run([sys.executable, "-m", "planbench.cli", "report", str(tmp_path / "none.sqlite"), "-o", str(tmp_path)],
                        capture_output=True, text=True)
