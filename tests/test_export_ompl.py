@@ -6,8 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from planbench import registry
-from planbench.harness import PoolExecutor, load_runs, load_spec, run_campaign
+from planbench.harness import load_runs
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
@@ -50,11 +49,15 @@ name = "mixed"
 
 
 def test_export_reads_into_planner_arena_database(tmp_path):
-    reg = registry()
     spec_file = tmp_path / "mixed.toml"
     spec_file.write_text(SPEC.format(map1=ROOT / "maps" / "map1.txt"))
     store = tmp_path / "mixed.sqlite"
-    run_campaign(load_spec(spec_file, reg), store, PoolExecutor(2), reg, quiet=True)
+    run = subprocess.run([str(BIN / "planbench"), "run", str(spec_file), "--store", str(store), "--workers", "2"],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    assert "18 computed" in run.stdout
+    for noise in ("leaked", "Debug:", "Info:", "Warning:", "Error:"):  # nanobind and OMPL stay quiet
+        assert noise not in run.stdout + run.stderr
     runs = load_runs(store)
     assert len(runs) == 18
 
