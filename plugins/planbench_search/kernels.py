@@ -39,13 +39,8 @@ def _grow(heap):
 
 
 @numba.njit(cache=True, inline="always")
-def _push(heap, n, f, g, v):
-    """Sift a new entry (f, g, node) up; the caller has made room. Returns the new size.
-
-    One row per entry keeps f, g and the node in one cache line and the heap is 4-ary (half the
-    levels of a binary one): the heap is where a grid search spends its time.
-    """
-    i = n
+def _sift_up(heap, i, f, g, v):
+    """Move the hole at ``i`` up past every parent that (f, g) goes before, then fill it."""
     while i > 0:
         p = (i - 1) >> 2
         if _before(f, g, heap[p, 0], heap[p, 1]):
@@ -58,6 +53,16 @@ def _push(heap, n, f, g, v):
     heap[i, 0] = f
     heap[i, 1] = g
     heap[i, 2] = v
+
+
+@numba.njit(cache=True, inline="always")
+def _push(heap, n, f, g, v):
+    """Sift a new entry (f, g, node) up; the caller has made room. Returns the new size.
+
+    One row per entry keeps f, g and the node in one cache line and the heap is 4-ary (half the
+    levels of a binary one): the heap is where a grid search spends its time.
+    """
+    _sift_up(heap, n, f, g, v)
     return n + 1
 
 
@@ -82,21 +87,7 @@ def _pop(heap, n):
         heap[i, 1] = heap[c, 1]
         heap[i, 2] = heap[c, 2]
         i = c
-    f = heap[n, 0]
-    g = heap[n, 1]
-    v = heap[n, 2]
-    while i > 0:
-        p = (i - 1) >> 2
-        if _before(f, g, heap[p, 0], heap[p, 1]):
-            heap[i, 0] = heap[p, 0]
-            heap[i, 1] = heap[p, 1]
-            heap[i, 2] = heap[p, 2]
-            i = p
-        else:
-            break
-    heap[i, 0] = f
-    heap[i, 1] = g
-    heap[i, 2] = v
+    _sift_up(heap, i, heap[n, 0], heap[n, 1], heap[n, 2])
     return n
 
 
