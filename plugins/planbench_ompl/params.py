@@ -5,7 +5,9 @@ Reeds-Shepp r = 1.5, 40 seeds, 2 s): RRT* with OMPL's defaults (k-nearest rewiri
 0.05, range 0.2 x extent) found a path in 50-80 % of runs; with radius rewiring, goal bias 0.2
 and range 15 in 95 %. A free goal heading is a set of goal states; each one costs a distance in every
 cost-to-go estimate, so BIT*'s first solution came about twice as fast with 8 than with 16 (19 of 20
-seeds within 2 s with 8 goal yaws and OMPL's 100 samples per batch, 18 of 20 with 16).
+seeds within 2 s with 8 goal yaws and OMPL's 100 samples per batch, 18 of 20 with 16). Under the
+test's load (two plans at once on two cores) BIT*'s slowest success took 1.94 s with 8 goal yaws and
+1.36 s with 4, so BIT* defaults to 4 (axis-aligned arrivals); the RRT* family keeps 8.
 """
 from __future__ import annotations
 
@@ -93,6 +95,8 @@ class TreeParams(OmplParams):
 class BitParams(OmplParams):
     """BIT* options (setSamplesPerBatch, setRewireFactor, setUseKNearest)."""
 
+    goal_headings: int = _p(4, "evenly spaced goal yaws when the goal heading is free (BIT* estimates the cost to every "
+                               "goal state for each sample and edge: 4 keep its first solution quick)")
     samples_per_batch: int = _p(100, "samples per batch (OMPL default)")
     rewire_factor: float = _p(1.1, "scales the connection radius or k (OMPL default 1.1)")
     k_nearest: bool = _p(True, "connect the k nearest (OMPL default) instead of a radius")
