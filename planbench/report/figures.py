@@ -59,8 +59,10 @@ def convergence(hist: pd.DataFrame, title: str, out: FsPath) -> FsPath:
     labels = list(dict.fromkeys(hist["label"]))
     for color, label in zip(sns.color_palette("tab10", len(labels)), labels):
         h = hist[hist["label"] == label]
-        g = h.groupby("iteration")["best"]
-        q = g.quantile([0.25, 0.5, 0.75]).unstack()
+        # A run without a path yet counts as infinitely long, so the median is non-increasing and is
+        # drawn only once half the runs have a path (quantiles over the solved runs alone jump about).
+        g = h.assign(best=h["best"].fillna(np.inf)).groupby("iteration")["best"]
+        q = g.quantile([0.25, 0.5, 0.75]).unstack().replace(np.inf, np.nan)
         if q.empty or q[0.5].isna().all():
             continue
         ax.plot(q.index, q[0.5], color=color, lw=1.6, label=label)
