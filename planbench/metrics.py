@@ -69,13 +69,16 @@ def max_curvature(path: Path) -> float:
 
 
 def sample_polyline(points: np.ndarray, step: float) -> np.ndarray:
-    """Points along the polyline no farther apart than ``step``, vertices included."""
-    out = [points[:1]]
-    for a, b in zip(points[:-1], points[1:]):
-        n = max(1, int(math.ceil(np.hypot(*(b - a)) / step)))
-        t = np.arange(1, n + 1)[:, None] / n
-        out.append(a + t * (b - a))
-    return np.vstack(out)
+    """Points along the polyline no farther apart than ``step``, vertices included (vectorised)."""
+    points = np.asarray(points, dtype=np.float64)
+    if len(points) < 2:
+        return points.copy()
+    seg = np.diff(points, axis=0)
+    n = np.maximum(1, np.ceil(np.hypot(seg[:, 0], seg[:, 1]) / step).astype(np.int64))
+    which = np.repeat(np.arange(len(seg)), n)
+    first = np.cumsum(n) - n
+    t = (np.arange(n.sum()) - first[which] + 1) / n[which]
+    return np.vstack([points[:1], points[which] + t[:, None] * seg[which]])
 
 
 def min_clearance(path: Path, problem: Problem) -> float:

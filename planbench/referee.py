@@ -6,9 +6,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planbench.core.gridmap import MOVES
 from planbench.core.model import Path, Problem
 
 ENDPOINT_TOL = 1e-6
+_DIRECTION = np.zeros((3, 3), dtype=np.int64)  # [dy + 1, dx + 1] -> the move's code in GridMap.move_mask
+for _d, (_dx, _dy) in enumerate(MOVES):
+    _DIRECTION[_dy + 1, _dx + 1] = _d
 HEADING_TOL = 1e-3  # rad, for claimed start/goal headings
 CURVATURE_SLACK = 1.02  # 2 % over 1/r covers sampling of a curve that is exactly at the limit
 
@@ -61,20 +65,31 @@ def check_path(path: Path | None, problem: Problem) -> Verdict:
 
 
 def _check_cells(path: Path, problem: Problem) -> Verdict:
+    """Every cell free and every step a legal move under the map's corner rule (vectorised: runs per path)."""
     cells = path.cells
     m = problem.map
     if len(cells) != len(path.points) or np.abs(cells + 0.5 - path.points).max() > ENDPOINT_TOL:
         return Verdict(False, "grid path cells do not match its waypoints")
-    for i, (x, y) in enumerate(cells):
-        if not m.is_free(int(x), int(y)):
-            return Verdict(False, f"cell {i} ({x},{y}) is an obstacle or outside the map")
+    x, y = cells[:, 0], cells[:, 1]
+    inside = (x >= 0) & (y >= 0) & (x < m.width) & (y < m.height)
+    free = inside.copy()
+    free[inside] = ~m.occupied[y[inside], x[inside]]
+    if not free.all():
+        i = int(np.flatnonzero(~free)[0])
+        return Verdict(False, f"cell {i} ({x[i]},{y[i]}) is an obstacle or outside the map")
     steps = np.diff(cells, axis=0)
-    for i, (dx, dy) in enumerate(steps):
-        x, y = cells[i]
-        if max(abs(dx), abs(dy)) != 1:
-            return Verdict(False, f"step {i} from ({x},{y}) to ({x + dx},{y + dy}) is not a move to a neighbouring cell")
-        if not m.move_allowed(int(x), int(y), int(dx), int(dy)):
-            return Verdict(False, f"step {i} from ({x},{y}) to ({x + dx},{y + dy}) cuts an obstacle corner ({m.diagonal} rule)")
+    if len(steps) == 0:
+        return Verdict(True)
+    dx, dy = steps[:, 0], steps[:, 1]
+    unit = np.maximum(np.abs(dx), np.abs(dy)) == 1
+    if not unit.all():
+        i = int(np.flatnonzero(~unit)[0])
+        return Verdict(False, f"step {i} from ({x[i]},{y[i]}) to ({x[i] + dx[i]},{y[i] + dy[i]}) is not a move to a neighbouring cell")
+    direction = _DIRECTION[dy + 1, dx + 1]
+    legal = (m.move_mask[y[:-1] * m.width + x[:-1]] >> direction) & 1 == 1
+    if not legal.all():
+        i = int(np.flatnonzero(~legal)[0])
+        return Verdict(False, f"step {i} from ({x[i]},{y[i]}) to ({x[i] + dx[i]},{y[i] + dy[i]}) cuts an obstacle corner ({m.diagonal} rule)")
     return Verdict(True)
 
 
