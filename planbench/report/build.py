@@ -193,7 +193,7 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, out: FsPat
             s.figure(figures.best_paths(tables.final_paths(r_m), grid, f"{m}: shortest final path of each algorithm",
                                         out / "figures" / f"{slug}-final-paths.png", "final_path", "final_length", "final_valid"),
                      "The shortest final (smoothed or kinematic) path of each algorithm.")
-        sm = r_m[(r_m["planner"] == "nms-eaco") & r_m["valid"] & (r_m["smoothed_valid"] == 1)]
+        sm = r_m[(r_m["planner"] == "nms-eaco") & (r_m["smoother"] == "bezier") & r_m["valid"] & (r_m["smoothed_valid"] == 1)]
         if not sm.empty:
             best = sm.loc[sm["length"].idxmin()]
             s.figure(figures.smoothed_path(best, grid, f"{m}: NMS-EACO best path, Bezier-smoothed (Eq. 15)",

@@ -3,8 +3,22 @@ from __future__ import annotations
 
 import numpy as np
 
+from planbench.core.gridmap import GridMap
 from planbench.core.interfaces import NoParams, Smoother
 from planbench.core.model import Path, Problem
+
+
+def line_of_sight(points: np.ndarray, grid: GridMap) -> np.ndarray:
+    """Greedy pruning: from each kept waypoint jump to the farthest later one in exact line of sight."""
+    keep = [0]
+    i = 0
+    while i < len(points) - 1:
+        j = len(points) - 1
+        while j > i + 1 and not grid.segment_free(points[i], points[j]):
+            j -= 1
+        keep.append(j)
+        i = j
+    return points[np.array(keep)]
 
 
 class ShortcutSmoother(Smoother):
@@ -14,14 +28,4 @@ class ShortcutSmoother(Smoother):
     Params = NoParams
 
     def smooth(self, path: Path, problem: Problem) -> Path:
-        pts = path.points
-        m = problem.map
-        keep = [0]
-        i = 0
-        while i < len(pts) - 1:
-            j = len(pts) - 1
-            while j > i + 1 and not m.segment_free(pts[i], pts[j]):
-                j -= 1
-            keep.append(j)
-            i = j
-        return Path(pts[np.array(keep)])
+        return Path(line_of_sight(path.points, problem.map))

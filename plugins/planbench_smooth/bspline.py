@@ -1,0 +1,86 @@
+"""A curvature-continuous smoother: a clamped cubic B-spline over the (pruned) path, collision-safe.
+
+The paper's Eq. 15 joins Bezier pieces at shared end points without matching tangents, so every
+junction is a kink and the smoothed path's curvature is unbounded there. A cubic B-spline whose
+control points are the path's waypoints is C2 everywhere, starts and ends exactly at the path's
+ends, and near a corner of legs L and turning angle theta its curvature is about
+2 sin(theta/2) / (L cos^2(theta/2)): long legs (line-of-sight pruning first) give gentle curves.
+The curve cuts corners, so every span is sampled and checked exactly; where a span collides, the
+control legs it rests on are halved (midpoints inserted), which pulls the curve towards the
+collision-free control polygon with still bounded curvature. Legs shorter than MIN_LEG end the
+refinement and the polyline itself is returned, so the result is always collision-free.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import BSpline
+
+from planbench.core.interfaces import Smoother
+from planbench.core.model import Path, Problem
+from planbench_smooth.shortcut import line_of_sight
+
+DEGREE = 3
+MIN_LEG = 0.02  # control legs are halved near a collision down to this length (cells), then the polyline is used
+
+
+@dataclass(frozen=True)
+class BsplineParams:
+    prune: bool = field(default=True, metadata={"doc": "line-of-sight pruning first (longer legs: gentler curves)"})
+    samples: int = field(default=24, metadata={"doc": "points sampled on each span between two knots"})
+
+    def __post_init__(self) -> None:
+        if self.samples < 2:
+            raise ValueError("samples must be >= 2")
+
+
+def clamped_bspline(ctrl: np.ndarray, samples: int) -> tuple[np.ndarray, np.ndarray]:
+    """Points of the clamped uniform B-spline over ``ctrl`` and, per point, the span it lies on."""
+    n = len(ctrl)
+    k = min(DEGREE, n - 1)
+    spans = n - k
+    knots = np.concatenate([np.zeros(k), np.arange(spans + 1, dtype=float), np.full(k, float(spans))])
+    curve = BSpline(knots, ctrl, k, extrapolate=False)
+    t = np.linspace(0.0, float(spans), spans * (samples - 1) + 1)
+    span = np.minimum(t.astype(np.int64), spans - 1)
+    pts = curve(t)
+    pts[0], pts[-1] = ctrl[0], ctrl[-1]  # exact ends (the clamped curve meets them up to rounding)
+    return pts, span
+
+
+class BsplineSmoother(Smoother):
+    """Clamped cubic B-spline over the pruned path: C2, curvature bounded by the legs; collision-safe."""
+
+    name = "bspline"
+    Params = BsplineParams
+
+    def smooth(self, path: Path, problem: Problem) -> Path:
+        m = problem.map
+        ctrl = line_of_sight(path.points, m) if self.params.prune else path.points.copy()
+        if len(ctrl) < 3:
+            return Path(ctrl.copy())
+        while True:
+            pts, span = clamped_bspline(ctrl, self.params.samples)
+            bad = self._colliding_spans(pts, span, m)
+            if not bad:
+                return Path(pts)
+            k = min(DEGREE, len(ctrl) - 1)
+            legs = sorted({i for s in bad for i in range(s, s + k)})  # span s rests on control points s .. s + k
+            lengths = np.hypot(*(ctrl[np.array(legs) + 1] - ctrl[np.array(legs)]).T)
+            legs = [i for i, L in zip(legs, lengths) if L > MIN_LEG]
+            if not legs:
+                return Path(ctrl if not self.params.prune else line_of_sight(path.points, m))  # the polyline is safe
+            mids = (ctrl[np.array(legs)] + ctrl[np.array(legs) + 1]) / 2
+            ctrl = np.insert(ctrl, np.array(legs) + 1, mids, axis=0)
+
+    @staticmethod
+    def _colliding_spans(pts: np.ndarray, span: np.ndarray, grid) -> list[int]:
+        """Spans whose sampled polyline (with the chord from the previous sample) meets an obstacle."""
+        bad = []
+        for s in np.unique(span):
+            idx = np.flatnonzero(span == s)
+            lo = max(idx[0] - 1, 0)
+            if grid.first_collision(pts[lo : idx[-1] + 1]) >= 0:
+                bad.append(int(s))
+        return bad

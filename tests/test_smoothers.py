@@ -1,0 +1,58 @@
+"""Smoothers: the C2 B-spline's curvature near a corner, collision safety on random maps, and its edge over Eq. 15."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from planbench import GridMap, Path, Problem, check_path, read_map
+from planbench.metrics import max_curvature
+from planbench_smooth.bspline import clamped_bspline
+
+MAPS = __import__("pathlib").Path(__file__).resolve().parents[1] / "maps"
+
+
+@pytest.mark.parametrize("L", [2.0, 10.0])
+def test_corner_curvature_matches_the_closed_form(L):
+    # Three control points make a quadratic Bezier; at its middle the curvature is 2 sin(45)/(L cos^2(45)) = sqrt(2)/L.
+    pts, span = clamped_bspline(np.array([[0.0, 0.0], [L, 0.0], [L, L]]), 801)
+    assert np.allclose(pts[0], [0, 0]) and np.allclose(pts[-1], [L, L])
+    assert max_curvature(Path(pts)) == pytest.approx(math.sqrt(2) / L, rel=1e-4)
+    # With more legs the curve is cubic, C2, and still starts and ends on the path.
+    ctrl = np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 3.0], [6.0, 3.0], [6.0, 6.0]])
+    pts, span = clamped_bspline(ctrl, 50)
+    assert np.allclose(pts[[0, -1]], ctrl[[0, -1]]) and span.max() == len(ctrl) - 4
+
+
+def test_bspline_paths_pass_the_referee_on_random_maps(reg):
+    smoother = reg.smoother("bspline")()
+    astar = reg.planner("astar")()
+    rng = np.random.default_rng(11)
+    done = 0
+    for _ in range(25):
+        occ = rng.random((24, 24)) < 0.3
+        occ[0, 0] = occ[-1, -1] = False
+        for rule in ("no-cut", "cut"):
+            problem = Problem(GridMap(occ, diagonal=rule), (0, 0), (23, 23))
+            r = astar.plan(problem)
+            if not r.solved:
+                continue
+            sp = smoother.smooth(r.path, problem)
+            verdict = check_path(sp, problem)
+            assert verdict.valid, verdict.reason
+            assert sp.length <= r.path.length + 1e-9
+            done += 1
+    assert done >= 20
+
+
+def test_bspline_is_gentler_than_the_papers_bezier(reg):
+    bez, bsp = reg.smoother("bezier")(), reg.smoother("bspline")()
+    astar = reg.planner("astar")()
+    for name, goal in (("map1", 29), ("map2", 39), ("map3", 49)):
+        grid = read_map(MAPS / f"{name}.txt", reg.formats, "no-cut")
+        problem = Problem(grid, (0, 0), (goal, goal))
+        path = astar.plan(problem).path
+        a, b = bez.smooth(path, problem), bsp.smooth(path, problem)
+        assert check_path(a, problem).valid and check_path(b, problem).valid
+        assert max_curvature(b) < max_curvature(a) / 1.3  # Eq. 15's pieces meet at kinks; the B-spline has none
