@@ -164,3 +164,23 @@ class _Abort:
         import os
 
         return (os.abort, ())
+
+
+def test_every_registered_ompl_planner_returns_refereed_paths(reg):
+    from planbench_ompl import PLANNERS
+
+    grid = read_map(shared_map("iqaco/map_base_30.txt"), reg.formats, "no-cut")
+    problem = Problem(grid, (0, 10), (14, 3))
+    names = [cls.name for cls in PLANNERS]
+    assert {"ompl-rrtstar", "ompl-informed-rrtstar", "ompl-bitstar", "ompl-prmstar", "ompl-fmt", "ompl-rrtconnect",
+            "ompl-kpiece1"} <= set(names)
+
+    def plan(name):
+        return name, reg.planner(name).configure({"time_limit": 1.5}).plan(problem, seed=1)
+
+    with ThreadPoolExecutor(2) as pool:
+        results = dict(pool.map(plan, names))
+    for name, r in results.items():
+        assert r.solved, (name, r.info.get("reason"))
+        assert check_path(r.path, problem).valid, name
+        assert r.path.min_turn_radius == pytest.approx(1.5, abs=2e-4)

@@ -39,7 +39,10 @@ class OmplParams:
     goal_heading: float | None = _p(None, "goal yaw in radians; None = the problem's, else free (any of goal_headings)")
     goal_headings: int = _p(8, "evenly spaced goal yaws accepted when the goal heading is free (each costs a goal distance per heuristic call)")
     time_limit: float = _p(2.0, "seconds of planning (a campaign's budget overrides it)")
-    max_iterations: int = _p(0, "iteration cap (0 = none); with a cap, a seed gives the same path in any process")
+    max_iterations: int = _p(
+        0, "iteration cap (0 = none; RRT* family and BIT*: loop iterations, PRM*: milestones, FMT*: samples, RRTConnect "
+        "and KPIECE1: state validity checks); with a cap, a seed gives the same path in any process"
+    )
     robot_radius: float = _p(0.1, "disc robot radius in cells (0 = point robot)")
     check_step: float | None = _p(
         None, "collision-check spacing along motions in cells; None = the robot radius (0.01 for a point), which "

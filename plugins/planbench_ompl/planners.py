@@ -31,6 +31,7 @@ class OmplPlanner(Planner):
     counter: ClassVar[str] = "checks"  # what max_iterations counts: numIterations, milestoneCount, validity checks or none
     anytime: ClassVar[bool] = False  # exposes bestCost(): a convergence history per iteration
     bidirectional: ClassVar[bool] = False  # joins motions end to end in both directions: wrong on one-way Dubins
+    one_goal_state: ClassVar[bool] = False  # a free goal heading becomes the start-to-goal direction
 
     def __init__(self, params: Any = None) -> None:
         super().__init__(params)
@@ -54,6 +55,8 @@ class OmplPlanner(Planner):
         if start is None:
             start = math.atan2(gy - sy, gx - sx) if (gx, gy) != (sx, sy) else 0.0
         goal = p.goal_heading if p.goal_heading is not None else problem.goal_heading
+        if goal is None and self.one_goal_state:
+            goal = math.atan2(gy - sy, gx - sx) if (gx, gy) != (sx, sy) else 0.0
         yaws = [goal] if goal is not None else [-math.pi + 2 * math.pi * k / p.goal_headings for k in range(p.goal_headings)]
         return start, yaws
 
@@ -166,12 +169,19 @@ class BITStar(OmplPlanner):
 
 
 class PRMStar(OmplPlanner):
-    """OMPL PRM* (Karaman & Frazzoli 2011): an optimal roadmap; max_iterations caps its milestones."""
+    """OMPL PRM* (Karaman & Frazzoli 2011): an optimal roadmap; max_iterations caps its milestones.
+
+    PRM* samples further goal states from a second thread, which calls the Python validity checker
+    while ``solve`` holds the GIL: with several goal states the 2.0.1 bindings deadlock (seen: killed
+    at the time limit every time, fine with one). A free goal heading is therefore the direction
+    from start to goal.
+    """
 
     name = "ompl-prmstar"
     ompl_class = "PRMstar"
     counter = "milestoneCount"
     bidirectional = True
+    one_goal_state = True
 
 
 class FMTStar(OmplPlanner):
