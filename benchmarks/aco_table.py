@@ -22,6 +22,11 @@ DEFAULT_MAP = ROOT.parent / "shared" / "maps" / "iqaco" / "map_base_40.txt"
 PLANNERS = "aco,aco1,aco2,aco3,aco4,nms-eaco"
 
 
+def _no_negative_zero(v: float) -> float:
+    """Rounding noise below the printed precision shows as 0.00, not -0.00."""
+    return 0.0 if abs(v) < 5e-3 else v
+
+
 def table(problem: Problem, planners: list[str], seeds: int, overrides: dict[str, str]) -> None:
     reg = registry()
     best = optimum(problem)
@@ -41,7 +46,7 @@ def table(problem: Problem, planners: list[str], seeds: int, overrides: dict[str
         at_opt = sum(abs(o.length - best) < 1e-6 for o in ok)
         dead = statistics.mean(o.info.get("deadlocks", 0) for o in outs)
         print(f"{name:<10} {agg.best_length:7.2f} {agg.mean_length:7.2f} {agg.std_length:6.2f} {agg.mean_turns:6.2f} "
-              f"{agg.mean_convergence_generation:6.2f} {agg.gap_to_optimum:6.2f} {at_opt:6d} {len(ok):5d} {dead:8.1f} "
+              f"{agg.mean_convergence_generation:6.2f} {_no_negative_zero(agg.gap_to_optimum):6.2f} {at_opt:6d} {len(ok):5d} {dead:8.1f} "
               f"{statistics.median(times) * 1e3:7.1f}")
 
 

@@ -19,9 +19,26 @@ from planbench.registry import Registry, registry
 
 __version__ = "0.1.0"
 
+# Campaign, report and export functions pull in pandas, SQLite and matplotlib: loaded on first use so
+# that `import planbench` (and every worker process) stays quick.
+_LAZY = {
+    "load_spec": "planbench.harness", "run_campaign": "planbench.harness", "make_executor": "planbench.harness",
+    "load_runs": "planbench.harness", "aggregate_table": "planbench.harness", "build_report": "planbench.report",
+    "write_ompl_logs": "planbench.export_ompl",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'planbench' has no attribute {name!r}")
+
 __all__ = [
     "Aggregate", "CORNER_RULES", "GridMap", "MapFormat", "MapFormatError", "Metric", "NoParams", "ParameterError",
     "Path", "PlanResult", "PlanbenchError", "Planner", "PluginError", "Problem", "ProblemError", "Registry",
     "RunOutcome", "ScenarioLine", "Smoother", "SpecError", "StoreError", "UnknownPluginError", "Verdict",
     "aggregate", "check_path", "convergence_generation", "hookimpl", "make_params", "read_map", "registry", "run_once",
+    *_LAZY,
 ]
