@@ -143,3 +143,22 @@ def test_html_report_in_headless_chromium(store, tmp_path):
     assert 'data-images="4/4"' in r.stdout  # every figure decoded (the page's own check)
     console = [ln for ln in r.stderr.splitlines() if ":CONSOLE" in ln]
     assert console == []
+
+
+def test_best_over_time_steps_and_spreads_generations():
+    import pandas as pd
+
+    from planbench.report.figures import best_over_time
+
+    runs = pd.DataFrame({
+        "label": ["ompl", "aco"], "time_s": [1.0, 0.4],
+        "history": ["[null, 9.0, 7.0, 7.0]", "[8.0, 6.0]"],
+        "history_time": ["[0.1, 0.2, 0.5, 1.0]", None],
+    })
+    grid, curves = best_over_time(runs, points=50)
+    assert grid[0] == pytest.approx(0.1) and grid[-1] == pytest.approx(1.0)
+    o, a = curves["ompl"][0], curves["aco"][0]
+    at = lambda t: int(np.searchsorted(grid, t, side="right") - 1)  # noqa: E731
+    assert np.isinf(o[at(0.15)]) and o[at(0.3)] == 9.0 and o[-1] == 7.0
+    # ACO's two generations are placed at 0.2 s and 0.4 s (its run time spread evenly).
+    assert np.isinf(a[at(0.15)]) and a[at(0.3)] == 8.0 and a[at(0.45)] == 6.0

@@ -182,6 +182,11 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, out: FsPat
         if not h_m.empty:
             s.figure(figures.convergence(h_m, f"{m}: convergence (median, IQR band)", out / "figures" / f"{slug}-convergence.png"),
                      "Best length so far per iteration: median over runs with the interquartile band (Figs. 5b-8b).")
+        if r_m["history_time"].notna().any():
+            s.figure(figures.convergence_time(r_m, f"{m}: best length against time (median, IQR band)",
+                                              out / "figures" / f"{slug}-convergence-time.png"),
+                     "Best length so far against wall-clock seconds, so planners with different iteration counts "
+                     "compare on one axis (ACO generations spread evenly over each run's time).")
         s.figure(figures.distributions(r_m, f"{m}: distributions over runs", out / "figures" / f"{slug}-distributions.png"),
                  "Length, turns and convergence generation per algorithm.")
         radius = meta.get("turning_radius")

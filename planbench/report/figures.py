@@ -76,6 +76,66 @@ def convergence(hist: pd.DataFrame, title: str, out: FsPath) -> FsPath:
     return _save(fig, out)
 
 
+def best_over_time(runs: pd.DataFrame, points: int = 200) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Best cost so far on one log-spaced time grid, per label: an array [runs, points] (inf before a path).
+
+    Anytime OMPL planners record a clock per iteration; ACO records none per generation, so its
+    generations are spread evenly over the run's time (as in the OMPL log export).
+    """
+    series: dict[str, list] = {}
+    t_lo, t_hi = np.inf, 0.0
+    for r in runs.itertuples():
+        if not isinstance(r.history, str) or not r.history:
+            continue
+        h = np.array([np.nan if v is None else v for v in json.loads(r.history)], dtype=float)
+        if not len(h):
+            continue
+        if isinstance(r.history_time, str) and r.history_time:
+            t = np.asarray(json.loads(r.history_time), dtype=float)
+        else:
+            t = float(r.time_s) * np.arange(1, len(h) + 1) / len(h)
+        best = np.fmin.accumulate(np.where(np.isfinite(h), h, np.inf))
+        series.setdefault(r.label, []).append((t, best))
+        pos = t[t > 0]
+        if len(pos):
+            t_lo, t_hi = min(t_lo, pos.min()), max(t_hi, t.max())
+    if not series or not np.isfinite(t_lo) or t_hi <= t_lo:
+        return np.zeros(0), {}
+    grid = np.geomspace(t_lo, t_hi, points)
+    out = {}
+    for label, runs_ in series.items():
+        rows = []
+        for t, best in runs_:
+            i = np.searchsorted(t, grid, side="right") - 1
+            rows.append(np.where(i >= 0, best[np.clip(i, 0, None)], np.inf))
+        out[label] = np.vstack(rows)
+    return grid, out
+
+
+def convergence_time(runs: pd.DataFrame, title: str, out: FsPath) -> FsPath:
+    """Best length so far against seconds: median over runs with the interquartile band, log time axis."""
+    plt = _pyplot()
+    import seaborn as sns
+
+    grid, curves = best_over_time(runs)
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    labels = list(curves)
+    for color, label in zip(sns.color_palette("tab10", len(labels)), labels):
+        none = 1e300  # "no path yet" as a finite sentinel, so quantiles need no inf arithmetic
+        q = np.quantile(np.minimum(curves[label], none), [0.25, 0.5, 0.75], axis=0)
+        q[q >= none / 2] = np.nan
+        if np.isnan(q[1]).all():
+            continue
+        ax.step(grid, q[1], where="post", color=color, lw=1.6, label=label)
+        ax.fill_between(grid, q[0], q[2], step="post", color=color, alpha=0.18, lw=0)
+    ax.set_xscale("log")
+    ax.set_xlabel("seconds")
+    ax.set_ylabel("best length so far")
+    ax.set_title(title)
+    ax.legend(fontsize=7, ncol=2)
+    return _save(fig, out)
+
+
 def distributions(runs: pd.DataFrame, title: str, out: FsPath) -> FsPath:
     """Box plots with the runs on top: length, turns and convergence generation per algorithm."""
     plt = _pyplot()
