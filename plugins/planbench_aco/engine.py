@@ -218,16 +218,18 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, tau_ini
     beta_varies = S[S_UMODE] != U_FACTOR or S[S_EPSMODE] == EPS_RISING
     qv = np.zeros(n_cells)  # IQACO's node values
     qv[goal] = 1.0
-    visited = np.zeros(n_cells, dtype=np.int64)
+    visited = np.zeros(n_cells, dtype=np.int32)
     max_len = n_cells + 1
-    cells = np.empty((ants, max_len), dtype=np.int64)
-    dirs = np.empty((ants, max_len), dtype=np.int64)
+    # Walk buffers in narrow types: a wandering ant writes one cell and one direction per step, and
+    # int32 + int8 instead of two int64 cut that memory traffic by two thirds (it dominated long walks).
+    cells = np.empty((ants, max_len), dtype=np.int32)
+    dirs = np.empty((ants, max_len), dtype=np.int8)
     steps = np.zeros(ants, dtype=np.int64)
     lengths = np.full(ants, np.inf)
     turns = np.zeros(ants, dtype=np.int64)
     extended = np.zeros(ants, dtype=np.bool_)
-    best_cells = np.empty(max_len, dtype=np.int64)
-    best_dirs = np.empty(max_len, dtype=np.int64)
+    best_cells = np.empty(max_len, dtype=np.int32)
+    best_dirs = np.empty(max_len, dtype=np.int8)
     best_steps = -1
     best_len = np.inf
     tau_max = P[P_TAU_MAX]
@@ -473,4 +475,4 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, tau_ini
     trail = qv if upd == UPD_QBACK else tau
     if best_steps < 0:
         return np.empty(0, dtype=np.int64), np.inf, h_best, h_iter, h_mean, h_dead, h_ok, total_steps, trail
-    return best_cells[: best_steps + 1].copy(), best_len, h_best, h_iter, h_mean, h_dead, h_ok, total_steps, trail
+    return best_cells[: best_steps + 1].astype(np.int64), best_len, h_best, h_iter, h_mean, h_dead, h_ok, total_steps, trail
