@@ -1,4 +1,4 @@
-"""Slow: ACO, ACO1-ACO4 and NMS-EACO on map_base_40 (corner cutting), Table 1 parameters, 30 seeds.
+"""ACO, ACO1-ACO4 and NMS-EACO on map_base_40 (corner cutting), Table 1 parameters, 30 seeds (about 5 s).
 
 The goals come from the paper's Tables 3 and 7; benchmarks/aco_table.py prints the same table.
 Misses (kept as documented bounds, not hidden): NMS-EACO's mean turns are about 13.7 here, not <= 12.5
@@ -15,7 +15,6 @@ from planbench import Problem, read_map, run_once
 from planbench.metrics import aggregate
 from tests.conftest import shared_map
 
-pytestmark = pytest.mark.slow
 OPT = 12 + 33 * math.sqrt(2)
 
 
