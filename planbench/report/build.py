@@ -194,7 +194,7 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, out: FsPat
             s.table(f"{slug}-drivability", tables.drivability(r_m, float(radius)),
                     f"The path a car would drive (smoothed where a smoother ran, else the planner's own): its length, its "
                     f"largest curvature, and the share of runs whose curvature stays within 1/{radius:g} (2 % slack), "
-                    "i.e. drivable by the Ackermann car of turning radius {radius:g}.".replace("{radius:g}", f"{radius:g}"))
+                    f"i.e. drivable by the Ackermann car of turning radius {radius:g}.")
             s.figure(figures.best_paths(tables.final_paths(r_m), grid, f"{m}: shortest final path of each algorithm",
                                         out / "figures" / f"{slug}-final-paths.png", "final_path", "final_length", "final_valid"),
                      "The shortest final (smoothed or kinematic) path of each algorithm.")

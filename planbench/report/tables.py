@@ -1,6 +1,8 @@
 """Paper-shaped tables from the aggregate table: ours beside the paper's where the paper has numbers."""
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pandas as pd
 
@@ -127,8 +129,6 @@ def final_paths(runs: pd.DataFrame) -> pd.DataFrame:
 def first_solution_s(history: str | None, history_time: str | None, time_s: float) -> float:
     """Seconds to the first solution: the clock of the first finite history entry (anytime planners record
     one per iteration), else the run's time spread evenly over its iterations."""
-    import json
-
     if not isinstance(history, str) or not history:
         return float("nan")
     h = np.array([np.nan if v is None else v for v in json.loads(history)], dtype=float)
