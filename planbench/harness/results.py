@@ -14,7 +14,7 @@ from planbench.metrics import STD_DDOF
 
 AGG_COLUMNS = ["experiment", "map", "planner", "label", "runs", "success_rate", "best_length", "mean_length", "mean_turns",
                "mean_convergence_generation", "std_length", "gap_to_optimum", "median_time_s", "optimum",
-               "smoothed_mean_length", "smoothed_max_curvature", "smoothed_valid_rate"]
+               "smoothed_mean_length", "smoothed_max_curvature", "smoothed_valid_rate", "median_first_solution_s"]
 
 
 def load_runs(path: str | FsPath, campaign: str | None = None) -> pd.DataFrame:
@@ -47,8 +47,29 @@ def load_histories(runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["key", "experiment", "map", "label", "seed", "iteration", "best", "time_s"])
 
 
+def first_solution_s(history: str | None, history_time: str | None, time_s: float) -> float:
+    """Seconds to the first solution: the clock of the first finite history entry (anytime planners record
+    one per iteration), else the run's time spread evenly over its iterations."""
+    if not isinstance(history, str) or not history:
+        return float("nan")
+    h = np.array([np.nan if v is None else v for v in json.loads(history)], dtype=float)
+    hit = np.flatnonzero(np.isfinite(h))
+    if not len(hit):
+        return float("nan")
+    if isinstance(history_time, str) and history_time:
+        return float(json.loads(history_time)[hit[0]])
+    return float(time_s) * (hit[0] + 1) / len(h)
+
+
+def median_first_solution_s(runs: pd.DataFrame) -> float:
+    """Median seconds to a first path over the given runs (NaN when none has a history)."""
+    t = np.array([first_solution_s(x.history, x.history_time, x.time_s) for x in runs.itertuples()], dtype=float)
+    t = t[np.isfinite(t)]
+    return float(np.median(t)) if len(t) else float("nan")
+
+
 def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
-    """The paper's five metrics plus success rate, gap to optimum and median time, per map and label."""
+    """The paper's five metrics plus success rate, gap to optimum, median time and time to a first path, per map and label."""
     out = []
     for (ex, m, label), g in runs.groupby(["experiment", "map", "label"], sort=False):
         ok = g[g["valid"]]
@@ -64,6 +85,7 @@ def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
             "std_length": ok["length"].std(ddof=STD_DDOF) if n > 1 else (0.0 if n else np.nan),
             "gap_to_optimum": 100.0 * (mean - opt) / opt if n and opt and np.isfinite(opt) else np.nan,
             "median_time_s": g["time_s"].median(), "optimum": opt,
+            "median_first_solution_s": median_first_solution_s(ok),
             "smoothed_mean_length": sm["smoothed_length"].mean() if len(sm) else np.nan,
             "smoothed_max_curvature": sm["smoothed_max_curvature"].max() if len(sm) else np.nan,
             "smoothed_valid_rate": len(sm) / n if n and g["smoother"].notna().any() else np.nan,

@@ -1,11 +1,10 @@
 """Paper-shaped tables from the aggregate table: ours beside the paper's where the paper has numbers."""
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pandas as pd
 
+from planbench.harness.results import median_first_solution_s
 from planbench.report import paper_numbers as PN
 from planbench.report.stats import compare, median_ci
 
@@ -126,20 +125,6 @@ def final_paths(runs: pd.DataFrame) -> pd.DataFrame:
     return r
 
 
-def first_solution_s(history: str | None, history_time: str | None, time_s: float) -> float:
-    """Seconds to the first solution: the clock of the first finite history entry (anytime planners record
-    one per iteration), else the run's time spread evenly over its iterations."""
-    if not isinstance(history, str) or not history:
-        return float("nan")
-    h = np.array([np.nan if v is None else v for v in json.loads(history)], dtype=float)
-    hit = np.flatnonzero(np.isfinite(h))
-    if not len(hit):
-        return float("nan")
-    if isinstance(history_time, str) and history_time:
-        return float(json.loads(history_time)[hit[0]])
-    return float(time_s) * (hit[0] + 1) / len(h)
-
-
 def drivability(runs: pd.DataFrame, turning_radius: float, slack: float = 1.02) -> pd.DataFrame:
     """Head to head: success, final length and curvature, and the share of runs a car of this radius can drive."""
     r = final_paths(runs)
@@ -157,8 +142,7 @@ def drivability(runs: pd.DataFrame, turning_radius: float, slack: float = 1.02) 
             "median max curvature": float(np.median(k)) if len(k) else np.nan,
             "worst max curvature": float(k.max()) if len(k) else np.nan,
             f"drivable (r = {turning_radius:g})": float(np.mean(k <= limit)) * len(ok) / len(g) if len(g) and len(k) else 0.0,
-            "median first solution ms": np.nanmedian([first_solution_s(x.history, x.history_time, x.time_s)
-                                                      for x in ok.itertuples()]) * 1e3 if len(ok) else np.nan,
+            "median first solution ms": median_first_solution_s(ok) * 1e3,
             "median ms": g["time_s"].median() * 1e3,
         })
     return pd.DataFrame(rows)
