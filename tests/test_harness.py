@@ -147,6 +147,21 @@ def test_rerun_computes_only_missing_and_aggregates(tmp_path):
     assert (table["best_length"] >= table.loc[table.label == "thetastar", "best_length"].iloc[0] - 1e-9).all()
 
 
+def test_a_changed_spec_reports_only_its_own_runs_and_keeps_the_old(tmp_path):
+    reg = registry()
+    store = tmp_path / "s.sqlite"
+    run_campaign(load_spec(_campaign(tmp_path, runs=3), reg), store, SerialExecutor(), reg, quiet=True)
+    changed = _campaign(tmp_path, runs=2)
+    changed.write_text(changed.read_text().replace("iterations = 20 }", "iterations = 21 }", 1))  # Alg.1 changes
+    s = run_campaign(load_spec(changed, reg), store, SerialExecutor(), reg, quiet=True)
+    assert (s.total, s.ran) == (6, 2)  # Alg.5 and thetastar seeds 11, 12 are reused; Alg.1 runs anew
+    runs = load_runs(store)
+    assert len(runs) == 6 and sorted(runs["seed"]) == [11, 11, 11, 12, 12, 12]
+    assert {p["iterations"] for p in runs.loc[runs.label == "Alg.1", "params"].map(json.loads)} == {21}
+    with Store(store, create=False) as st:
+        assert st.count("equal") == 11  # nothing lost: the 9 first runs plus the 2 new ones
+
+
 def test_sigkill_mid_campaign_then_resume(tmp_path):
     m = _map(tmp_path, n=30, ratio=0.15)
     spec = _spec(tmp_path, f"""

@@ -18,10 +18,13 @@ AGG_COLUMNS = ["experiment", "map", "planner", "label", "runs", "success_rate", 
 
 
 def load_runs(path: str | FsPath, campaign: str | None = None) -> pd.DataFrame:
-    """One row per run (tidy); JSON columns stay strings except ``params``, decoded to dicts."""
+    """One row per run the campaign's latest spec asks for (tidy); JSON columns (params, path, history) stay strings."""
     store = Store(path, create=False)
     try:
-        q = "SELECT * FROM runs" + (" WHERE campaign = ?" if campaign else "") + " ORDER BY campaign, experiment, rowid"
+        # Only the runs the campaign's latest spec asks for (stores from before `current` existed: all).
+        q = ("SELECT * FROM runs r WHERE (NOT EXISTS (SELECT 1 FROM current c WHERE c.campaign = r.campaign) "
+             "OR EXISTS (SELECT 1 FROM current c WHERE c.campaign = r.campaign AND c.experiment = r.experiment "
+             "AND c.key = r.key))" + (" AND r.campaign = ?" if campaign else "") + " ORDER BY r.campaign, r.experiment, r.rowid")
         df = pd.read_sql_query(q, store.db, params=(campaign,) if campaign else None)
     except (sqlite3.DatabaseError, pd.errors.DatabaseError) as exc:
         raise StoreError(f"{path}: cannot read runs ({exc})") from None

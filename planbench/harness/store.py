@@ -1,7 +1,9 @@
 """The result store: one SQLite file (WAL), one transaction per finished run, keyed by run key.
 
 A run is inserted once (INSERT OR IGNORE on campaign, experiment and run key), so a resumed or
-repeated campaign never duplicates a run and never loses one that was committed. The same run key may
+repeated campaign never duplicates a run and never loses one that was committed. Runs of an earlier
+version of a spec are kept but not reported: ``current`` lists the runs the campaign's latest spec
+asks for, and the loaders read only those. The same run key may
 appear in two experiments (e.g. the same ACO configuration in the ablation and the comparison); each
 experiment keeps its own copy so every table is computed from its own rows. The spec is kept too.
 """
@@ -38,6 +40,9 @@ CREATE TABLE IF NOT EXISTS maps (
     PRIMARY KEY (campaign, name)
 );
 CREATE INDEX IF NOT EXISTS runs_campaign ON runs (campaign, experiment, map, label);
+CREATE TABLE IF NOT EXISTS current (
+    campaign TEXT NOT NULL, experiment TEXT NOT NULL, key TEXT NOT NULL, PRIMARY KEY (campaign, experiment, key)
+);
 """
 
 COLUMNS = (
@@ -90,6 +95,14 @@ class Store:
                 "ON CONFLICT(name) DO UPDATE SET spec = excluded.spec, spec_path = excluded.spec_path, updated = excluded.updated",
                 (name, spec_text, spec_path, now, now),
             )
+
+    def set_current(self, campaign: str, keys) -> None:
+        """Record the (experiment, key) pairs the campaign's spec asks for now (one transaction)."""
+        with self.db:
+            self.db.execute("BEGIN IMMEDIATE")
+            self.db.execute("DELETE FROM current WHERE campaign = ?", (campaign,))
+            self.db.executemany("INSERT OR IGNORE INTO current (campaign, experiment, key) VALUES (?, ?, ?)",
+                                [(campaign, e, k) for e, k in keys])
 
     def done(self, campaign: str) -> set[tuple[str, str]]:
         """(experiment, key) of the runs already stored for a campaign."""

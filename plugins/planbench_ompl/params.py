@@ -3,8 +3,12 @@
 Defaults that differ from OMPL's own were measured on ``map_base_30`` (no-cut, corner to corner,
 Reeds-Shepp r = 1.5, 40 seeds, 2 s): RRT* with OMPL's defaults (k-nearest rewiring, goal bias
 0.05, range 0.2 x extent) found a path in 50-80 % of runs; with radius rewiring, goal bias 0.2
-and range 15 in 95 %. A free goal heading is a set of goal states; each one costs a distance in every
-cost-to-go estimate, so BIT*'s first solution came about twice as fast with 8 than with 16 (19 of 20
+and range 15 in 95 %, and with range 5 in all 20 (slowest first path 1.33 s for RRT*, 1.49 s for
+Informed RRT*, against 1.6-1.75 s with range 15: the rewiring radius is capped by the range, so a
+short range keeps the early neighbourhoods, and their Reeds-Shepp distance computations, small;
+two thirds of a solve is Reeds-Shepp distances inside nearest-neighbour queries, seen with py-spy).
+A free goal heading is a set of goal states; each one costs a distance in every cost-to-go
+estimate, so BIT*'s first solution came about twice as fast with 8 than with 16 (19 of 20
 seeds within 2 s with 8 goal yaws and OMPL's 100 samples per batch, 18 of 20 with 16). Under the
 test's load (two plans at once on two cores) BIT*'s slowest success took 1.94 s with 8 goal yaws and
 1.36 s with 4, so BIT* defaults to 4 (axis-aligned arrivals); the RRT* family keeps 8.
@@ -88,7 +92,7 @@ class OmplParams:
 class TreeParams(OmplParams):
     """RRT*-family options (OMPL setters setRange, setGoalBias, setKNearest, setRewireFactor)."""
 
-    range: float = _p(15.0, "longest extension in cells (OMPL default: 0.2 x the space's extent)")
+    range: float = _p(5.0, "longest extension in cells (OMPL default: 0.2 x the space's extent)")
     goal_bias: float = _p(0.2, "probability of sampling the goal (OMPL default 0.05)")
     k_nearest: bool = _p(False, "rewire the k nearest (OMPL default) instead of all within the RRT* radius")
     rewire_factor: float = _p(1.1, "scales the rewiring radius or k (OMPL default 1.1)")

@@ -12,6 +12,7 @@ pickled reply dict to the original stdout; anything OMPL prints goes to stderr.
 """
 from __future__ import annotations
 
+import gc
 import math
 import os
 import pickle
@@ -257,6 +258,7 @@ def solve(req: dict) -> dict:
 
 
 def main() -> None:
+    gc.disable()  # one short-lived plan per process: the collector only costs time (7 % of a solve, seen)
     proto = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)  # OMPL's chatter goes to stderr, never into the reply
     sys.stdout = sys.stderr

@@ -28,11 +28,16 @@ MIN_LEG = 0.02  # control legs are halved near a collision down to this length (
 @dataclass(frozen=True)
 class BsplineParams:
     prune: bool = field(default=True, metadata={"doc": "line-of-sight pruning first (longer legs: gentler curves)"})
+    clearance: float = field(default=0.3, metadata={
+        "doc": "pruned legs keep this distance (cells) from obstacles where the path allows, leaving the curve room "
+               "to round corners (the next waypoint is always accepted, so pruning never gets stuck)"})
     samples: int = field(default=24, metadata={"doc": "points sampled on each span between two knots"})
 
     def __post_init__(self) -> None:
         if self.samples < 2:
             raise ValueError("samples must be >= 2")
+        if not 0.0 <= self.clearance < 0.5:
+            raise ValueError("clearance must lie in [0, 0.5)")
 
 
 def clamped_bspline(ctrl: np.ndarray, samples: int) -> tuple[np.ndarray, np.ndarray]:
@@ -57,7 +62,7 @@ class BsplineSmoother(Smoother):
 
     def smooth(self, path: Path, problem: Problem) -> Path:
         m = problem.map
-        ctrl = line_of_sight(path.points, m) if self.params.prune else path.points.copy()
+        ctrl = line_of_sight(path.points, m, self.params.clearance) if self.params.prune else path.points.copy()
         if len(ctrl) < 3:
             return Path(ctrl.copy())
         while True:
@@ -70,7 +75,7 @@ class BsplineSmoother(Smoother):
             lengths = np.hypot(*(ctrl[np.array(legs) + 1] - ctrl[np.array(legs)]).T)
             legs = [i for i, L in zip(legs, lengths) if L > MIN_LEG]
             if not legs:
-                return Path(ctrl if not self.params.prune else line_of_sight(path.points, m))  # the polyline is safe
+                return Path(ctrl)  # the control polygon lies on the (pruned) path: collision-free
             mids = (ctrl[np.array(legs)] + ctrl[np.array(legs) + 1]) / 2
             ctrl = np.insert(ctrl, np.array(legs) + 1, mids, axis=0)
 
