@@ -25,6 +25,17 @@ def _points(path_json: str | None) -> np.ndarray | None:
     return np.asarray(json.loads(path_json), dtype=float) + 0.5
 
 
+def _convergence_axes(fig, ax, xlabel: str, title: str, log_x: bool, out: FsPath) -> FsPath:
+    """Labels, scale and legend shared by the convergence figures, then save."""
+    if log_x:
+        ax.set_xscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("best length so far")
+    ax.set_title(title)
+    ax.legend(fontsize=7, ncol=2)
+    return _save(fig, out)
+
+
 def best_paths(runs: pd.DataFrame, grid, title: str, out: FsPath, path_col: str = "path", length_col: str = "length",
                valid_col: str = "valid") -> FsPath:
     """Each algorithm's best valid path on the map (the paper's Figs. 5a-8a); columns name which path."""
@@ -67,13 +78,8 @@ def convergence(hist: pd.DataFrame, title: str, out: FsPath) -> FsPath:
             continue
         ax.plot(q.index, q[0.5], color=color, lw=1.6, label=label)
         ax.fill_between(q.index, q[0.25], q[0.75], color=color, alpha=0.18, lw=0)
-    if hist["iteration"].max() > 500:  # OMPL's thousands of iterations beside ACO's tens
-        ax.set_xscale("log")
-    ax.set_xlabel("iteration")
-    ax.set_ylabel("best length so far")
-    ax.set_title(title)
-    ax.legend(fontsize=7, ncol=2)
-    return _save(fig, out)
+    # OMPL's thousands of iterations beside ACO's tens need a log axis.
+    return _convergence_axes(fig, ax, "iteration", title, hist["iteration"].max() > 500, out)
 
 
 def best_over_time(runs: pd.DataFrame, points: int = 200) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -128,12 +134,7 @@ def convergence_time(runs: pd.DataFrame, title: str, out: FsPath) -> FsPath:
             continue
         ax.step(grid, q[1], where="post", color=color, lw=1.6, label=label)
         ax.fill_between(grid, q[0], q[2], step="post", color=color, alpha=0.18, lw=0)
-    ax.set_xscale("log")
-    ax.set_xlabel("seconds")
-    ax.set_ylabel("best length so far")
-    ax.set_title(title)
-    ax.legend(fontsize=7, ncol=2)
-    return _save(fig, out)
+    return _convergence_axes(fig, ax, "seconds", title, True, out)
 
 
 def distributions(runs: pd.DataFrame, title: str, out: FsPath) -> FsPath:
