@@ -10,7 +10,6 @@ placed evenly over the run's time (the generation is kept exactly in ``iteration
 """
 from __future__ import annotations
 
-import json
 import math
 import platform
 import re
@@ -19,7 +18,7 @@ from pathlib import Path as FsPath
 
 import pandas as pd
 
-from planbench.harness.results import load_runs
+from planbench.harness.results import load_runs, run_history
 
 STATUSES = ("solved", "failed", "timeout", "error", "crashed", "invalid")
 RUN_PROPERTIES = (  # (name in the log, type, column or function of the run row)
@@ -56,25 +55,17 @@ def _value(v, kind: str) -> str:
 
 def progress_samples(row) -> list[tuple[float, float | None, int]]:
     """(time, best cost so far, iteration) at the first iteration and wherever the best changes, plus the last."""
-    if not isinstance(row.history, str) or not row.history:
-        return []
-    hist = [math.nan if v is None else float(v) for v in json.loads(row.history)]
-    if not hist:
-        return []
-    times = json.loads(row.history_time) if isinstance(row.history_time, str) and row.history_time else None
-    total = float(row.time_s) if _finite(row.time_s) else 0.0
+    hist, times = run_history(row.history, row.history_time, row.time_s)
     out: list[tuple[float, float | None, int]] = []
     best = math.inf
     last_t = -1.0
     for i, v in enumerate(hist):
-        if math.isfinite(v):
-            v = min(v, best)
-        changed = math.isfinite(v) and v < best
-        if math.isfinite(v):
-            best = v
-        if not (i == 0 or changed or i == len(hist) - 1):
+        improved = math.isfinite(v) and v < best
+        if improved:
+            best = float(v)
+        if not (i == 0 or improved or i == len(hist) - 1):
             continue
-        t = float(times[i]) if times and i < len(times) and times[i] is not None else total * (i + 1) / len(hist)
+        t = float(times[i])
         if t <= last_t:  # the database keys progress by (run, time)
             t = math.nextafter(last_t, math.inf)
         last_t = t
@@ -147,9 +138,7 @@ def write_ompl_logs(store: str | FsPath, output: str | FsPath, campaign: str | N
         for (exp, label), br in blocks:
             planner = br.iloc[0].planner
             name = f"{exp}/{label}" if multi_exp else str(label)
-            params = br.iloc[0].params
-            settings = {"planner": planner, "params": json.dumps(params, sort_keys=True) if not isinstance(params, str) else params,
-                        "smoother": br.iloc[0].smoother or "none"}
+            settings = {"planner": planner, "params": br.iloc[0].params, "smoother": br.iloc[0].smoother or "none"}
             lines += _block(name, settings, br)
         path = out.with_name(f"{out.stem}.{_safe(m)}{out.suffix or '.log'}") if several else out
         path.parent.mkdir(parents=True, exist_ok=True)

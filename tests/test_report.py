@@ -148,14 +148,18 @@ def test_html_report_in_headless_chromium(store, tmp_path):
 def test_best_over_time_steps_and_spreads_generations():
     import pandas as pd
 
+    from planbench.harness.results import load_histories
     from planbench.report.figures import best_over_time
 
     runs = pd.DataFrame({
+        "key": ["k1", "k2"], "experiment": "e", "map": "m", "seed": [0, 0],
         "label": ["ompl", "aco"], "time_s": [1.0, 0.4],
         "history": ["[null, 9.0, 7.0, 7.0]", "[8.0, 6.0]"],
         "history_time": ["[0.1, 0.2, 0.5, 1.0]", None],
     })
-    grid, curves = best_over_time(runs, points=50)
+    hist = load_histories(runs)
+    assert list(hist["time_s"]) == [0.1, 0.2, 0.5, 1.0, 0.2, 0.4]  # the recorded clock, else spread over the run
+    grid, curves = best_over_time(hist, points=50)
     assert grid[0] == pytest.approx(0.1) and grid[-1] == pytest.approx(1.0)
     o, a = curves["ompl"][0], curves["aco"][0]
     at = lambda t: int(np.searchsorted(grid, t, side="right") - 1)  # noqa: E731

@@ -18,13 +18,15 @@ AGG_COLUMNS = ["experiment", "map", "planner", "label", "runs", "success_rate", 
 
 
 def load_runs(path: str | FsPath, campaign: str | None = None) -> pd.DataFrame:
-    """One row per run the campaign's latest spec asks for (tidy); JSON columns (params, path, history) stay strings."""
+    """One row per run the campaign's latest spec asks for, in spec order (tidy); JSON columns stay strings."""
     store = Store(path, create=False)
     try:
-        # Only the runs the campaign's latest spec asks for (stores from before `current` existed: all).
-        q = ("SELECT * FROM runs r WHERE (NOT EXISTS (SELECT 1 FROM current c WHERE c.campaign = r.campaign) "
-             "OR EXISTS (SELECT 1 FROM current c WHERE c.campaign = r.campaign AND c.experiment = r.experiment "
-             "AND c.key = r.key))" + (" AND r.campaign = ?" if campaign else "") + " ORDER BY r.campaign, r.experiment, r.rowid")
+        # Only the runs the campaign's latest spec asks for, in the spec's order (`current` is written in
+        # task order; the runs table is in the order runs finished, which differs between executors).
+        # Stores from before `current` existed: all runs, as stored.
+        q = ("SELECT r.* FROM runs r LEFT JOIN current c ON c.campaign = r.campaign AND c.experiment = r.experiment "
+             "AND c.key = r.key WHERE (c.key IS NOT NULL OR NOT EXISTS (SELECT 1 FROM current o WHERE o.campaign = r.campaign))"
+             + (" AND r.campaign = ?" if campaign else "") + " ORDER BY r.campaign, c.rowid, r.rowid")
         df = pd.read_sql_query(q, store.db, params=(campaign,) if campaign else None)
     except (sqlite3.DatabaseError, pd.errors.DatabaseError) as exc:
         raise StoreError(f"{path}: cannot read runs ({exc})") from None
@@ -36,32 +38,38 @@ def load_runs(path: str | FsPath, campaign: str | None = None) -> pd.DataFrame:
     return df
 
 
+def run_history(history: str | None, history_time: str | None, time_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """A run's stored history (NaN where it had no path yet) and the second of each entry: the clock the
+    planner recorded (anytime OMPL planners), else the run's time spread evenly over its iterations (ACO
+    records no clock per generation). Every reader of histories goes through here."""
+    if not isinstance(history, str) or not history:
+        return np.zeros(0), np.zeros(0)
+    h = np.array([np.nan if v is None else v for v in json.loads(history)], dtype=float)
+    if isinstance(history_time, str) and history_time:
+        t = np.asarray(json.loads(history_time), dtype=float)
+    else:
+        total = float(time_s) if time_s is not None and np.isfinite(time_s) else 0.0
+        t = total * np.arange(1, len(h) + 1) / max(len(h), 1)
+    return h, t
+
+
 def load_histories(runs: pd.DataFrame) -> pd.DataFrame:
-    """Long format: one row per (run, iteration) with the best cost so far (and its time when known)."""
-    rows = []
+    """Long format: one row per (run, iteration) with the stored best cost and its second (see run_history)."""
+    parts = []
     for r in runs.itertuples():
-        if not r.history:
-            continue
-        hist = json.loads(r.history)
-        times = json.loads(r.history_time) if isinstance(r.history_time, str) else None
-        for i, v in enumerate(hist):
-            rows.append((r.key, r.experiment, r.map, r.label, r.seed, i + 1, np.nan if v is None else v,
-                         times[i] if times and i < len(times) else np.nan))
-    return pd.DataFrame(rows, columns=["key", "experiment", "map", "label", "seed", "iteration", "best", "time_s"])
+        h, t = run_history(r.history, r.history_time, r.time_s)
+        if len(h):
+            parts.append(pd.DataFrame({"key": r.key, "experiment": r.experiment, "map": r.map, "label": r.label, "seed": r.seed,
+                                       "iteration": np.arange(1, len(h) + 1), "best": h, "time_s": t}))
+    cols = ["key", "experiment", "map", "label", "seed", "iteration", "best", "time_s"]
+    return pd.concat(parts, ignore_index=True)[cols] if parts else pd.DataFrame(columns=cols)
 
 
 def first_solution_s(history: str | None, history_time: str | None, time_s: float) -> float:
-    """Seconds to the first solution: the clock of the first finite history entry (anytime planners record
-    one per iteration), else the run's time spread evenly over its iterations."""
-    if not isinstance(history, str) or not history:
-        return float("nan")
-    h = np.array([np.nan if v is None else v for v in json.loads(history)], dtype=float)
+    """Seconds to the first solution: the second of the run's first finite history entry."""
+    h, t = run_history(history, history_time, time_s)
     hit = np.flatnonzero(np.isfinite(h))
-    if not len(hit):
-        return float("nan")
-    if isinstance(history_time, str) and history_time:
-        return float(json.loads(history_time)[hit[0]])
-    return float(time_s) * (hit[0] + 1) / len(h)
+    return float(t[hit[0]]) if len(hit) else float("nan")
 
 
 def median_first_solution_s(runs: pd.DataFrame) -> float:

@@ -75,28 +75,7 @@ def _experiments_meta(spec_text: str | None) -> dict[str, dict]:
     if "experiments" in doc:
         return {e["name"]: e for e in doc["experiments"]}
     name = doc.get("campaign", {}).get("name", "")
-    return {name: {"name": name, "maps": doc.get("maps", []), "planners": doc.get("planners", [])}}
-
-
-def spec_order(runs: pd.DataFrame, meta: dict[str, dict]) -> pd.DataFrame:
-    """Rows in the spec's order of experiments, maps and planners, then by seed: the store's row order is
-    the order runs finished in, which differs between executors, and tables must not."""
-    rank: dict[tuple, int] = {}
-    for e_i, (ex, doc) in enumerate(meta.items()):
-        rank[("experiment", ex)] = e_i
-        for i, m in enumerate(doc.get("maps", [])):
-            rank.setdefault(("map", ex, m.get("name") or FsPath(m.get("file") or m.get("scen", "")).stem), i)  # spec.py's default
-        for i, p in enumerate(doc.get("planners", [])):
-            rank.setdefault(("label", ex, p.get("label") or p["name"]), i)
-    big = len(runs) + len(rank)
-    keys = pd.DataFrame({
-        "e": [rank.get(("experiment", e), big) for e in runs["experiment"]],
-        "m": [rank.get(("map", e, m), big) for e, m in zip(runs["experiment"], runs["map"])],
-        "p": [rank.get(("label", e, l), big) for e, l in zip(runs["experiment"], runs["label"])],
-    }, index=runs.index)
-    order = pd.concat([keys, runs[["experiment", "map", "problem", "label", "seed"]]], axis=1)
-    order = order.sort_values(["e", "experiment", "m", "map", "problem", "p", "label", "seed"], kind="stable")
-    return runs.loc[order.index].reset_index(drop=True)
+    return {name: {"name": name}}
 
 
 def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str | None = None,
@@ -119,7 +98,6 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
     for old in list((out / "figures").glob("*.png")) + list((out / "tables").glob("*.csv")):
         old.unlink()
     meta = _experiments_meta(spec_text)
-    runs = spec_order(runs, meta)
     camp_doc = tomllib.loads(spec_text).get("campaign", {}) if spec_text else {}
     hist = load_histories(runs)
     agg = aggregate_table(runs)
@@ -183,7 +161,7 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, out: FsPat
             s.figure(figures.convergence(h_m, f"{m}: convergence (median, IQR band)", out / "figures" / f"{slug}-convergence.png"),
                      "Best length so far per iteration: median over runs with the interquartile band (Figs. 5b-8b).")
         if r_m["history_time"].notna().any():
-            s.figure(figures.convergence_time(r_m, f"{m}: best length against time (median, IQR band)",
+            s.figure(figures.convergence_time(h_m, f"{m}: best length against time (median, IQR band)",
                                               out / "figures" / f"{slug}-convergence-time.png"),
                      "Best length so far against wall-clock seconds, so planners with different iteration counts "
                      "compare on one axis (ACO generations spread evenly over each run's time).")

@@ -82,48 +82,31 @@ def convergence(hist: pd.DataFrame, title: str, out: FsPath) -> FsPath:
     return _convergence_axes(fig, ax, "iteration", title, hist["iteration"].max() > 500, out)
 
 
-def best_over_time(runs: pd.DataFrame, points: int = 200) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def best_over_time(hist: pd.DataFrame, points: int = 200) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """Best cost so far on one log-spaced time grid, per label: an array [runs, points] (inf before a path).
 
-    Anytime OMPL planners record a clock per iteration; ACO records none per generation, so its
-    generations are spread evenly over the run's time (as in the OMPL log export).
+    ``hist`` is load_histories' long format, whose seconds are the planner's clock where it kept one
+    and the run's time spread evenly over its iterations otherwise (ACO).
     """
-    series: dict[str, list] = {}
-    t_lo, t_hi = np.inf, 0.0
-    for r in runs.itertuples():
-        if not isinstance(r.history, str) or not r.history:
-            continue
-        h = np.array([np.nan if v is None else v for v in json.loads(r.history)], dtype=float)
-        if not len(h):
-            continue
-        if isinstance(r.history_time, str) and r.history_time:
-            t = np.asarray(json.loads(r.history_time), dtype=float)
-        else:
-            t = float(r.time_s) * np.arange(1, len(h) + 1) / len(h)
-        best = np.fmin.accumulate(np.where(np.isfinite(h), h, np.inf))
-        series.setdefault(r.label, []).append((t, best))
-        pos = t[t > 0]
-        if len(pos):
-            t_lo, t_hi = min(t_lo, pos.min()), max(t_hi, t.max())
-    if not series or not np.isfinite(t_lo) or t_hi <= t_lo:
+    pos = hist["time_s"][hist["time_s"] > 0]
+    if hist.empty or pos.empty or pos.max() <= pos.min():
         return np.zeros(0), {}
-    grid = np.geomspace(t_lo, t_hi, points)
-    out = {}
-    for label, runs_ in series.items():
-        rows = []
-        for t, best in runs_:
-            i = np.searchsorted(t, grid, side="right") - 1
-            rows.append(np.where(i >= 0, best[np.clip(i, 0, None)], np.inf))
-        out[label] = np.vstack(rows)
-    return grid, out
+    grid = np.geomspace(pos.min(), pos.max(), points)
+    rows: dict[str, list[np.ndarray]] = {}
+    for _, g in hist.groupby("key", sort=False):
+        t = g["time_s"].to_numpy()
+        best = np.fmin.accumulate(g["best"].fillna(np.inf).to_numpy())
+        i = np.searchsorted(t, grid, side="right") - 1
+        rows.setdefault(g["label"].iloc[0], []).append(np.where(i >= 0, best[np.clip(i, 0, None)], np.inf))
+    return grid, {label: np.vstack(r) for label, r in rows.items()}
 
 
-def convergence_time(runs: pd.DataFrame, title: str, out: FsPath) -> FsPath:
+def convergence_time(hist: pd.DataFrame, title: str, out: FsPath) -> FsPath:
     """Best length so far against seconds: median over runs with the interquartile band, log time axis."""
     plt = _pyplot()
     import seaborn as sns
 
-    grid, curves = best_over_time(runs)
+    grid, curves = best_over_time(hist)
     fig, ax = plt.subplots(figsize=(7, 4.2))
     labels = list(curves)
     for color, label in zip(sns.color_palette("tab10", len(labels)), labels):

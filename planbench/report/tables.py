@@ -141,7 +141,7 @@ def drivability(runs: pd.DataFrame, turning_radius: float, slack: float = 1.02) 
             "best length": ok["final_length"].min() if len(ok) else np.nan,
             "median max curvature": float(np.median(k)) if len(k) else np.nan,
             "worst max curvature": float(k.max()) if len(k) else np.nan,
-            f"drivable (r = {turning_radius:g})": float(np.mean(k <= limit)) * len(ok) / len(g) if len(g) and len(k) else 0.0,
+            f"drivable (r = {turning_radius:g})": np.count_nonzero(k <= limit) / len(g) if len(g) else np.nan,
             "median first solution ms": median_first_solution_s(ok) * 1e3,
             "median ms": g["time_s"].median() * 1e3,
         })

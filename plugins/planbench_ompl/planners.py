@@ -32,6 +32,7 @@ class OmplPlanner(Planner):
     anytime: ClassVar[bool] = False  # exposes bestCost(): a convergence history per iteration
     bidirectional: ClassVar[bool] = False  # joins motions end to end in both directions: wrong on one-way Dubins
     one_goal_state: ClassVar[bool] = False  # a free goal heading becomes the start-to-goal direction
+    setters: ClassVar[dict[str, str]] = {}  # parameter field -> the OMPL setter it is handed to in the child
 
     def __init__(self, params: Any = None) -> None:
         super().__init__(params)
@@ -43,7 +44,7 @@ class OmplPlanner(Planner):
 
     def settings(self) -> dict[str, Any]:
         """OMPL setter name -> value, applied to the planner object in the child."""
-        return {}
+        return {setter: getattr(self.params, field) for field, setter in self.setters.items()}
 
     def warm_up(self) -> None:
         """Nothing to compile: every plan starts a fresh OMPL process."""
@@ -51,12 +52,13 @@ class OmplPlanner(Planner):
     def _headings(self, problem: Problem) -> tuple[float, list[float]]:
         p = self.params
         (sx, sy), (gx, gy) = problem.start, problem.goal
+        toward_goal = math.atan2(gy - sy, gx - sx) if (gx, gy) != (sx, sy) else 0.0
         start = p.start_heading if p.start_heading is not None else problem.start_heading
         if start is None:
-            start = math.atan2(gy - sy, gx - sx) if (gx, gy) != (sx, sy) else 0.0
+            start = toward_goal
         goal = p.goal_heading if p.goal_heading is not None else problem.goal_heading
         if goal is None and self.one_goal_state:
-            goal = math.atan2(gy - sy, gx - sx) if (gx, gy) != (sx, sy) else 0.0
+            goal = toward_goal
         yaws = [goal] if goal is not None else [-math.pi + 2 * math.pi * k / p.goal_headings for k in range(p.goal_headings)]
         return start, yaws
 
@@ -89,19 +91,17 @@ class OmplPlanner(Planner):
         wall = time.perf_counter() - t0
         info = {k: reply[k] for k in ("reason", "ompl_status", "checks", "cost") if k in reply}
         info["wall_s"] = wall
-        status = reply["status"]
-        history = reply.get("history") or [math.nan]
-        stamps = reply.get("history_time") or [reply.get("time_s", wall)]
-        if status != "solved":
-            return PlanResult(None, status, history, int(reply.get("iterations", 0)), reply.get("time_s", wall), info,
-                              np.asarray(stamps, dtype=float))
-        kinematic = self.params.space != "se2"
-        path = Path(
-            np.asarray(reply["points"], dtype=float),
-            headings=np.asarray(reply["headings"]) if kinematic else None,
-            min_turn_radius=self.params.radius if kinematic else None,
-        )
-        return PlanResult(path, "solved", history, int(reply["iterations"]), reply["time_s"], info, np.asarray(stamps, dtype=float))
+        time_s = reply.get("time_s", wall)
+        path = None
+        if reply["status"] == "solved":
+            kinematic = self.params.space != "se2"
+            path = Path(
+                np.asarray(reply["points"], dtype=float),
+                headings=np.asarray(reply["headings"]) if kinematic else None,
+                min_turn_radius=self.params.radius if kinematic else None,
+            )
+        return PlanResult(path, reply["status"], reply.get("history") or [math.nan], int(reply.get("iterations", 0)), time_s,
+                          info, np.asarray(reply.get("history_time") or [time_s], dtype=float))
 
 
 def run_worker(request: dict[str, Any], timeout: float) -> dict[str, Any]:
@@ -127,10 +127,7 @@ class _Tree(OmplPlanner):
     Params = TreeParams
     counter = "numIterations"
     anytime = True
-
-    def settings(self) -> dict[str, Any]:
-        p = self.params
-        return {"setRange": p.range, "setGoalBias": p.goal_bias, "setKNearest": p.k_nearest, "setRewireFactor": p.rewire_factor}
+    setters = {"range": "setRange", "goal_bias": "setGoalBias", "k_nearest": "setKNearest", "rewire_factor": "setRewireFactor"}
 
 
 class RRTStar(_Tree):
@@ -162,10 +159,7 @@ class BITStar(OmplPlanner):
     Params = BitParams
     counter = "numIterations"
     anytime = True
-
-    def settings(self) -> dict[str, Any]:
-        p = self.params
-        return {"setSamplesPerBatch": p.samples_per_batch, "setRewireFactor": p.rewire_factor, "setUseKNearest": p.k_nearest}
+    setters = {"samples_per_batch": "setSamplesPerBatch", "rewire_factor": "setRewireFactor", "k_nearest": "setUseKNearest"}
 
 
 class PRMStar(OmplPlanner):
@@ -204,9 +198,7 @@ class RRTConnect(OmplPlanner):
     ompl_class = "RRTConnect"
     Params = RangeParams
     bidirectional = True
-
-    def settings(self) -> dict[str, Any]:
-        return {"setRange": self.params.range}
+    setters = {"range": "setRange"}
 
 
 class KPIECE1(OmplPlanner):
@@ -215,9 +207,7 @@ class KPIECE1(OmplPlanner):
     name = "ompl-kpiece1"
     ompl_class = "KPIECE1"
     Params = KpieceParams
-
-    def settings(self) -> dict[str, Any]:
-        return {"setRange": self.params.range, "setGoalBias": self.params.goal_bias}
+    setters = {"range": "setRange", "goal_bias": "setGoalBias"}
 
 
 PLANNERS: tuple[type[OmplPlanner], ...] = (RRTStar, InformedRRTStar, SORRTStar, BITStar, PRMStar, FMTStar, RRTConnect, KPIECE1)

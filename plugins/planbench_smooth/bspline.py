@@ -82,10 +82,6 @@ class BsplineSmoother(Smoother):
     @staticmethod
     def _colliding_spans(pts: np.ndarray, span: np.ndarray, grid) -> list[int]:
         """Spans whose sampled polyline (with the chord from the previous sample) meets an obstacle."""
-        bad = []
-        for s in np.unique(span):
-            idx = np.flatnonzero(span == s)
-            lo = max(idx[0] - 1, 0)
-            if grid.first_collision(pts[lo : idx[-1] + 1]) >= 0:
-                bad.append(int(s))
-        return bad
+        starts = np.flatnonzero(np.r_[True, span[1:] != span[:-1]])  # samples come span by span
+        ends = np.r_[starts[1:], len(span)]
+        return [int(span[a]) for a, b in zip(starts, ends) if grid.first_collision(pts[max(a - 1, 0) : b]) >= 0]
