@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planbench.core.model import Path, Problem
+from planbench.referee import mean_headings
 
 TURN_TOL = 1e-3
 CONVERGENCE_TOL = 1e-9
@@ -62,7 +63,7 @@ def max_curvature(path: Path) -> float:
     if path.headings is not None and len(path.headings) == len(keep):
         h = path.headings[keep]
         seg = np.diff(p, axis=0)
-        mid = h[:-1] + ((np.diff(h) + np.pi) % (2 * np.pi) - np.pi) / 2
+        mid = mean_headings(h)
         forward = seg[:, 0] * np.cos(mid) + seg[:, 1] * np.sin(mid) >= 0
         k = np.where(forward[:-1] != forward[1:], 0.0, k)  # a cusp: the car stops and reverses
     return float(k.max())

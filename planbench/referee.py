@@ -32,6 +32,11 @@ def _wrap(a: np.ndarray | float):
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
+def mean_headings(headings: np.ndarray) -> np.ndarray:
+    """Heading halfway along each segment (the chord of a circular arc runs along it), wrap-aware."""
+    return headings[:-1] + _wrap(np.diff(headings)) / 2
+
+
 def check_path(path: Path | None, problem: Problem) -> Verdict:
     """Validate endpoints, grid moves, exact collision freedom of every segment, and claimed kinematics."""
     if path is None:
@@ -110,7 +115,7 @@ def _check_headings(path: Path, problem: Problem) -> Verdict:
         i = int(np.flatnonzero(~moving & (dth > HEADING_TOL))[0])
         return Verdict(False, f"heading turns in place at waypoint {i}")
     # Each chord must run along the mean heading, forward or in reverse, within half the turn made.
-    mid = h[:-1] + _wrap(np.diff(h)) / 2
+    mid = mean_headings(h)
     chord = np.arctan2(seg[:, 1], seg[:, 0])
     off = np.abs(_wrap(chord - mid))
     off = np.minimum(off, np.pi - off)
