@@ -1,6 +1,7 @@
 """planbench: a plugin framework for fair, reproducible comparisons of path planners on grid maps."""
 from planbench.core import CORNER_RULES, GridMap, NoParams, Path, PlanResult, Planner, Problem, Smoother, make_params
 from planbench.errors import (
+    HarnessError,
     MapFormatError,
     ParameterError,
     PlanbenchError,
@@ -15,7 +16,9 @@ from planbench.formats import MapFormat, Metric, ScenarioLine, read_map
 from planbench.hookspecs import hookimpl
 from planbench.metrics import Aggregate, aggregate, convergence_generation
 from planbench.referee import Verdict, check_path
+from planbench.processes import child_command, child_env, die_with_parent, kill_group
 from planbench.registry import Registry, registry
+from planbench.seeds import SEED_MAX, generator_seed
 
 __version__ = "0.1.0"
 
@@ -36,7 +39,8 @@ def __getattr__(name: str):
     raise AttributeError(f"module 'planbench' has no attribute {name!r}")
 
 __all__ = [
-    "Aggregate", "CORNER_RULES", "GridMap", "MapFormat", "MapFormatError", "Metric", "NoParams", "ParameterError",
+    "Aggregate", "CORNER_RULES", "HarnessError", "SEED_MAX", "child_command", "child_env", "die_with_parent", "generator_seed",
+    "kill_group", "GridMap", "MapFormat", "MapFormatError", "Metric", "NoParams", "ParameterError",
     "Path", "PlanResult", "PlanbenchError", "Planner", "PluginError", "Problem", "ProblemError", "Registry",
     "RunOutcome", "ScenarioLine", "Smoother", "SpecError", "StoreError", "UnknownPluginError", "Verdict",
     "aggregate", "check_path", "convergence_generation", "hookimpl", "make_params", "read_map", "registry", "run_once",

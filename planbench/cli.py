@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 from pathlib import Path as FsPath
@@ -11,8 +12,11 @@ from typing import Any, Sequence
 import numpy as np
 
 from planbench.errors import ParameterError, PlanbenchError, ProblemError
+from planbench.processes import stdout_to_stderr
+from planbench.seeds import SEED_MAX
 
 EXIT_USAGE = 2
+DEFAULT_TIME_LIMIT = 300.0
 
 
 class _Parser(argparse.ArgumentParser):
@@ -86,21 +90,91 @@ def load_problem(map_file: str, start: str | None, goal: str | None, corner: str
     return Problem(grid, parse_cell(start, "start"), parse_cell(goal, "goal"))
 
 
+def strict_json(obj: Any) -> str:
+    """JSON that every parser accepts: NaN and infinities become null."""
+    def clean(v):
+        if isinstance(v, float):
+            return v if math.isfinite(v) else None
+        if isinstance(v, dict):
+            return {str(k): clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        if isinstance(v, np.generic):
+            return clean(v.item())
+        return v
+
+    return json.dumps(clean(obj), allow_nan=False)
+
+
+def positive_seconds(text: str) -> float:
+    """argparse type: a finite number of seconds > 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not math.isfinite(v) or v <= 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
+    return v
+
+
+def run_seed(text: str) -> int:
+    """argparse type: a run seed, a whole number in 0..2**63-1 (used whole, never reduced)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 0 <= v <= SEED_MAX:
+        raise argparse.ArgumentTypeError(f"must be between 0 and 2**63-1, got {text}")
+    return v
+
+
+def _plan_in_sandbox(args, reg, problem, smoother_name):
+    """Run the plan in a sandboxed child with a time limit, then referee and measure it here."""
+    from planbench.evaluate import RunOutcome
+    from planbench.harness.campaign import referee_again
+    from planbench.harness.sandbox import Sandbox, plugin_fingerprint
+    from planbench.harness.tasks import Task, pack
+
+    grid = problem.map
+    task = Task(
+        key="plan", campaign="plan", experiment="plan", map_name=grid.name, problem_name=problem.label, shape=grid.occupied.shape,
+        occupied=pack(grid), diagonal=grid.diagonal, start=problem.start, goal=problem.goal, planner=args.planner,
+        label=args.planner, params=parse_params(args.param), smoother=smoother_name,
+        smoother_params=parse_params(args.smoother_param), seed=args.seed, budget=args.budget, time_limit=args.time_limit,
+        optimum=problem.optimum if problem.optimum is not None else math.nan, start_heading=problem.start_heading,
+        goal_heading=problem.goal_heading, memory_limit=args.memory_limit,
+    )
+    box = Sandbox(plugin_fingerprint(reg))
+    try:
+        record = box.execute(task)
+        sys.stderr.write(box.last_output)  # what the plugin printed, kept off stdout
+    finally:
+        box.close()
+    if record.get("outcome") is None:
+        reason = record.get("reason") or record.get("error", "")
+        return RunOutcome(record.get("status", "error"), False, reason)
+    referee_again(task, record, reg.metrics)
+    return record["outcome"]
+
+
 def _cmd_plan(args) -> int:
-    from planbench.evaluate import run_once
     from planbench.oracle import require_reachable
     from planbench.registry import registry
 
     reg = registry()
     planner_cls = reg.planner(args.planner)
-    planner = planner_cls.configure(parse_params(args.param))
-    smoother_name = args.smoother or planner.default_smoother()
-    if smoother_name == "none":
-        smoother_name = None
-    smoother = reg.smoother(smoother_name).configure(parse_params(args.smoother_param)) if smoother_name else None
+    with stdout_to_stderr():
+        planner = planner_cls.configure(parse_params(args.param))
+        smoother_name = args.smoother or planner.default_smoother()
+        if smoother_name == "none":
+            smoother_name = None
+        if smoother_name:
+            reg.smoother(smoother_name).configure(parse_params(args.smoother_param))
     problem = load_problem(args.map, args.start, args.goal, args.corner)
     require_reachable(problem)
-    out = run_once(planner, problem, reg.metrics, seed=args.seed, budget=args.budget, smoother=smoother)
+    if args.plot:
+        check_plot_target(args.plot)
+    out = _plan_in_sandbox(args, reg, problem, smoother_name)
     if args.plot:
         from planbench.plot import save_path_plot
 
@@ -111,7 +185,7 @@ def _cmd_plan(args) -> int:
             paths.append((f"{args.planner} + {smoother_name}", np.asarray(out.smoothed["path"], dtype=float) + 0.5))
         save_path_plot(args.plot, problem, paths, title=f"{args.planner} on {problem.label}: length {out.length:.3f}")
     if args.json:
-        print(json.dumps(out.as_json()))
+        print(strict_json(out.as_json()))
     else:
         print(f"planner {args.planner} on {problem.label} ({problem.map.diagonal}), seed {args.seed}")
         print(f"  status {out.status}, valid {out.valid}" + (f" ({out.reason})" if out.reason else ""))
@@ -123,7 +197,19 @@ def _cmd_plan(args) -> int:
         if out.smoothed:
             s = out.smoothed
             print(f"  smoothed by {s['smoother']}: valid {s['valid']}, length {s.get('length')}, max curvature {s.get('max_curvature')}")
-    return 0 if out.status == "solved" else 1
+    return 0 if out.status == "solved" and out.valid else 1
+
+
+PLOT_SUFFIXES = (".png", ".svg", ".pdf", ".jpg", ".jpeg")
+
+
+def check_plot_target(target: str) -> None:
+    """Refuse a plot file whose folder is missing or whose suffix matplotlib cannot write, before planning."""
+    p = FsPath(target)
+    if p.suffix.lower() not in PLOT_SUFFIXES:
+        raise PlanbenchError(f"--plot {target!r}: the file name must end in one of {', '.join(PLOT_SUFFIXES)}")
+    if not p.parent.is_dir():
+        raise PlanbenchError(f"--plot {target!r}: folder {str(p.parent)!r} does not exist")
 
 
 def _cmd_check_map(args) -> int:
@@ -162,8 +248,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--goal", help="X,Y cell")
     s.add_argument("--planner", required=True)
     s.add_argument("--param", action="append", metavar="K=V", help="planner parameter (repeatable)")
-    s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--budget", type=float, default=None, help="time budget in seconds")
+    s.add_argument("--seed", type=run_seed, default=0, help="run seed, 0..2**63-1")
+    s.add_argument("--budget", type=positive_seconds, default=None, help="time budget in seconds (the planner stops when it is spent)")
+    s.add_argument("--time-limit", type=positive_seconds, default=DEFAULT_TIME_LIMIT,
+                   help=f"seconds after which the planner's process is killed (default {DEFAULT_TIME_LIMIT:g})")
+    s.add_argument("--memory-limit", type=positive_seconds, default=None, metavar="MIB",
+                   help="MiB of memory the planner may allocate (a run over it ends with status 'memory')")
     s.add_argument("--corner", choices=("cut", "no-cut"), default=None, help="corner-cutting rule (default: the map's)")
     s.add_argument("--smoother", help="smoother to apply ('none' to skip a planner's default, e.g. NMS-EACO's bezier)")
     s.add_argument("--smoother-param", action="append", metavar="K=V")

@@ -7,16 +7,29 @@ from pathlib import Path as FsPath
 DEFAULT_STORE = "results.sqlite"
 
 
+def _workers(text: str) -> int:
+    """argparse type: a whole number of worker processes, at least 1."""
+    import argparse
+
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
+    return v
+
+
 def _cmd_run(args) -> int:
     from planbench.harness import load_spec, make_executor, run_campaign
     from planbench.registry import registry
 
     reg = registry()
+    executor = make_executor(args.workers, args.dask, serial=args.serial)
     spec = load_spec(args.spec, reg)
     store = args.store or str(FsPath(args.spec).with_suffix(".sqlite"))
-    executor = make_executor(args.workers, args.dask, serial=args.serial)
-    s = run_campaign(spec, store, executor, reg, quiet=args.quiet)
-    print(f"campaign {spec.name}: {s.total} runs, {s.skipped} already in {store}, {s.ran} computed, {s.failed} failed or invalid")
+    s = run_campaign(spec, store, executor, reg, quiet=args.quiet, retry_failed=args.retry_failed)
+    print("\n".join(s.lines(spec.name, args.spec)))
     return 0
 
 
@@ -76,9 +89,10 @@ def _cmd_reproduce(args) -> int:
     store = FsPath(args.store) if args.store else spec_path.with_suffix(".sqlite")
     out = FsPath(args.output) if args.output else spec_path.parent / spec_path.stem
     reg = registry()
+    executor = make_executor(args.workers, args.dask)
     spec = load_spec(spec_path, reg)
-    s = run_campaign(spec, store, make_executor(args.workers, args.dask), reg, quiet=args.quiet)
-    print(f"campaign {spec.name}: {s.total} runs, {s.skipped} already in {store}, {s.ran} computed, {s.failed} failed or invalid")
+    s = run_campaign(spec, store, executor, reg, quiet=args.quiet, retry_failed=args.retry_failed)
+    print("\n".join(s.lines(spec.name, str(spec_path))))
     build_report(store, out, spec.name)
     print(f"report written to {out}/ (report.md, index.html, figures/, tables/)")
     return 0
@@ -89,10 +103,12 @@ def add_commands(sub) -> None:
     s = sub.add_parser("run", help="run (or resume) a campaign spec into a SQLite store")
     s.add_argument("spec")
     s.add_argument("--store", help="SQLite file (default: the spec's name with .sqlite)")
-    s.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    s.add_argument("--workers", type=_workers, default=None, help="worker processes, >= 1 (default: one per core)")
     s.add_argument("--dask", metavar="ADDR", help="tcp://HOST:PORT of a Dask scheduler, or 'local' for an embedded cluster")
     s.add_argument("--serial", action="store_true", help="run in this process (no isolation; for debugging)")
     s.add_argument("--quiet", action="store_true", help="no progress output")
+    s.add_argument("--retry-failed", action="store_true",
+                   help="also recompute stored runs that ended in error, timeout, crash, memory or an invalid path")
     s.set_defaults(func=_cmd_run)
 
     s = sub.add_parser("results", help="aggregate table per map and planner from a store")
@@ -119,7 +135,8 @@ def add_commands(sub) -> None:
     s.add_argument("--spec", help="another spec file instead of reports/NAME.toml")
     s.add_argument("--store", help="SQLite store (default: next to the spec)")
     s.add_argument("-o", "--output", help="output folder (default: reports/NAME/)")
-    s.add_argument("--workers", type=int, default=None)
+    s.add_argument("--workers", type=_workers, default=None)
     s.add_argument("--dask", metavar="ADDR")
     s.add_argument("--quiet", action="store_true")
+    s.add_argument("--retry-failed", action="store_true", help="also recompute stored failed runs")
     s.set_defaults(func=_cmd_reproduce)

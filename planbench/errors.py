@@ -32,3 +32,7 @@ class SpecError(PlanbenchError):
 
 class StoreError(PlanbenchError):
     """A result store could not be opened or does not hold what was asked for."""
+
+
+class HarnessError(PlanbenchError):
+    """The harness itself could not run (a worker could not start or load the plugins): nothing is stored."""

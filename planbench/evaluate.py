@@ -125,6 +125,8 @@ def smooth_and_measure(smoother: Smoother, path: Path, problem: Problem, metrics
         "min_clearance": _num(values.get("min_clearance")),
         "time_s": time.perf_counter() - t0,
         "path": sp.as_cell_coords(),
+        "headings": None if sp.headings is None else [float(v) for v in sp.headings],
+        "min_turn_radius": sp.min_turn_radius,
     }
 
 
@@ -143,9 +145,9 @@ def run_once(
         result = planner.plan(problem, seed=seed, budget=budget)
         if not isinstance(result, PlanResult):
             raise TypeError(f"plan() returned {type(result).__name__}, not a PlanResult")
-    except PlanbenchError:
+    except (PlanbenchError, MemoryError, KeyboardInterrupt):
         raise
-    except Exception as exc:
+    except BaseException as exc:  # SystemExit or a plugin's own BaseException is the run's error, not ours
         tb = traceback.extract_tb(exc.__traceback__)
         where = f" at {tb[-1].filename.rsplit('/', 1)[-1]}:{tb[-1].lineno}" if tb else ""
         return RunOutcome("error", False, f"planner {planner.name!r} raised {type(exc).__name__}: {exc}{where}",

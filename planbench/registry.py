@@ -55,7 +55,16 @@ def _collector(reg: Registry, kind: str, table: dict[str, Any], origin: str):
 
 
 def build_registry(extra_plugins: tuple[Any, ...] = ()) -> Registry:
-    """Load every entry point of the group (a broken one is recorded, not fatal) and run the hooks."""
+    """Load every entry point of the group (a broken one is recorded, not fatal) and run the hooks.
+
+    Plugins are imported with stdout sent to stderr: a plugin that prints cannot corrupt our output."""
+    from planbench.processes import stdout_to_stderr
+
+    with stdout_to_stderr():
+        return _build(extra_plugins)
+
+
+def _build(extra_plugins: tuple[Any, ...]) -> Registry:
     pm = pluggy.PluginManager(ENTRY_POINT_GROUP)
     pm.add_hookspecs(hookspecs)
     reg = Registry()
@@ -66,7 +75,9 @@ def build_registry(extra_plugins: tuple[Any, ...] = ()) -> Registry:
         try:
             module = ep.load()
             pm.register(module, name=ep.name)
-        except Exception as exc:  # a plugin that cannot import must not take the others down
+        except BaseException as exc:  # a plugin that cannot import must not take the others down
+            if isinstance(exc, KeyboardInterrupt):
+                raise
             reg.broken[ep.name] = f"{type(exc).__name__}: {exc}"
             continue
         origin_of[id(module)] = ep.dist.name if ep.dist else ep.name

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import typing
 from abc import ABC, abstractmethod
 from typing import Any, ClassVar, Literal, get_args, get_origin
@@ -51,32 +52,42 @@ def _coerce(owner: str, name: str, tp: Any, value: Any) -> Any:
             return False
         raise bad
     if tp is int:
-        if isinstance(value, bool):
+        if isinstance(value, bool) or not isinstance(value, (int, str)):
             raise bad
-        if isinstance(value, int):
-            return value
-        if isinstance(value, str):
-            try:
-                return int(value)
-            except ValueError:
-                raise bad from None
-        raise bad
+        try:
+            v = int(value)
+        except ValueError:
+            raise bad from None
+        if not -(2**63) <= v < 2**63:
+            raise ParameterError(f"{owner}: parameter {name!r} = {v} does not fit a 64-bit integer")
+        return v
     if tp is float:
-        if isinstance(value, bool):
+        if isinstance(value, bool) or not isinstance(value, (int, float, str)):
             raise bad
-        if isinstance(value, (int, float)):
-            return float(value)
-        if isinstance(value, str):
-            try:
-                return float(value)
-            except ValueError:
-                raise bad from None
-        raise bad
+        try:
+            v = float(value)
+        except (ValueError, OverflowError):
+            raise bad from None
+        if not math.isfinite(v):
+            raise ParameterError(f"{owner}: parameter {name!r} must be a finite number, got {value!r}")
+        return v
     if tp is str:
         if isinstance(value, str):
             return value
         raise bad
     return value
+
+
+def _check_bounds(owner: str, name: str, meta: Any, value: Any) -> None:
+    """Optional field metadata ``min``/``max`` (inclusive) and ``gt`` (strict): sizes and times stay positive."""
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return
+    if "gt" in meta and not value > meta["gt"]:
+        raise ParameterError(f"{owner}: parameter {name!r} must be > {meta['gt']}, got {value}")
+    if "min" in meta and not value >= meta["min"]:
+        raise ParameterError(f"{owner}: parameter {name!r} must be >= {meta['min']}, got {value}")
+    if "max" in meta and not value <= meta["max"]:
+        raise ParameterError(f"{owner}: parameter {name!r} must be <= {meta['max']}, got {value}")
 
 
 def make_params(owner: str, cls: type, overrides: dict[str, Any] | None) -> Any:
@@ -89,6 +100,8 @@ def make_params(owner: str, cls: type, overrides: dict[str, Any] | None) -> Any:
         allowed = ", ".join(sorted(fields)) or "(none)"
         raise ParameterError(f"{owner}: unknown parameter {unknown[0]!r}; allowed: {allowed}")
     values = {k: _coerce(owner, k, hints[k], v) for k, v in overrides.items()}
+    for k, v in values.items():
+        _check_bounds(owner, k, fields[k].metadata, v)
     try:
         return cls(**values)
     except (ValueError, TypeError) as exc:

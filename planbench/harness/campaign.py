@@ -2,9 +2,15 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import re
+from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
+
+import numpy as np
+
+from planbench.core.model import Path
+from planbench.metrics import convergence_generation, path_metrics
 
 from planbench.harness.progress import Progress
 from planbench.harness.spec import CampaignSpec
@@ -13,39 +19,149 @@ from planbench.harness.tasks import Task, expand
 from planbench.referee import check_path
 
 
+RETRY_STATUSES = ("error", "timeout", "crashed", "invalid", "memory")
+INT64_MAX = 2**63 - 1
+
+
 @dataclass
 class CampaignSummary:
-    """What a campaign call did."""
+    """What a campaign call did, with its failures grouped by status and reason."""
 
     total: int
     skipped: int
     ran: int
     failed: int
     store: FsPath
+    retried: int = 0
+    failures: dict[tuple[str, str], list] = field(default_factory=dict)  # (status, reason shape) -> [count, example]
+    stored_failures: int = 0  # failed runs of the campaign left in the store after this call
+
+    def lines(self, name: str, spec_file: str | None = None) -> list[str]:
+        """The closing lines of `planbench run`: totals, one line per kind of failure, and how to retry."""
+        out = [f"campaign {name}: {self.total} runs, {self.skipped} already in {self.store}, {self.ran} computed"
+               + (f" ({self.retried} retried)" if self.retried else "") + f", {self.failed} failed or invalid"]
+        for (status, _), (count, example) in sorted(self.failures.items(), key=lambda kv: -kv[1][0]):
+            out.append(f"  {count} {status}: {example}")
+        if self.stored_failures:
+            how = f"planbench run {spec_file} --retry-failed" if spec_file else "--retry-failed"
+            out.append(f"{self.stored_failures} stored runs ended in {'/'.join(RETRY_STATUSES)}; "
+                       f"recompute them with `{how}` (after fixing the cause, e.g. a higher time_limit)")
+        return out
 
 
-def referee_again(task: Task, record: dict[str, Any]) -> None:
-    """Re-check the worker's paths here, independently of the process the planner ran in."""
+def _reason_shape(reason: str) -> str:
+    return re.sub(r"\d+(\.\d+)?", "#", reason or "")[:120]
+
+
+def _as_int64(v) -> int | None:
+    try:
+        i = int(v)
+    except (TypeError, ValueError, OverflowError):
+        return None
+    return i if 0 <= i <= INT64_MAX else None
+
+
+def _finite_list(values) -> list[float] | None:
+    try:
+        arr = np.asarray(values, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        return None
+    return [float(v) if math.isfinite(v) else math.nan for v in arr]
+
+
+def _rebuilt(points, headings=None, radius=None) -> Path | None:
+    try:
+        pts = np.asarray(points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) == 0 or not np.isfinite(pts).all():
+            return None
+        h = None if headings is None else np.asarray(headings, dtype=float)
+        r = None if radius is None else float(radius)
+        return Path(pts + 0.5, headings=h, min_turn_radius=r)
+    except (TypeError, ValueError):
+        return None
+
+
+def referee_again(task: Task, record: dict[str, Any], metrics) -> None:
+    """Re-check and re-measure the worker's result here: the planner's and the worker's numbers are never trusted.
+
+    A run is valid only when its status is ``solved`` and this referee accepts the path; ``solved``
+    without a usable path is ``invalid``; every metric is recomputed from the path itself.
+    """
     out = record.get("outcome")
-    if out is None or out.path is None:
+    if out is None:
         return
     problem = task.problem()
-    verdict = check_path(out.to_path(), problem)
-    if out.valid and not verdict.valid:
-        out.valid = False
-        out.status = "invalid"
-        out.reason = f"harness referee: {verdict.reason}"
-        out.metrics = {}
+    bad = _sanitise(out, record)
+    path = None
+    if out.path is not None and not bad:
+        try:
+            path = out.to_path()
+            pts = np.asarray(path.points, dtype=float)
+            if pts.ndim != 2 or len(pts) == 0 or not np.isfinite(pts).all():
+                path = None
+        except Exception:
+            path = None
+        if path is None:
+            bad = "returned path is not a list of finite [x, y] points"
+    if bad:
+        out.status, out.valid, out.reason, out.metrics = "invalid", False, f"harness: {bad}", {}
         out.convergence_generation = math.nan
-    if out.smoothed and out.smoothed.get("valid") and out.smoothed.get("path"):
-        from planbench.core.model import Path
+        out.smoothed = None
+        return
+    if path is None:
+        out.valid, out.metrics, out.convergence_generation = False, {}, math.nan
+        if out.status == "solved":
+            out.status, out.reason = "invalid", "harness: status 'solved' but no path was returned"
+        return
+    verdict = check_path(path, problem)
+    out.metrics = path_metrics(path, problem, metrics) if verdict.valid else {}
+    out.valid = verdict.valid and out.status == "solved"
+    if out.status == "solved" and not verdict.valid:
+        out.status, out.reason = "invalid", f"harness referee: {verdict.reason}"
+    elif out.status == "solved":
+        out.reason = ""
+    out.convergence_generation = convergence_generation(out.history) if out.valid else math.nan
+    if out.smoothed is not None:
+        _remeasure_smoothed(out, problem, metrics)
 
-        import numpy as np
 
-        sp = Path(np.asarray(out.smoothed["path"], dtype=float) + 0.5)
-        v = check_path(sp, problem)
-        if not v.valid:
-            out.smoothed.update(valid=False, reason=f"harness referee: {v.reason}", length=None, max_curvature=None)
+def _sanitise(out, record: dict[str, Any]) -> str | None:
+    """Numbers a plugin returned that the store cannot hold or that make no sense: the run is invalid."""
+    iters = _as_int64(out.iterations)
+    if iters is None:
+        out.iterations = 0
+        return f"iterations = {str(out.iterations)[:40]} is not a whole number in 0..2**63-1"
+    out.iterations = iters
+    history = _finite_list(out.history)
+    if history is None:
+        return "history is not a list of numbers"
+    out.history = history
+    if out.history_time is not None:
+        out.history_time = _finite_list(out.history_time)
+    t = float(out.time_s) if isinstance(out.time_s, (int, float)) else math.nan
+    if not (math.isfinite(t) and t >= 0):
+        t = float(record.get("wall_s") or 0.0)  # a nonsense planner clock falls back to the measured wall time
+    out.time_s = t
+    return None
+
+
+def _remeasure_smoothed(out, problem, metrics) -> None:
+    s = out.smoothed
+    if not out.valid:
+        out.smoothed = None
+        return
+    sp = _rebuilt(s.get("path"), s.get("headings"), s.get("min_turn_radius")) if s.get("path") else None
+    if sp is None:
+        s.update(valid=False, length=None, max_curvature=None, min_clearance=None,
+                 reason=s.get("reason") if not s.get("valid") else "harness: smoother returned no usable path")
+        return
+    v = check_path(sp, problem)
+    if not v.valid:
+        s.update(valid=False, reason=f"harness referee: {v.reason}", length=None, max_curvature=None, min_clearance=None)
+        return
+    m = path_metrics(sp, problem, metrics)
+    s.update(valid=True, reason="", length=m.get("length"), max_curvature=m.get("max_curvature"),
+             min_clearance=m.get("min_clearance"))
 
 
 def is_failure(record: dict[str, Any]) -> bool:
@@ -53,8 +169,20 @@ def is_failure(record: dict[str, Any]) -> bool:
     return out is None or not out.valid
 
 
-def run_campaign(spec: CampaignSpec, store_path: str | FsPath, executor, registry, *, quiet: bool = False) -> CampaignSummary:
-    """Compute the missing runs of ``spec`` into the store; finished runs are never recomputed or duplicated."""
+def _status_reason(record: dict[str, Any]) -> tuple[str, str]:
+    out = record.get("outcome")
+    if out is None:
+        return record.get("status", "error"), record.get("reason") or record.get("error", "")
+    return out.status, out.reason
+
+
+def run_campaign(spec: CampaignSpec, store_path: str | FsPath, executor, registry, *, quiet: bool = False,
+                 retry_failed: bool = False) -> CampaignSummary:
+    """Compute the missing runs of ``spec`` into the store; finished runs are never recomputed or duplicated.
+
+    With ``retry_failed`` the stored runs that ended in error, timeout, crash, memory or an invalid path
+    are computed again; each replaces its failed row in one transaction, so an interrupted retry loses nothing.
+    """
     from planbench.oracle import optimum
 
     tasks = expand(spec, registry, optimum)
@@ -64,20 +192,30 @@ def run_campaign(spec: CampaignSpec, store_path: str | FsPath, executor, registr
         for t in {t.map_name: t for t in tasks}.values():
             store.save_map(spec.name, t.map_name, t.shape, t.diagonal, t.occupied)
         done = store.done(spec.name)
+        retry = store.failed(spec.name, RETRY_STATUSES) if retry_failed else set()
         todo = []
         for t in tasks:
-            if (t.experiment, t.key) not in done:
-                done.add((t.experiment, t.key))
+            k = (t.experiment, t.key)
+            if k not in done or k in retry:
+                done.add(k)
                 todo.append(t)
+        retried = sum((t.experiment, t.key) in retry for t in todo)
+        summary = CampaignSummary(total=len(tasks), skipped=len(tasks) - len(todo), ran=len(todo), failed=0,
+                                  store=FsPath(store_path), retried=retried)
         progress = Progress(len(todo), label=spec.name, quiet=quiet)
-        failed = 0
         try:
             for task, record in executor.map(todo):
-                referee_again(task, record)
+                referee_again(task, record, registry.metrics)
                 bad = is_failure(record)
-                failed += int(bad)
-                store.add(task, record)
+                if bad:
+                    summary.failed += 1
+                    status, reason = _status_reason(record)
+                    entry = summary.failures.setdefault((status, _reason_shape(reason)), [0, ""])
+                    entry[0] += 1
+                    entry[1] = entry[1] or f"{task.label} on {task.problem_name}, seed {task.seed}: {reason}"
+                store.add(task, record, replace=(task.experiment, task.key) in retry)
                 progress.update(bad)
         finally:
             progress.close()
-    return CampaignSummary(total=len(tasks), skipped=len(tasks) - len(todo), ran=len(todo), failed=failed, store=FsPath(store_path))
+        summary.stored_failures = len(store.failed(spec.name, RETRY_STATUSES))
+    return summary

@@ -45,11 +45,18 @@ def execute_task(task: Task) -> dict[str, Any]:
         if task.smoother:
             smoother = _cached("smoother", task.smoother, task.smoother_params,
                                lambda: reg.smoother(task.smoother).configure(task.smoother_params))
-        out = run_once(planner, problem, reg.metrics, seed=task.seed, budget=task.budget, smoother=smoother)
+        # No metrics here: the parent measures every returned path itself (see campaign.referee_again),
+        # so a run's time limit covers planning and refereeing only.
+        out = run_once(planner, problem, {}, seed=task.seed, budget=task.budget, smoother=smoother)
         record["outcome"] = out
+    except MemoryError as exc:
+        record["status"] = "memory"
+        record["error"] = f"out of memory: the run exceeded its memory_limit ({exc or 'allocation failed'})"
     except PlanbenchError as exc:
         record["error"] = str(exc)
-    except Exception as exc:  # the harness must survive anything a plugin does
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:  # the harness must survive anything a plugin does
         record["error"] = f"{type(exc).__name__}: {exc}"
     record["wall_s"] = time.perf_counter() - t0
     return record

@@ -10,10 +10,19 @@ import queue
 import threading
 from typing import Iterable, Iterator
 
-from planbench.errors import PlanbenchError
-from planbench.harness.execute import execute_task, failure_record
-from planbench.harness.sandbox import Sandbox
+from planbench.errors import HarnessError, PlanbenchError
+from planbench.harness.execute import execute_task
+from planbench.harness.sandbox import Sandbox, compare_fingerprints, plugin_fingerprint
 from planbench.harness.tasks import Task
+
+DASK_CONNECT_TIMEOUT = 10.0
+STARTUP_WAIT = 300.0
+
+
+def _expected_plugins() -> dict:
+    from planbench.registry import registry
+
+    return plugin_fingerprint(registry())
 
 
 class SerialExecutor:
@@ -26,13 +35,23 @@ class SerialExecutor:
             yield t, execute_task(t)
 
 
+def _check_workers(workers: int | None) -> int:
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise PlanbenchError(f"--workers must be a whole number >= 1, got {workers!r}")
+    return workers or os.cpu_count() or 1
+
+
 class PoolExecutor:
-    """N sandboxed worker processes fed by N threads; a hung or crashed run costs only itself."""
+    """N sandboxed worker processes fed by N threads; a hung or crashed run costs only itself.
+
+    Every worker starts and checks its plugins before it takes a task, so a worker that cannot load
+    them stops the campaign (HarnessError) before any run is computed or stored.
+    """
 
     name = "pool"
 
     def __init__(self, workers: int | None = None) -> None:
-        self.workers = max(1, workers or os.cpu_count() or 1)
+        self.workers = _check_workers(workers)
 
     def map(self, tasks: Iterable[Task]) -> Iterator[tuple[Task, dict]]:
         todo: queue.Queue = queue.Queue()
@@ -44,10 +63,18 @@ class PoolExecutor:
         if n == 0:
             return
         stop = threading.Event()
+        expect = _expected_plugins()
+        ready = threading.Barrier(min(self.workers, n))
 
         def work() -> None:
-            box = Sandbox()
+            box = Sandbox(expect)
             try:
+                try:
+                    box.start()
+                except HarnessError as exc:
+                    done.put(exc)
+                    stop.set()
+                ready.wait()  # no task runs until every worker has loaded the same plugins
                 while not stop.is_set():
                     try:
                         t = todo.get_nowait()
@@ -55,8 +82,10 @@ class PoolExecutor:
                         return
                     try:
                         rec = box.execute(t)
-                    except Exception as exc:  # the sandbox itself failed to start
-                        rec = failure_record(t, "crashed", f"worker could not run the task: {type(exc).__name__}: {exc}")
+                    except HarnessError as exc:  # a restarted worker no longer loads the plugins
+                        done.put(exc)
+                        stop.set()
+                        return
                     done.put((t, rec))
             finally:
                 box.close()
@@ -66,7 +95,10 @@ class PoolExecutor:
             th.start()
         try:
             for _ in range(n):
-                yield done.get()
+                item = done.get()
+                if isinstance(item, HarnessError):
+                    raise item
+                yield item
         finally:
             stop.set()
             for th in threads:
@@ -76,12 +108,41 @@ class PoolExecutor:
 _local = threading.local()
 
 
-def dask_execute(tasks: list[Task]) -> list[dict]:
-    """Run a chunk of tasks inside a Dask worker, each through the sandbox owned by the worker thread."""
+def _thread_sandbox() -> Sandbox:
     box = getattr(_local, "sandbox", None)
     if box is None:
         box = _local.sandbox = Sandbox()
+    return box
+
+
+def dask_plugins() -> dict:
+    """Inside a Dask worker: the plugins its sandbox child loaded (checked by the client before any run)."""
+    box = _thread_sandbox()
+    box.start()
+    return box.hello.get("plugins", {})
+
+
+def dask_execute(tasks: list[Task]) -> list[dict]:
+    """Run a chunk of tasks inside a Dask worker, each through the sandbox owned by the worker thread."""
+    box = _thread_sandbox()
     return [box.execute(t) for t in tasks]
+
+
+def check_dask_address(address: str) -> str:
+    """``local`` or ``tcp://HOST:PORT`` (PORT 1-65535); anything else is a one-line error before connecting."""
+    if address == "local":
+        return address
+    from urllib.parse import urlsplit
+
+    bad = PlanbenchError(f"--dask {address!r}: give 'local' or a scheduler address tcp://HOST:PORT, e.g. tcp://127.0.0.1:8786")
+    try:
+        u = urlsplit(address)
+        port = u.port
+    except ValueError:
+        raise bad from None
+    if u.scheme not in ("tcp", "tls") or not u.hostname or port is None or not 1 <= port <= 65535 or u.path not in ("", "/"):
+        raise bad
+    return address
 
 
 def chunks(tasks: list[Task], workers: int, most: int = 16) -> list[list[Task]]:
@@ -90,14 +151,38 @@ def chunks(tasks: list[Task], workers: int, most: int = 16) -> list[list[Task]]:
     return [tasks[i : i + size] for i in range(0, len(tasks), size)]
 
 
+def probe_scheduler(address: str, timeout: float) -> None:
+    """Connect once ourselves: a Dask scheduler greets a new connection at once, so silence means it is not one.
+
+    Without this, a client pointed at some other server waited for a handshake for about a minute."""
+    import socket
+    import time
+    from urllib.parse import urlsplit
+
+    u = urlsplit(address)
+    t0 = time.monotonic()
+    try:
+        with socket.create_connection((u.hostname, u.port), timeout=timeout) as sock:
+            sock.settimeout(max(0.5, timeout - (time.monotonic() - t0)))
+            greeting = sock.recv(16)
+    except socket.timeout:
+        raise PlanbenchError(f"{address} accepted a connection but said nothing within {timeout:g} s: "
+                             "it is not a Dask scheduler (start one with `dask scheduler`)") from None
+    except OSError as exc:
+        raise PlanbenchError(f"cannot reach a Dask scheduler at {address!r} ({exc.strerror or exc}); "
+                             "start one with `dask scheduler` or use --dask local") from None
+    if not greeting:
+        raise PlanbenchError(f"{address} closed the connection at once: it is not a Dask scheduler")
+
+
 class DaskExecutor:
     """Dask distributed: an existing scheduler (``tcp://HOST:PORT``) or an embedded LocalCluster (``local``)."""
 
     name = "dask"
 
     def __init__(self, address: str, workers: int | None = None) -> None:
-        self.address = address
-        self.workers = max(1, workers or os.cpu_count() or 1)
+        self.address = check_dask_address(address)
+        self.workers = _check_workers(workers)
 
     def map(self, tasks: Iterable[Task]) -> Iterator[tuple[Task, dict]]:
         try:
@@ -107,6 +192,8 @@ class DaskExecutor:
         tasks = list(tasks)
         if not tasks:
             return
+        import dask
+
         cluster = None
         try:
             if self.address == "local":
@@ -114,19 +201,44 @@ class DaskExecutor:
                                        dashboard_address=None, silence_logs=40)
                 client = Client(cluster)
             else:
-                client = Client(self.address, timeout=30)
-        except (OSError, TimeoutError) as exc:
-            raise PlanbenchError(f"cannot reach the Dask scheduler at {self.address!r}: {exc}") from None
+                probe_scheduler(self.address, DASK_CONNECT_TIMEOUT)
+                limit = f"{DASK_CONNECT_TIMEOUT:g}s"
+                with dask.config.set({"distributed.comm.timeouts.connect": limit}):
+                    client = Client(self.address, timeout=DASK_CONNECT_TIMEOUT)
+        except PlanbenchError:
+            raise
+        except Exception as exc:  # refused, timed out, or not a Dask scheduler at all
+            why = "no answer" if isinstance(exc, (TimeoutError, OSError)) else type(exc).__name__
+            raise PlanbenchError(f"cannot reach a Dask scheduler at {self.address!r} within {DASK_CONNECT_TIMEOUT:g} s ({why}); "
+                                 "start one with `dask scheduler` or use --dask local") from None
         try:
-            n_workers = max(1, len(client.scheduler_info().get("workers", {})) or self.workers)
+            workers = list(client.scheduler_info().get("workers", {}))
+            if not workers:
+                raise HarnessError(f"the Dask scheduler at {self.address!r} has no workers; start some with `dask worker ADDRESS`")
+            expect = _expected_plugins()
+            hello = {w: client.submit(dask_plugins, key=f"planbench-plugins-{i}", pure=False, workers=[w], allow_other_workers=False)
+                     for i, w in enumerate(workers)}
+            for w, fut in hello.items():
+                try:
+                    diff = compare_fingerprints(expect, fut.result(timeout=STARTUP_WAIT))
+                except HarnessError:
+                    raise
+                except Exception as exc:
+                    raise HarnessError(f"Dask worker {w} could not start a planbench worker: {type(exc).__name__}: {exc}") from None
+                if diff:
+                    raise HarnessError(f"Dask worker {w}: {diff}")
+            n_workers = len(workers)
             futures = {client.submit(dask_execute, c, key=f"planbench-runs-{c[0].key}-{len(c)}", pure=False, retries=0): c
                        for c in chunks(tasks, n_workers)}
             for fut in as_completed(futures):
                 chunk = futures[fut]
                 try:
                     recs = fut.result()
-                except Exception as exc:  # a Dask worker died or the chunk could not be shipped
-                    recs = [failure_record(t, "crashed", f"Dask task failed: {type(exc).__name__}: {exc}") for t in chunk]
+                except HarnessError:
+                    raise
+                except Exception as exc:  # a Dask worker died or the chunk could not be shipped: not the runs' fault
+                    raise HarnessError(f"a Dask task failed ({type(exc).__name__}: {exc}); finished runs are stored, "
+                                       "rerun to compute the rest") from None
                 yield from zip(chunk, recs)
         finally:
             client.close()
@@ -135,7 +247,8 @@ class DaskExecutor:
 
 
 def make_executor(workers: int | None, dask: str | None, serial: bool = False):
-    """The executor the CLI options ask for."""
+    """The executor the CLI options ask for (options checked here, before any connection or run)."""
+    _check_workers(workers)
     if serial:
         return SerialExecutor()
     if dask:

@@ -32,8 +32,9 @@ def load_runs(path: str | FsPath, campaign: str | None = None) -> pd.DataFrame:
         raise StoreError(f"{path}: cannot read runs ({exc})") from None
     finally:
         store.close()
-    if campaign and df.empty:
-        raise StoreError(f"{path}: no runs for campaign {campaign!r}")
+    if df.empty:
+        raise StoreError(f"{path}: no runs for campaign {campaign!r}" if campaign else
+                         f"{path}: the store holds no runs yet (run a campaign into it: planbench run SPEC --store {path})")
     df["valid"] = df["valid"].fillna(0).astype(bool)
     return df
 

@@ -4,6 +4,7 @@ See ``reports/example.toml`` for an annotated example. Paths in a spec are relat
 """
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
@@ -12,7 +13,8 @@ from typing import Any
 from planbench.core.gridmap import CORNER_RULES
 from planbench.errors import PlanbenchError, SpecError
 
-CAMPAIGN_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "time_limit": (int, float), "description": str}
+CAMPAIGN_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "time_limit": (int, float), "description": str,
+                 "memory_limit": (int, float)}
 MAP_KEYS = {"file": str, "scen": str, "name": str, "corner": str, "start": list, "goal": list, "buckets": list,
             "every": int, "lines": list, "limit": int, "start_heading": (int, float), "goal_heading": (int, float)}
 PLANNER_KEYS = {"name": str, "label": str, "params": dict, "smoother": str, "smoother_params": dict, "runs": int}
@@ -20,6 +22,8 @@ TOP_KEYS = {"campaign": dict, "maps": list, "planners": list, "experiments": lis
 EXPERIMENT_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "maps": list, "planners": list,
                    "description": str, "paper_table": str, "turning_radius": (int, float)}
 DEFAULT_TIME_LIMIT = 300.0
+INT64_MAX = 2**63 - 1
+MAX_RUNS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -75,6 +79,7 @@ class CampaignSpec:
     source: str = ""
     path: FsPath | None = None
     description: str = ""
+    memory_limit: float | None = None
 
     @property
     def maps(self) -> tuple[MapEntry, ...]:
@@ -100,6 +105,22 @@ def _check_keys(file: FsPath, where: str, table: dict, allowed: dict) -> None:
         if not isinstance(value, want):
             names = "/".join(t.__name__ for t in (want if isinstance(want, tuple) else (want,)))
             raise SpecError(f"{file}: {where}: {key} must be {names}, got {type(value).__name__} {value!r}")
+
+
+def _check_numbers(file: FsPath, node: Any, where: str) -> None:
+    """Every number of a spec must be finite and fit SQLite's 64-bit integers, whatever key it sits under."""
+    if isinstance(node, dict):
+        for k, v in node.items():
+            _check_numbers(file, v, f"{where}.{k}" if where else str(k))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            _check_numbers(file, v, f"{where}[{i}]")
+    elif isinstance(node, bool):
+        return
+    elif isinstance(node, int) and not -INT64_MAX - 1 <= node <= INT64_MAX:
+        raise SpecError(f"{file}: {where} = {node} does not fit a 64-bit integer (|value| < 2**63)")
+    elif isinstance(node, float) and not math.isfinite(node):
+        raise SpecError(f"{file}: {where} = {node} must be a finite number")
 
 
 def _cell(file: FsPath, where: str, key: str, value) -> tuple[int, int]:
@@ -169,8 +190,8 @@ def _planner_entry(file: FsPath, i: int, t: dict, registry, within: str = "") ->
             registry.smoother(smoother).configure(t.get("smoother_params", {}))
     except PlanbenchError as exc:
         raise SpecError(f"{file}: {where}: {exc}") from None
-    if t.get("runs", 1) < 1:
-        raise SpecError(f"{file}: {where}: runs must be >= 1")
+    if not 1 <= t.get("runs", 1) <= MAX_RUNS:
+        raise SpecError(f"{file}: {where}: runs must be between 1 and {MAX_RUNS}")
     return PlannerEntry(
         name=t["name"],
         label=t.get("label", t["name"]),
@@ -202,12 +223,19 @@ def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults
     if dup:
         raise SpecError(f"{file}: {where}: planner label {sorted(dup)[0]!r} is used twice; labels name the rows of the report")
     budget = _number(file, where, t, "budget", defaults.get("budget"), 0, strict=True)
+    runs = _number(file, where, t, "runs", defaults.get("runs", 1), 1)
+    if runs > MAX_RUNS:
+        raise SpecError(f"{file}: {where}: runs must be at most {MAX_RUNS}, got {runs}")
+    seed = _number(file, where, t, "seed", defaults.get("seed", 0), 0)
+    most = max([runs] + [p.runs or 0 for p in planners])
+    if seed + most - 1 > INT64_MAX:
+        raise SpecError(f"{file}: {where}: seeds run from seed to seed + runs - 1, which must stay <= 2**63 - 1; got seed {seed}")
     return Experiment(
         name=name,
         maps=maps,
         planners=planners,
-        runs=_number(file, where, t, "runs", defaults.get("runs", 1), 1),
-        seed=t.get("seed", defaults.get("seed", 0)),
+        runs=runs,
+        seed=seed,
         budget=float(budget) if budget is not None else None,
         description=t.get("description", ""),
     )
@@ -220,6 +248,7 @@ def parse_spec(text: str, file: FsPath, registry) -> CampaignSpec:
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(f"{file}: not valid TOML ({exc})") from None
     _check_keys(file, "top level", doc, TOP_KEYS)
+    _check_numbers(file, doc, "")
     camp = doc.get("campaign", {})
     _check_keys(file, "[campaign]", camp, CAMPAIGN_KEYS)
     name = camp.get("name", file.stem)
@@ -248,6 +277,7 @@ def parse_spec(text: str, file: FsPath, registry) -> CampaignSpec:
             raise SpecError(f"{file}: no [[planners]] entries; a campaign needs at least one planner")
         experiments = [_experiment(file, "top level", {"maps": doc["maps"], "planners": doc["planners"]}, registry, name, defaults)]
     limit = float(_number(file, "[campaign]", camp, "time_limit", DEFAULT_TIME_LIMIT, 0, strict=True))
+    memory = _number(file, "[campaign]", camp, "memory_limit", None, 0, strict=True)
     return CampaignSpec(
         name=name,
         experiments=tuple(experiments),
@@ -255,6 +285,7 @@ def parse_spec(text: str, file: FsPath, registry) -> CampaignSpec:
         source=text,
         path=file,
         description=camp.get("description", ""),
+        memory_limit=float(memory) if memory is not None else None,
     )
 
 
@@ -263,4 +294,10 @@ def load_spec(path: str | FsPath, registry) -> CampaignSpec:
     p = FsPath(path)
     if not p.is_file():
         raise SpecError(f"{p}: no such campaign spec")
-    return parse_spec(p.read_text(encoding="utf-8"), p.resolve(), registry)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise SpecError(f"{p}: not UTF-8 text ({exc.reason} at byte {exc.start}); save the spec as UTF-8") from None
+    except OSError as exc:
+        raise SpecError(f"{p}: cannot read the spec ({exc.strerror})") from None
+    return parse_spec(text, p.resolve(), registry)

@@ -61,21 +61,52 @@ def _num(v) -> float | None:
     return v if math.isfinite(v) else None
 
 
+REQUIRED_TABLES = {"campaigns", "runs", "maps"}
+
+
 class Store:
-    """A campaign result store in one SQLite file."""
+    """A campaign result store in one SQLite file.
+
+    ``create=False`` opens an existing store read-only (``results``, ``report``, ``export``): nothing in
+    the file changes, and a file that is not a planbench store (another tool's SQLite, a text file) is
+    refused before anything is written. A writable store refuses the same files instead of adding tables.
+    """
 
     def __init__(self, path: str | FsPath, create: bool = True) -> None:
         self.path = FsPath(path)
-        if not create and not self.path.is_file():
+        self.readonly = not create
+        if self.readonly and not self.path.is_file():
             raise StoreError(f"{self.path}: no such result store (run a campaign first: planbench run SPEC --store {self.path})")
+        if self.path.exists() and not self.path.is_file():
+            raise StoreError(f"{self.path}: is not a file; give a SQLite file name for the store")
         try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self.db = sqlite3.connect(str(self.path), timeout=30.0, isolation_level=None)
-            self.db.execute("PRAGMA journal_mode=WAL")
-            self.db.execute("PRAGMA synchronous=NORMAL")
-            self.db.executescript(SCHEMA)
+            if self.readonly:
+                self.db = sqlite3.connect(f"{self.path.resolve().as_uri()}?mode=ro", uri=True, timeout=30.0, isolation_level=None)
+                self._require_planbench()
+            else:
+                fresh = not self.path.is_file() or self.path.stat().st_size == 0
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+                self.db = sqlite3.connect(str(self.path), timeout=30.0, isolation_level=None)
+                if not fresh:
+                    self._require_planbench()
+                self.db.execute("PRAGMA journal_mode=WAL")
+                self.db.execute("PRAGMA synchronous=NORMAL")
+                self.db.executescript(SCHEMA)
         except sqlite3.DatabaseError as exc:
             raise StoreError(f"{self.path}: not a planbench result store ({exc})") from None
+        except OSError as exc:
+            raise StoreError(f"{self.path}: cannot open the store ({exc.strerror or exc})") from None
+
+    def _require_planbench(self) -> None:
+        tables = {r[0] for r in self.db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+        if not REQUIRED_TABLES <= tables:
+            self.db.close()
+            raise StoreError(f"{self.path}: not a planbench result store (it has no {', '.join(sorted(REQUIRED_TABLES - tables))} "
+                             "table); give the .sqlite file a campaign wrote")
+        cols = {r[1] for r in self.db.execute("PRAGMA table_info(runs)")}
+        if not {"key", "campaign", "experiment", "status", "path"} <= cols:
+            self.db.close()
+            raise StoreError(f"{self.path}: not a planbench result store (its runs table has other columns)")
 
     def close(self) -> None:
         self.db.close()
@@ -108,11 +139,24 @@ class Store:
         """(experiment, key) of the runs already stored for a campaign."""
         return {(e, k) for e, k in self.db.execute("SELECT experiment, key FROM runs WHERE campaign = ?", (campaign,))}
 
-    def add(self, task: Task, record: dict[str, Any]) -> bool:
-        """Insert one finished run in its own transaction; False when the key was already there."""
+    def failed(self, campaign: str, statuses: Iterable[str]) -> set[tuple[str, str]]:
+        """(experiment, key) of the current runs of a campaign whose stored status is one of ``statuses``."""
+        st = list(statuses)
+        q = (f"SELECT r.experiment, r.key FROM runs r JOIN current c ON c.campaign = r.campaign AND c.experiment = r.experiment "
+             f"AND c.key = r.key WHERE r.campaign = ? AND r.status IN ({', '.join('?' * len(st))})")
+        return {(e, k) for e, k in self.db.execute(q, (campaign, *st))}
+
+    def add(self, task: Task, record: dict[str, Any], replace: bool = False) -> bool:
+        """Insert one finished run in its own transaction; False when the key was already there.
+
+        ``replace`` (a retried run) swaps out a stored failed run in the same transaction, so the old row
+        is gone only once the new one is in."""
         row = self._row(task, record)
         with self.db:
             self.db.execute("BEGIN IMMEDIATE")
+            if replace:
+                self.db.execute("DELETE FROM runs WHERE campaign = ? AND experiment = ? AND key = ?",
+                                (task.campaign, task.experiment, task.key))
             cur = self.db.execute(
                 f"INSERT OR IGNORE INTO runs ({', '.join(COLUMNS)}) VALUES ({', '.join('?' * len(COLUMNS))})",
                 [row.get(c) for c in COLUMNS],
@@ -137,7 +181,8 @@ class Store:
         row.update(
             status=out.status, valid=int(out.valid), reason=out.reason, length=_num(m.get("length")),
             turns=_num(m.get("turns")), max_curvature=_num(m.get("max_curvature")), min_clearance=_num(m.get("min_clearance")),
-            convergence_generation=_num(out.convergence_generation), iterations=out.iterations, time_s=_num(out.time_s),
+            convergence_generation=_num(out.convergence_generation),
+            iterations=out.iterations if isinstance(out.iterations, int) and 0 <= out.iterations < 2**63 else None, time_s=_num(out.time_s),
             path=json.dumps(out.path) if out.path is not None else None,
             history=json.dumps([_num(v) for v in out.history]),
             history_time=json.dumps(out.history_time) if out.history_time is not None else None,

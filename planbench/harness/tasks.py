@@ -48,6 +48,7 @@ class Task:
     start_heading: float | None = None
     goal_heading: float | None = None
     meta: dict[str, Any] = field(default_factory=dict)
+    memory_limit: float | None = None
 
     def problem(self) -> Problem:
         """Rebuild the Problem from the packed map."""
@@ -131,4 +132,5 @@ def _planner_tasks(spec: CampaignSpec, ex: Experiment, registry, pe: PlannerEntr
             planner=pe.name, label=pe.label, params=dict(pe.params), smoother=smoother, smoother_params=dict(pe.smoother_params),
             seed=seed, budget=ex.budget, time_limit=spec.time_limit, optimum=best if math.isfinite(best) else math.inf,
             planner_version=cls.version, start_heading=problem.start_heading, goal_heading=problem.goal_heading,
+            memory_limit=spec.memory_limit,
         )

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from planbench import generator_seed
 from planbench.core.model import Path, PlanResult, Problem
 from planbench_aco import engine as E
 from planbench_search import distances_to
@@ -104,7 +105,7 @@ def run(problem: Problem, setup: EngineSetup, seed: int) -> PlanResult:
     tau_init = setup.tau_init if setup.tau_init is not None else np.full(m.width * m.height * 8, P[E.P_TAU0])
     cells, best, h_best, h_iter, h_mean, h_dead, h_ok, steps, _ = E.run_colony(
         m.move_mask, m.width, sy * m.width + sx, gy * m.width + gx, setup.dist_goal, setup.turn_factor, setup.first_prev,
-        tau_init, setup.log_eta, setup.log_eta_turn, setup.log_static, setup.align, P, S, int(seed) % 2**32,
+        tau_init, setup.log_eta, setup.log_eta_turn, setup.log_static, setup.align, P, S, generator_seed(seed),
     )
     iterations = int(S[E.S_ITERS])
     elapsed = time.perf_counter() - t0

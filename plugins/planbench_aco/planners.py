@@ -5,7 +5,7 @@ All are configurations of the one engine: they differ only in their parameter de
 from __future__ import annotations
 
 from planbench.core.interfaces import Planner
-from planbench.core.model import PlanResult, Problem
+from planbench.core.model import Path, PlanResult, Problem
 from planbench_aco import colony
 from planbench_aco.params import AcoParams, with_defaults
 
@@ -21,6 +21,8 @@ class EnginePlanner(Planner):
         return colony.aco_setup(problem, self.params)
 
     def plan(self, problem: Problem, *, seed: int = 0, budget: float | None = None) -> PlanResult:
+        if problem.start == problem.goal:  # nothing to search: the one-cell path (the engine divides by distances)
+            return PlanResult(Path.from_cells([problem.start]), "solved", [0.0], 0, 0.0, {"ant_steps": 0, "deadlocks": 0})
         return colony.run(problem, self.setup(problem), seed)
 
     def default_smoother(self) -> str | None:

@@ -10,6 +10,7 @@ from planbench.errors import MapFormatError
 from planbench.formats import MapFormat
 
 DEFAULT_THRESHOLD = 0.5
+MAX_PIXELS = 64_000_000  # 8000 x 8000 cells: far beyond any grid benchmark, far below a decompression bomb
 
 
 def load_gray(path: FsPath) -> np.ndarray:
@@ -17,14 +18,17 @@ def load_gray(path: FsPath) -> np.ndarray:
     from PIL import Image, UnidentifiedImageError
 
     try:
-        with Image.open(path) as im:
+        with Image.open(path) as im:  # reads only the header: the size is checked before any pixel is decoded
+            w, h = im.size
+            if w * h > MAX_PIXELS:
+                raise MapFormatError(f"{path}: the image is {w}x{h} pixels, more than the {MAX_PIXELS:,} a map may have")
             im.load()
             if im.mode in ("I", "I;16", "I;16B", "F"):
                 arr = np.asarray(im, dtype=np.float64)
                 top = 65535.0 if arr.max() > 255 else 255.0
                 return arr / top
             return np.asarray(im.convert("L"), dtype=np.float64) / 255.0
-    except (UnidentifiedImageError, OSError, ValueError) as exc:
+    except (UnidentifiedImageError, OSError, ValueError, Image.DecompressionBombError) as exc:
         raise MapFormatError(f"{path}: not a readable image ({exc})") from None
 
 

@@ -22,7 +22,7 @@ BLOCKED = frozenset("@OTW")
 def _header_int(path: FsPath, lineno: int, line: str, key: str) -> int:
     parts = line.split()
     if len(parts) != 2 or parts[0] != key or not parts[1].isdigit() or int(parts[1]) == 0:
-        raise MapFormatError(f"{path}:{lineno}: expected '{key} N' with N a positive whole number, got {line.strip()!r}")
+        raise MapFormatError(f"{path}:{lineno}: expected '{key} N' with N a positive whole number")
     return int(parts[1])
 
 
@@ -39,11 +39,11 @@ class MovingAIMap(MapFormat):
             raise MapFormatError(f"{path}: a Moving AI map needs the 4 header lines type/height/width/map, then rows")
         (n0, l0), (n1, l1), (n2, l2), (n3, l3) = lines[:4]
         if l0.split()[:1] != ["type"]:
-            raise MapFormatError(f"{path}:{n0}: expected 'type octile', got {l0.strip()!r}")
+            raise MapFormatError(f"{path}:{n0}: expected 'type octile' on the first line; is this a Moving AI .map file?")
         height = _header_int(path, n1, l1, "height")
         width = _header_int(path, n2, l2, "width")
         if l3.strip() != "map":
-            raise MapFormatError(f"{path}:{n3}: expected the line 'map' before the rows, got {l3.strip()!r}")
+            raise MapFormatError(f"{path}:{n3}: expected the line 'map' before the rows")
         rows = [(n, ln.strip()) for n, ln in lines[4:]]
         if len(rows) != height:
             raise MapFormatError(f"{path}: the header declares height {height} but the file has {len(rows)} rows")
@@ -66,6 +66,21 @@ class MovingAIMap(MapFormat):
         FsPath(path).write_text("\n".join(head + rows) + "\n", encoding="utf-8")
 
 
+def scenario_map(scen: FsPath, lineno: int, name: str) -> FsPath:
+    """The map a scenario line names, which must lie beside the .scen file or below its folder.
+
+    A scenario is data that may come from anywhere: it must not make us open ``/etc/passwd``."""
+    folder = scen.resolve().parent
+    target = (folder / name).resolve()
+    if not target.is_relative_to(folder):
+        raise MapFormatError(f"{scen}:{lineno}: the map a scenario names must be beside the .scen file or below its folder")
+    if target.suffix.lower() != ".map":
+        raise MapFormatError(f"{scen}:{lineno}: a scenario names a Moving AI .map file")
+    if not target.is_file():
+        raise MapFormatError(f"{scen}:{lineno}: the map file the scenario names is not there ({target})")
+    return target
+
+
 class MovingAIScen(MapFormat):
     """Moving AI ``.scen``: ``version 1`` then tab-separated lines bucket, map, w, h, sx, sy, gx, gy, optimum."""
 
@@ -76,7 +91,7 @@ class MovingAIScen(MapFormat):
         lines = read_text(path)
         first = lines[0][1].split()
         if first[:1] != ["version"]:
-            raise MapFormatError(f"{path}:1: a .scen file starts with 'version 1', got {lines[0][1].strip()!r}")
+            raise MapFormatError(f"{path}:1: a .scen file starts with 'version 1'; is this a Moving AI scenario file?")
         out = []
         for lineno, ln in lines[1:]:
             parts = ln.strip().split("\t")
@@ -91,9 +106,7 @@ class MovingAIScen(MapFormat):
 
     def read(self, path: FsPath) -> GridMap:
         lineno, parts = self._lines(path)[0]
-        map_path = path.parent / parts[1]
-        if not map_path.is_file():
-            raise MapFormatError(f"{path}:{lineno}: the map file {parts[1]!r} is not next to the scenario ({map_path})")
+        map_path = scenario_map(path, lineno, parts[1])
         grid = MovingAIMap().read(map_path)
         if (grid.width, grid.height) != (int(parts[2]), int(parts[3])):
             raise MapFormatError(
@@ -115,5 +128,5 @@ class MovingAIScen(MapFormat):
                     )
                 )
             except ValueError:
-                raise MapFormatError(f"{path}:{lineno}: fields 1 and 3-9 must be numbers, got {p}") from None
+                raise MapFormatError(f"{path}:{lineno}: fields 1 and 3-9 must be numbers") from None
         return out

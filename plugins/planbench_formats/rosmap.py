@@ -6,6 +6,7 @@ occupied, because a planner must not drive through what the robot never saw.
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path as FsPath
 
 from planbench.core.gridmap import GridMap
@@ -37,13 +38,20 @@ class RosMapFormat(MapFormat):
         try:
             resolution = float(doc["resolution"])
             origin = [float(v) for v in doc["origin"]]
-            negate = int(doc.get("negate", 0))
             occ_t = float(doc.get("occupied_thresh", 0.65))
             free_t = float(doc.get("free_thresh", 0.196))
-        except (TypeError, ValueError) as exc:
-            raise MapFormatError(f"{path}: bad value ({exc}); resolution and thresholds are numbers, origin a list") from None
-        if resolution <= 0 or len(origin) < 2 or not 0 <= free_t <= occ_t <= 1:
-            raise MapFormatError(f"{path}: need resolution > 0, origin [x, y, yaw] and 0 <= free_thresh <= occupied_thresh <= 1")
+        except (TypeError, ValueError, OverflowError):
+            raise MapFormatError(f"{path}: resolution and thresholds must be numbers and origin a list of numbers [x, y, yaw]") from None
+        negate = doc.get("negate", 0)
+        if negate not in (0, 1) or isinstance(negate, float) and not negate.is_integer():
+            raise MapFormatError(f"{path}: negate must be 0 or 1")
+        negate = int(negate)
+        if not (math.isfinite(resolution) and resolution > 0):
+            raise MapFormatError(f"{path}: resolution must be a finite number > 0 (metres per cell)")
+        if len(origin) < 2 or not all(math.isfinite(v) for v in origin):
+            raise MapFormatError(f"{path}: origin must be finite numbers [x, y, yaw]")
+        if not 0 <= free_t <= occ_t <= 1:
+            raise MapFormatError(f"{path}: need 0 <= free_thresh <= occupied_thresh <= 1")
         image = path.parent / str(doc["image"])
         if not image.is_file():
             raise MapFormatError(f"{path}: image {doc['image']!r} not found at {image}")

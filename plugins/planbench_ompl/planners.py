@@ -4,13 +4,13 @@ from __future__ import annotations
 import math
 import pickle
 import subprocess
-import sys
 import time
 from pathlib import Path as FsPath
 from typing import Any, ClassVar
 
 import numpy as np
 
+from planbench import child_command, child_env, generator_seed
 from planbench.core.interfaces import Planner
 from planbench.core.model import Path, PlanResult, Problem
 from planbench.errors import ParameterError, ProblemError
@@ -81,7 +81,7 @@ class OmplPlanner(Planner):
             "goal_yaws": goal_yaws, "ompl_class": self.ompl_class, "settings": self.settings(),
             "counter": self.counter, "anytime": self.anytime, "max_iterations": p.max_iterations,
             "time_limit": float(budget) if budget is not None else p.time_limit,
-            "simplify": p.simplify, "seed": int(seed) % (2**31 - 2) + 1,  # OMPL refuses seed 0
+            "simplify": p.simplify, "seed": generator_seed(seed, 2**31 - 2) + 1,  # OMPL refuses seed 0
         }
 
     def plan(self, problem: Problem, *, seed: int = 0, budget: float | None = None) -> PlanResult:
@@ -108,8 +108,8 @@ def run_worker(request: dict[str, Any], timeout: float) -> dict[str, Any]:
     """Run one request in a fresh child; a hang or crash comes back as a failed reply with its reason."""
     try:
         proc = subprocess.run(
-            [sys.executable, str(WORKER)], input=pickle.dumps(request, protocol=pickle.HIGHEST_PROTOCOL),
-            capture_output=True, timeout=timeout, close_fds=True,
+            child_command(script=WORKER), input=pickle.dumps(request, protocol=pickle.HIGHEST_PROTOCOL),
+            capture_output=True, timeout=timeout, close_fds=True, env=child_env(),
         )
     except subprocess.TimeoutExpired:
         return {"status": "timeout", "reason": f"OMPL child killed after {timeout:g} s"}

@@ -257,7 +257,21 @@ def solve(req: dict) -> dict:
     return reply
 
 
+def _die_with_parent() -> None:
+    """Be SIGKILLed when the sandbox that started us dies (no orphan at 99 % CPU), and exit if it already has."""
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, 9)  # PR_SET_PDEATHSIG, SIGKILL
+    except (OSError, AttributeError):
+        pass
+    want = os.environ.get("PLANBENCH_PARENT_PID", "")
+    if want.isdigit() and os.getppid() != int(want):
+        os._exit(1)
+
+
 def main() -> None:
+    _die_with_parent()
     gc.disable()  # one short-lived plan per process: the collector only costs time (7 % of a solve, seen)
     proto = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)  # OMPL's chatter goes to stderr, never into the reply

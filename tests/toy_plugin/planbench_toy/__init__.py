@@ -107,5 +107,7 @@ class Cheats(pb.Planner):
 
 @pb.hookimpl
 def register_planners(register):
-    for cls in (Bfs, Raises, Sleeps, Aborts, Cheats):
+    from planbench_toy import faults
+
+    for cls in (Bfs, Raises, Sleeps, Aborts, Cheats, *faults.ALL):
         register(cls)

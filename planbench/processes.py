@@ -1,0 +1,106 @@
+"""Child processes that import exactly what this process imports and die with it.
+
+Why: a worker started with ``python -m planbench...`` puts the current folder first on its path, so a
+clone's ``planbench/`` folder next to the user shadowed the installed package and every plugin failed
+to import in the worker while the parent saw it. Children therefore start isolated (``python -I``:
+no current folder, no ``PYTHON*`` variables, no user site) and then take this process's ``sys.path``
+verbatim (made absolute), handed over in the environment. They also ask Linux to kill them when their
+parent dies (PDEATHSIG) and exit at once when the parent is already gone, so a ``kill -9`` of a
+campaign leaves no workers; each child leads its own process group so the harness can kill the child
+and everything it started (an OMPL grandchild) in one call.
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import sys
+from typing import Sequence
+
+SYS_PATH_VAR = "PLANBENCH_SYS_PATH"
+PARENT_VAR = "PLANBENCH_PARENT_PID"
+
+# Runs first in every child: restore the parent's import path, then run the module or script.
+_BOOT = (
+    "import json, os, runpy, sys\n"
+    f"sys.path[:] = json.loads(os.environ.get({SYS_PATH_VAR!r}, 'null')) or sys.path\n"
+    "kind, target = sys.argv[1], sys.argv[2]\n"
+    "sys.argv = sys.argv[2:]\n"
+    "if kind == '-m':\n"
+    "    runpy.run_module(target, run_name='__main__', alter_sys=True)\n"
+    "else:\n"
+    "    runpy.run_path(target, run_name='__main__')\n"
+)
+
+
+def _import_path() -> list[str]:
+    return [os.path.abspath(p) if p else os.getcwd() for p in sys.path]
+
+
+def child_command(*, module: str | None = None, script: str | os.PathLike | None = None, args: Sequence[str] = ()) -> list[str]:
+    """argv for an isolated child running ``module`` (as ``-m``) or ``script`` with this process's import path."""
+    if (module is None) == (script is None):
+        raise ValueError("give exactly one of module or script")
+    kind, target = ("-m", module) if module is not None else ("-s", os.fspath(script))
+    return [sys.executable, "-I", "-c", _BOOT, kind, target, *args]
+
+
+def child_env(extra: dict[str, str] | None = None) -> dict[str, str]:
+    """The environment for a child from ``child_command``: ours, plus the import path and our PID."""
+    env = dict(os.environ)
+    env[SYS_PATH_VAR] = json.dumps(_import_path())
+    env[PARENT_VAR] = str(os.getpid())
+    env.update(extra or {})
+    return env
+
+
+def die_with_parent() -> None:
+    """In a child: be SIGKILLed when the parent dies, and exit now if it already has (the fork race)."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+    want = os.environ.get(PARENT_VAR)
+    if want and want.isdigit() and os.getppid() != int(want):
+        os._exit(1)
+
+
+def kill_group(proc: subprocess.Popen) -> None:
+    """Kill a child started with ``start_new_session=True`` and everything in its process group."""
+    if proc.poll() is None:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            proc.kill()
+    else:
+        try:  # the leader is gone, but a grandchild may still hold the group
+            os.killpg(proc.pid, signal.SIGKILL)
+        except (ProcessLookupError, PermissionError):
+            pass
+    proc.wait()
+
+
+@contextlib.contextmanager
+def stdout_to_stderr():
+    """While plugin code runs in this process (imports, configuration), whatever it prints goes to stderr.
+
+    Both Python's ``sys.stdout`` and file descriptor 1 are redirected, so ``print`` and C-level writes
+    alike cannot corrupt machine-readable output such as ``plan --json``.
+    """
+    sys.stdout.flush()
+    saved_fd = os.dup(1)
+    saved = sys.stdout
+    try:
+        os.dup2(2, 1)
+        sys.stdout = sys.stderr
+        yield
+    finally:
+        sys.stdout.flush()
+        sys.stdout = saved
+        os.dup2(saved_fd, 1)
+        os.close(saved_fd)
