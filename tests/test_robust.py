@@ -488,3 +488,19 @@ def test_fresh_clone_plugin_campaign_from_parent_folder(tmp_path):
     assert r.returncode == 0 and "6 runs" in r.stdout and "0 failed" in r.stdout, r.stdout + r.stderr
     with sqlite3.connect(parent / "campaign.sqlite") as db:
         assert db.execute("SELECT COUNT(*), SUM(status = 'solved'), SUM(valid) FROM runs").fetchone() == (6, 6, 6)
+
+
+def test_a_map_name_used_twice_in_an_experiment_is_refused(capsys, tmp_path):
+    m = _map(tmp_path)
+    spec = tmp_path / "twice.toml"
+    spec.write_text(f'[[maps]]\nfile = "{m.name}"\nstart = [0, 0]\ngoal = [4, 2]\n'
+                    f'[[maps]]\nfile = "{m.name}"\nstart = [0, 0]\ngoal = [4, 0]\n[[planners]]\nname = "astar"\n')
+    line = _in_process(capsys, "run", spec, "--serial")
+    assert "#1 and #2 are both named 'm'" in line and not (tmp_path / "twice.sqlite").exists()
+
+
+def test_unreachable_goal_in_a_spec_is_refused(capsys, tmp_path):
+    m = _map(tmp_path, "000\n111\n000\n")
+    spec = tmp_path / "cut.toml"
+    spec.write_text(f'[[maps]]\nfile = "{m.name}"\nstart = [0, 0]\ngoal = [0, 2]\n[[planners]]\nname = "astar"\n')
+    assert "unreachable" in _in_process(capsys, "run", spec, "--serial")

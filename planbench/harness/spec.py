@@ -217,6 +217,12 @@ def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults
             if not isinstance(entry, dict):
                 raise SpecError(f"{file}: {where}: {section} must be an array of tables, entry {i + 1} is {entry!r}")
     maps = tuple(_map_entry(file, i, m, where) for i, m in enumerate(t["maps"]))
+    seen: dict[str, int] = {}
+    for i, m in enumerate(maps):
+        if m.name in seen:
+            raise SpecError(f"{file}: {where}: [[maps]] #{seen[m.name] + 1} and #{i + 1} are both named {m.name!r}; "
+                            "give each map entry its own name (it names the rows of the report)")
+        seen[m.name] = i
     planners = tuple(_planner_entry(file, i, p, registry, where) for i, p in enumerate(t["planners"]))
     labels = [p.label for p in planners]
     dup = {x for x in labels if labels.count(x) > 1}

@@ -17,6 +17,7 @@ import numpy as np
 
 from planbench.core.gridmap import GridMap
 from planbench.core.model import Problem
+from planbench.errors import PlanbenchError, SpecError
 from planbench.formats import format_for, read_map
 from planbench.harness.spec import CampaignSpec, Experiment, MapEntry, PlannerEntry
 
@@ -99,12 +100,19 @@ def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
     for ex in spec.experiments:
         for entry in ex.maps:
             for grid, pname, start, goal in problems_of(entry, registry):
-                problem = Problem(grid, start, goal, entry.start_heading, entry.goal_heading, name=pname)
+                try:
+                    problem = Problem(grid, start, goal, entry.start_heading, entry.goal_heading, name=pname)
+                except PlanbenchError as exc:
+                    raise SpecError(f"{spec.path}: experiment {ex.name!r}, map {entry.name!r}: {exc}") from None
                 packed = pack(grid)
                 map_hash = hashlib.sha256(packed + str(grid.occupied.shape).encode()).hexdigest()[:16]
                 where = (map_hash, grid.diagonal, problem.start, problem.goal)
                 if where not in optima:
                     optima[where] = float(optimum_of(problem))
+                    if not math.isfinite(optima[where]):
+                        raise SpecError(f"{spec.path}: experiment {ex.name!r}, map {entry.name!r}: goal {problem.goal} is "
+                                        f"unreachable from start {problem.start} under the {grid.diagonal} corner rule; "
+                                        "pick other cells or the other corner rule")
                 for pe in ex.planners:
                     tasks.extend(_planner_tasks(spec, ex, registry, pe, grid, pname, problem, optima[where], packed, map_hash))
     return tasks

@@ -224,9 +224,13 @@ def solve(req: dict) -> dict:
             stamps.extend([time.perf_counter() - t0] * (it - len(stamps)))
         return cap > 0 and counter != "none" and it >= cap
 
-    ptc = ob.plannerOrTerminationCondition(
-        ob.timedPlannerTerminationCondition(float(req["time_limit"])), ob.PlannerTerminationCondition(stop)
-    )
+    timed = ob.timedPlannerTerminationCondition(float(req["time_limit"]))
+    if req["ompl_class"] == "PRMstar" and not (cap > 0 and counter != "none"):
+        # PRM* grows its roadmap in a second thread that evaluates the condition too; a Python condition
+        # there contends for the GIL that solve() holds, and the child hung at the end (3 of 8 runs).
+        ptc = timed
+    else:
+        ptc = ob.plannerOrTerminationCondition(timed, ob.PlannerTerminationCondition(stop))
     status = ss.solve(ptc)
     elapsed = time.perf_counter() - t0
     reply = {"ompl_status": str(status), "time_s": elapsed, "iterations": iterations(), "checks": checker.calls}
