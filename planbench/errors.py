@@ -32,3 +32,11 @@ class SpecError(PlanbenchError):
 
 class StoreError(PlanbenchError):
     """A result store could not be opened or does not hold what was asked for."""
+
+
+class ReportError(PlanbenchError):
+    """A report cannot be written where or how it was asked: a foreign non-empty folder, a bad format or dpi."""
+
+
+class PlannerCheckError(PluginError, AssertionError):
+    """A planner failed planbench.testing.check_planner; an AssertionError too, so pytest shows it as a failed test."""

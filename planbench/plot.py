@@ -17,12 +17,56 @@ def _pyplot():
 
 
 def draw_map(ax, grid) -> None:
-    """Obstacles black on white; cell (x, y) covers [x, x+1] x [y, y+1], y grows downwards."""
+    """Obstacles grey on white; cell (x, y) covers [x, x+1] x [y, y+1], y grows downwards.
+
+    Axes are in cells, with faint cell lines on maps small enough to count cells, so a reader can
+    locate a waypoint (x = column, y = row, as the CLI takes them).
+    """
+    from matplotlib.ticker import MaxNLocator, MultipleLocator
+
     ax.imshow(grid.occupied, cmap="gray_r", vmin=0, vmax=1.6, origin="upper",
               extent=(0, grid.width, grid.height, 0), interpolation="nearest")
     ax.set_xlim(0, grid.width)
     ax.set_ylim(grid.height, 0)
     ax.set_aspect("equal")
+    ax.set_xlabel("x (cells)")
+    ax.set_ylabel("y (cells)")
+    side = max(grid.width, grid.height)
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(MultipleLocator(5 if side <= 60 else 10) if side <= 150 else MaxNLocator(nbins=10, integer=True))
+    if max(grid.width, grid.height) <= 80:
+        ax.set_xticks(np.arange(grid.width + 1), minor=True)
+        ax.set_yticks(np.arange(grid.height + 1), minor=True)
+        ax.grid(which="minor", color="0.5", alpha=0.18, lw=0.4)
+        ax.tick_params(which="minor", length=0)
+
+
+def offset_polyline(points: np.ndarray, d: float) -> np.ndarray:
+    """The polyline shifted sideways by ``d`` (mitred joins, capped at 2d), so coinciding paths draw side by side."""
+    pts = np.asarray(points, dtype=float)
+    if d == 0 or len(pts) < 2:
+        return pts
+    seg = np.diff(pts, axis=0)
+    length = np.linalg.norm(seg, axis=1)
+    keep = length > 1e-12
+    if not keep.any():
+        return pts
+    normal = np.zeros_like(seg)
+    normal[keep] = np.stack([-seg[keep, 1], seg[keep, 0]], axis=1) / length[keep, None]
+    # A repeated waypoint has no direction: borrow its neighbour's normal.
+    for i in range(1, len(normal)):
+        if not keep[i]:
+            normal[i] = normal[i - 1]
+    for i in range(len(normal) - 2, -1, -1):
+        if not keep[i] and keep[i + 1:].any():
+            normal[i] = normal[i + 1]
+    vn = np.vstack([normal[:1], normal[:-1] + normal[1:], normal[-1:]])
+    norm = np.linalg.norm(vn, axis=1)
+    vn = np.where(norm[:, None] > 1e-9, vn / np.maximum(norm, 1e-9)[:, None], np.vstack([normal[:1], normal])[: len(vn)])
+    cos_half = np.abs((vn[1:-1] * normal[1:]).sum(axis=1)) if len(pts) > 2 else np.zeros(0)
+    scale = np.ones(len(pts))
+    scale[1:-1] = 1 / np.maximum(cos_half, 0.5)
+    return pts + d * scale[:, None] * vn
 
 
 def draw_paths(ax, paths: Sequence[tuple[str, np.ndarray]], problem=None) -> None:

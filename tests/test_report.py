@@ -92,8 +92,8 @@ def test_tables_follow_the_spec_not_the_finishing_order(store, tmp_path):
     run_campaign(load_spec(spec, reg), tmp_path / "pool.sqlite", PoolExecutor(2), reg, quiet=True)
     a = build_report(store, tmp_path / "a")
     b = build_report(tmp_path / "pool.sqlite", tmp_path / "b")
-    names = sorted(p.name for p in (a / "tables").iterdir())
-    assert names == sorted(p.name for p in (b / "tables").iterdir())
+    names = sorted(p.name for p in (a / "tables").glob("*.csv"))
+    assert names == sorted(p.name for p in (b / "tables").glob("*.csv"))
     for n in names:
         x, y = pd.read_csv(a / "tables" / n), pd.read_csv(b / "tables" / n)
         keep = [c for c in x.columns if "ms" not in c and "time" not in c]

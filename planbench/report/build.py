@@ -1,21 +1,22 @@
-"""Build a report from a store: report.md, a self-contained index.html, figures/*.png and tables/*.csv."""
+"""Build a report from a store: report.md, a self-contained index.html, figures (PNG/SVG/PDF), tables/*.csv and *.tex."""
 from __future__ import annotations
 
 import base64
 import html
-import math
 import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 
-import numpy as np
 import pandas as pd
 
 from planbench.errors import StoreError
 from planbench.harness.results import aggregate_table, load_histories, load_runs
 from planbench.harness.store import Store
 from planbench.report import figures, tables
+from planbench.report.latex import latex_table
+from planbench.report.numbers import fmt_value
+from planbench.report.output import ReportFolder, ReportOptions
 
 
 @dataclass
@@ -32,8 +33,9 @@ class Section:
     def table(self, name: str, df: pd.DataFrame, caption: str = "") -> None:
         self.blocks.append(("table", name, df, caption))
 
-    def figure(self, path: FsPath, caption: str) -> None:
-        self.blocks.append(("figure", path, caption))
+    def figure(self, paths: list[FsPath], caption: str) -> None:
+        """``paths``: the same figure in each requested format."""
+        self.blocks.append(("figure", paths, caption))
 
     def items(self, lines: list[str]) -> None:
         self.blocks.append(("list", lines))
@@ -43,28 +45,18 @@ def _slug(s: str) -> str:
     return re.sub(r"[^a-z0-9]+", "-", s.lower()).strip("-")
 
 
-def _fmt(v) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, (float, np.floating)):
-        if not math.isfinite(v):
-            return "-"
-        if abs(v) < 5e-5:
-            v = 0.0
-        return f"{v:.4g}" if abs(v) < 1e-2 and v != 0 else f"{v:.2f}"
-    return str(v)
-
-
 def md_table(df: pd.DataFrame) -> str:
     head = "| " + " | ".join(map(str, df.columns)) + " |"
     rule = "|" + "|".join("---" for _ in df.columns) + "|"
-    rows = ["| " + " | ".join(_fmt(v).replace("|", "/") for v in r) + " |" for r in df.itertuples(index=False)]
+    rows = ["| " + " | ".join(fmt_value(v, str(c)).replace("|", "/") for c, v in zip(df.columns, r)) + " |"
+            for r in df.itertuples(index=False)]
     return "\n".join([head, rule, *rows])
 
 
 def html_table(df: pd.DataFrame) -> str:
     head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(_fmt(v))}</td>" for v in r) + "</tr>" for r in df.itertuples(index=False))
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(fmt_value(v, str(c)))}</td>" for c, v in zip(df.columns, r)) + "</tr>"
+                   for r in df.itertuples(index=False))
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
@@ -79,8 +71,13 @@ def _experiments_meta(spec_text: str | None) -> dict[str, dict]:
 
 
 def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str | None = None,
-                 intro: str = "") -> FsPath:
-    """Write the report of one campaign (the store's only one when ``campaign`` is None)."""
+                 intro: str = "", options: ReportOptions | None = None) -> FsPath:
+    """Write the report of one campaign (the store's only one when ``campaign`` is None).
+
+    Only files the report owns are written or replaced (see planbench.report.output): a non-empty
+    folder without an earlier report's manifest is refused unless ``options.force``.
+    """
+    options = options or ReportOptions()
     with Store(store_path, create=False) as store:
         names = store.campaigns()
         if campaign is None:
@@ -92,24 +89,39 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
         spec_text = store.spec_of(campaign)
         runs = load_runs(store_path, campaign)
         grids = {m: store.load_map(campaign, m) for m in dict.fromkeys(runs["map"])}
-    out = FsPath(out_dir)
-    (out / "figures").mkdir(parents=True, exist_ok=True)
-    (out / "tables").mkdir(parents=True, exist_ok=True)
-    for old in list((out / "figures").glob("*.png")) + list((out / "tables").glob("*.csv")):
-        old.unlink()
-    meta = _experiments_meta(spec_text)
-    camp_doc = tomllib.loads(spec_text).get("campaign", {}) if spec_text else {}
-    hist = load_histories(runs)
-    agg = aggregate_table(runs)
-    sections = [_overview(campaign, camp_doc, runs, intro)]
-    for ex in dict.fromkeys(runs["experiment"]):
-        sections += _experiment_sections(ex, meta.get(ex, {}), runs[runs["experiment"] == ex], hist[hist["experiment"] == ex],
-                                         agg[agg["experiment"] == ex], grids, out)
-    sections.append(_failures(runs))
-    title = f"planbench report: {campaign}"
-    _write_markdown(out / "report.md", title, sections, out)
-    _write_html(out / "index.html", title, sections)
-    return out
+    folder = ReportFolder.open(out_dir, force=options.force)
+    try:
+        meta = _experiments_meta(spec_text)
+        camp_doc = tomllib.loads(spec_text).get("campaign", {}) if spec_text else {}
+        hist = load_histories(runs)
+        agg = aggregate_table(runs)
+        style = figures.FigureStyle(options.formats, options.dpi, figures.make_palette(runs["label"]))
+        sections = [_overview(campaign, camp_doc, runs, intro)]
+        for ex in dict.fromkeys(runs["experiment"]):
+            sections += _experiment_sections(ex, meta.get(ex, {}), runs[runs["experiment"] == ex], hist[hist["experiment"] == ex],
+                                             agg[agg["experiment"] == ex], grids, _FigureSink(folder, style))
+        sections.append(_failures(runs))
+        title = f"planbench report: {campaign}"
+        _write_markdown(folder, title, sections)
+        _write_html(folder, title, sections)
+    except BaseException:
+        folder.abort()
+        raise
+    folder.finish()
+    return folder.root
+
+
+@dataclass
+class _FigureSink:
+    """Names figure files in the report folder (claimed in every format) and hands the style to the figure."""
+
+    folder: ReportFolder
+    style: figures.FigureStyle
+
+    def __call__(self, name: str) -> dict:
+        for fmt in self.style.formats:
+            self.folder.claim(f"figures/{name}.{fmt}")
+        return {"out": self.folder.root / "figures" / name, "style": self.style}
 
 
 def _overview(campaign: str, camp: dict, runs: pd.DataFrame, intro: str) -> Section:
@@ -128,7 +140,7 @@ def _overview(campaign: str, camp: dict, runs: pd.DataFrame, intro: str) -> Sect
     return s
 
 
-def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, out: FsPath) -> list[Section]:
+def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _FigureSink) -> list[Section]:
     paper_table = meta.get("paper_table", "")
     head = Section(f"Experiment: {ex}")
     if meta.get("description"):
@@ -155,17 +167,17 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, out: FsPat
         if ref is not None and len(set(r_m["label"])) > 1:
             s.table(f"{slug}-tests", tables.comparisons(r_m, ref), "Two-sided Mann-Whitney U of NMS-EACO against each "
                     "algorithm (successful runs), Holm-corrected per metric; A12 < 0.5 means NMS-EACO's values are lower.")
-        s.figure(figures.best_paths(r_m, grid, f"{m}: best path of each algorithm", out / "figures" / f"{slug}-paths.png"),
+        s.figure(figures.best_paths(r_m, grid, f"{m}: best path of each algorithm", **fig(f"{slug}-paths")),
                  "Best path of each algorithm (the paper's Figs. 5a-8a).")
         if not h_m.empty:
-            s.figure(figures.convergence(h_m, f"{m}: convergence (median, IQR band)", out / "figures" / f"{slug}-convergence.png"),
+            s.figure(figures.convergence(h_m, f"{m}: convergence (median, IQR band)", **fig(f"{slug}-convergence")),
                      "Best length so far per iteration: median over runs with the interquartile band (Figs. 5b-8b).")
         if r_m["history_time"].notna().any():
             s.figure(figures.convergence_time(h_m, f"{m}: best length against time (median, IQR band)",
-                                              out / "figures" / f"{slug}-convergence-time.png"),
+                                              **fig(f"{slug}-convergence-time")),
                      "Best length so far against wall-clock seconds, so planners with different iteration counts "
                      "compare on one axis (ACO generations spread evenly over each run's time).")
-        s.figure(figures.distributions(r_m, f"{m}: distributions over runs", out / "figures" / f"{slug}-distributions.png"),
+        s.figure(figures.distributions(r_m, f"{m}: distributions over runs", **fig(f"{slug}-distributions")),
                  "Length, turns and convergence generation per algorithm.")
         radius = meta.get("turning_radius")
         if radius:
@@ -174,13 +186,14 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, out: FsPat
                     f"largest curvature, and the share of runs whose curvature stays within 1/{radius:g} (2 % slack), "
                     f"i.e. drivable by the Ackermann car of turning radius {radius:g}.")
             s.figure(figures.best_paths(tables.final_paths(r_m), grid, f"{m}: shortest final path of each algorithm",
-                                        out / "figures" / f"{slug}-final-paths.png", "final_path", "final_length", "final_valid"),
+                                        path_col="final_path", length_col="final_length", valid_col="final_valid",
+                                        **fig(f"{slug}-final-paths")),
                      "The shortest final (smoothed or kinematic) path of each algorithm.")
         sm = r_m[(r_m["planner"] == "nms-eaco") & (r_m["smoother"] == "bezier") & r_m["valid"] & (r_m["smoothed_valid"] == 1)]
         if not sm.empty:
             best = sm.loc[sm["length"].idxmin()]
             s.figure(figures.smoothed_path(best, grid, f"{m}: NMS-EACO best path, Bezier-smoothed (Eq. 15)",
-                                           out / "figures" / f"{slug}-bezier.png"),
+                                           **fig(f"{slug}-bezier")),
                      "The paper's Fig. 9: the cubic Bezier smoothing of NMS-EACO's best path, coloured by curvature.")
         sections.append(s)
     if paper_table == "6-8" and ref is not None and agg["map"].nunique() > 1:
@@ -203,7 +216,13 @@ def _failures(runs: pd.DataFrame) -> Section:
     return s
 
 
-def _write_markdown(path: FsPath, title: str, sections: list[Section], out: FsPath) -> None:
+def _shown(paths: list[FsPath]) -> FsPath | None:
+    """The format a page can show (PNG, else SVG); None when only PDF was asked for."""
+    return next((p for p in paths if p.suffix in (".png", ".svg")), None)
+
+
+def _write_markdown(folder: ReportFolder, title: str, sections: list[Section]) -> None:
+    """report.md; each table also goes to tables/NAME.csv and tables/NAME.tex (booktabs)."""
     lines = [f"# {title}", ""]
     for s in sections:
         lines += ["#" * s.level + " " + s.title, ""]
@@ -214,12 +233,17 @@ def _write_markdown(path: FsPath, title: str, sections: list[Section], out: FsPa
                 lines += [f"- {x}" for x in b[1]] + [""]
             elif b[0] == "table":
                 _, name, df, caption = b
-                df.to_csv(out / "tables" / f"{name}.csv", index=False, float_format="%.6g")
-                lines += [md_table(df), "", f"*{caption}* (`tables/{name}.csv`)" if caption else "", ""]
+                df.to_csv(folder.claim(f"tables/{name}.csv"), index=False, float_format="%.6g")
+                folder.claim(f"tables/{name}.tex").write_text(latex_table(df, caption, name), encoding="utf-8")
+                lines += [md_table(df), "", f"*{caption}* (`tables/{name}.csv`, `tables/{name}.tex`)" if caption else "", ""]
             elif b[0] == "figure":
-                _, fig, caption = b
-                lines += [f"![{caption}](figures/{fig.name})", "", f"*{caption}*", ""]
-    path.write_text("\n".join(lines), encoding="utf-8")
+                _, paths, caption = b
+                shown = _shown(paths)
+                others = ", ".join(f"[{p.suffix[1:].upper()}](figures/{p.name})" for p in paths if p is not shown)
+                if shown is not None:
+                    lines += [f"![{caption}](figures/{shown.name})", ""]
+                lines += [f"*{caption}*" + (f" ({others})" if others else ""), ""]
+    folder.claim("report.md").write_text("\n".join(lines), encoding="utf-8")
 
 
 CSS = """body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
@@ -233,7 +257,7 @@ var ok=i.filter(function(x){return x.complete&&x.naturalWidth>0}).length;
 document.body.setAttribute('data-images',ok+'/'+i.length);});</script>"""
 
 
-def _write_html(path: FsPath, title: str, sections: list[Section]) -> None:
+def _write_html(folder: ReportFolder, title: str, sections: list[Section]) -> None:
     parts = [f"<!doctype html><html lang='en'><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
              f"<style>{CSS}</style>{CHECK}</head><body><h1>{html.escape(title)}</h1>"]
     for s in sections:
@@ -246,8 +270,14 @@ def _write_html(path: FsPath, title: str, sections: list[Section]) -> None:
             elif b[0] == "table":
                 parts.append(html_table(b[2]) + (f"<p class='caption'>{html.escape(b[3])}</p>" if b[3] else ""))
             elif b[0] == "figure":
-                data = base64.b64encode(b[1].read_bytes()).decode()
-                parts.append(f"<figure><img alt='{html.escape(b[2])}' src='data:image/png;base64,{data}'>"
+                shown = _shown(b[1])
+                if shown is None:  # PDF only: a browser page cannot inline it, so link the files
+                    links = " ".join(f"<a href='figures/{p.name}'>{p.name}</a>" for p in b[1])
+                    parts.append(f"<p>{links}</p><p class='caption'>{html.escape(b[2])}</p>")
+                    continue
+                mime = "image/png" if shown.suffix == ".png" else "image/svg+xml"
+                data = base64.b64encode(shown.read_bytes()).decode()
+                parts.append(f"<figure><img alt='{html.escape(b[2])}' src='data:{mime};base64,{data}'>"
                              f"<figcaption>{html.escape(b[2])}</figcaption></figure>")
     parts.append("</body></html>")
-    path.write_text("\n".join(parts), encoding="utf-8")
+    folder.claim("index.html").write_text("\n".join(parts), encoding="utf-8")

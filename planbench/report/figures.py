@@ -2,21 +2,61 @@
 from __future__ import annotations
 
 import json
+import textwrap
+from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 
 import numpy as np
 import pandas as pd
 
-from planbench.plot import _pyplot, draw_map
+from planbench.plot import _pyplot, draw_map, offset_polyline
 
-PNG_META = {"Software": None}  # no version string in the files: the same data give the same bytes
+# No version string or date in the files: the same data give the same bytes, in every format.
+METADATA = {"png": {"Software": None}, "svg": {"Date": None, "Creator": None},
+            "pdf": {"CreationDate": None, "Producer": None, "Creator": None}}
+DASHES = ["-", (0, (5, 2)), (0, (1.5, 1.5)), (0, (6, 2, 1.5, 2)), (0, (3, 1, 1, 1, 1, 1))]
+LEGEND_WRAP = 24  # characters per legend line ("Alg.2 nf-aco (interpretation of [18])" takes two)
 
 
-def _save(fig, path: FsPath) -> FsPath:
-    fig.tight_layout()
-    fig.savefig(path, dpi=100, metadata=PNG_META)
+@dataclass(frozen=True)
+class FigureStyle:
+    """How a report's figures are written: formats, raster dpi, and one colour per label for every figure."""
+
+    formats: tuple[str, ...] = ("png",)
+    dpi: int = 100
+    palette: dict = field(default_factory=dict)
+
+    def color(self, label: str):
+        return self.palette.get(label, "0.35")
+
+
+def make_palette(labels) -> dict:
+    """One colour per label, fixed for a whole report (tab10, tab20 beyond 10 labels, husl beyond 20)."""
+    import seaborn as sns
+
+    labels = list(dict.fromkeys(labels))
+    n = len(labels)
+    name = "tab10" if n <= 10 else "tab20" if n <= 20 else "husl"
+    return dict(zip(labels, sns.color_palette(name, n)))
+
+
+def wrap(label: str, width: int = LEGEND_WRAP) -> str:
+    """Long labels over several lines, so legend entries and tick labels never run into their neighbours."""
+    return textwrap.fill(str(label), width=width, break_long_words=False) or str(label)
+
+
+def _save(fig, out: FsPath, style: FigureStyle) -> list[FsPath]:
+    """Write the figure once per format (``out`` without suffix); the legend may sit outside the axes."""
+    import matplotlib
+
+    written = []
+    with matplotlib.rc_context({"svg.hashsalt": "planbench", "svg.fonttype": "path"}):
+        for fmt in style.formats:
+            path = out.with_name(out.name + "." + fmt)
+            fig.savefig(path, dpi=style.dpi, metadata=METADATA[fmt], bbox_inches="tight", pad_inches=0.1)
+            written.append(path)
     _pyplot().close(fig)
-    return path
+    return written
 
 
 def _points(path_json: str | None) -> np.ndarray | None:
@@ -25,61 +65,117 @@ def _points(path_json: str | None) -> np.ndarray | None:
     return np.asarray(json.loads(path_json), dtype=float) + 0.5
 
 
-def _convergence_axes(fig, ax, xlabel: str, title: str, log_x: bool, out: FsPath) -> FsPath:
+def _legend_outside(ax, **kw) -> None:
+    """Legend to the right of the axes, outside the data."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False, **kw)
+
+
+def _convergence_axes(fig, ax, xlabel: str, title: str, log_x: bool, out: FsPath, style: FigureStyle) -> list[FsPath]:
     """Labels, scale and legend shared by the convergence figures, then save."""
     if log_x:
         ax.set_xscale("log")
     ax.set_xlabel(xlabel)
     ax.set_ylabel("best length so far")
     ax.set_title(title)
-    ax.legend(fontsize=7, ncol=2)
-    return _save(fig, out)
+    _legend_outside(ax)
+    return _save(fig, out, style)
+
+
+class _Repeats:
+    """Dash styles for curves equal to one already drawn, so a hidden twin shows as a dashed line on top."""
+
+    def __init__(self) -> None:
+        self.seen: list[np.ndarray] = []
+
+    def dash(self, y: np.ndarray) -> tuple[object, int]:
+        y = np.asarray(y, dtype=float)
+        same = sum(1 for s in self.seen if s.shape == y.shape and np.allclose(s, y, equal_nan=True))
+        self.seen.append(y)
+        return DASHES[same % len(DASHES)], same
+
+
+def _path_key(pts: np.ndarray) -> bytes:
+    return np.round(pts, 6).tobytes()
 
 
 def best_paths(runs: pd.DataFrame, grid, title: str, out: FsPath, path_col: str = "path", length_col: str = "length",
-               valid_col: str = "valid") -> FsPath:
-    """Each algorithm's best valid path on the map (the paper's Figs. 5a-8a); columns name which path."""
+               valid_col: str = "valid", style: FigureStyle = FigureStyle()) -> list[FsPath]:
+    """Each algorithm's best valid path on the map (the paper's Figs. 5a-8a); columns name which path.
+
+    Paths are drawn side by side (each label shifted sideways by its own small offset, like lines on
+    a transit map), and a path identical to an earlier label's is dashed and says so in the legend,
+    so four planners with the same 42.18 path are four visible lines.
+    """
     plt = _pyplot()
-    import seaborn as sns
 
     fig, ax = plt.subplots(figsize=(7, 7))
     draw_map(ax, grid)
     labels = list(dict.fromkeys(runs["label"]))
-    colors = sns.color_palette("tab10", len(labels))
-    for color, label in zip(colors, labels):
+    drawn: list[tuple[str, np.ndarray, float]] = []
+    for label in labels:
         ok = runs[(runs["label"] == label) & runs["valid"] & runs[valid_col].astype(bool)]
         if ok.empty:
             continue
         best = ok.loc[ok[length_col].idxmin()]
-        pts = _points(best[path_col])
-        ax.plot(pts[:, 0], pts[:, 1], lw=1.8, color=color, label=f"{label}: {best[length_col]:.2f}")
+        drawn.append((label, _points(best[path_col]), float(best[length_col])))
+    n = len(drawn)
+    spacing = min(0.12, 0.7 / max(n, 1))
+    first_with: dict[bytes, str] = {}
+    repeats: dict[bytes, int] = {}
+    for i, (label, pts, length) in enumerate(drawn):
+        key = _path_key(pts)
+        same = repeats.get(key, 0)
+        repeats[key] = same + 1
+        text = f"{label}: {length:.2f}" + (f" (same path as {first_with[key]})" if same else "")
+        first_with.setdefault(key, label)
+        shifted = offset_polyline(pts, (i - (n - 1) / 2) * spacing)
+        ax.plot(shifted[:, 0], shifted[:, 1], lw=1.5, color=style.color(label), ls=DASHES[same % len(DASHES)],
+                label=wrap(text, 34), zorder=3 + i * 0.01)
     start = runs.iloc[0]
-    ax.plot(start["start_x"] + 0.5, start["start_y"] + 0.5, "o", color="tab:green", ms=8)
-    ax.plot(start["goal_x"] + 0.5, start["goal_y"] + 0.5, "*", color="tab:red", ms=12)
+    ax.plot(start["start_x"] + 0.5, start["start_y"] + 0.5, "o", color="tab:green", ms=8, zorder=5, label="start")
+    ax.plot(start["goal_x"] + 0.5, start["goal_y"] + 0.5, "*", color="tab:red", ms=12, zorder=5, label="goal")
     ax.set_title(title)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=2, fontsize=8, frameon=False)
-    return _save(fig, out)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, fontsize=8, frameon=False)
+    return _save(fig, out, style)
 
 
-def convergence(hist: pd.DataFrame, title: str, out: FsPath) -> FsPath:
-    """Best-so-far length per iteration: median over runs with the interquartile band (Figs. 5b-8b)."""
+def convergence(hist: pd.DataFrame, title: str, out: FsPath, style: FigureStyle = FigureStyle()) -> list[FsPath]:
+    """Best-so-far length per iteration: median over runs with the interquartile band (Figs. 5b-8b).
+
+    A label with one run (a deterministic planner) or a single iteration has no band and would be a
+    dot: it gets a marker and a dotted line to the right edge, and "(1 run)" in the legend.
+    """
     plt = _pyplot()
-    import seaborn as sns
 
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
     labels = list(dict.fromkeys(hist["label"]))
-    for color, label in zip(sns.color_palette("tab10", len(labels)), labels):
+    last = int(hist["iteration"].max()) if len(hist) else 1
+    repeats = _Repeats()
+    for label in labels:
         h = hist[hist["label"] == label]
+        color = style.color(label)
+        runs = h["key"].nunique()
         # A run without a path yet counts as infinitely long, so the median is non-increasing and is
         # drawn only once half the runs have a path (quantiles over the solved runs alone jump about).
         g = h.assign(best=h["best"].fillna(np.inf)).groupby("iteration")["best"]
         q = g.quantile([0.25, 0.5, 0.75]).unstack().replace(np.inf, np.nan)
         if q.empty or q[0.5].isna().all():
             continue
-        ax.plot(q.index, q[0.5], color=color, lw=1.6, label=label)
-        ax.fill_between(q.index, q[0.25], q[0.75], color=color, alpha=0.18, lw=0)
+        ls, _ = repeats.dash(q[0.5].to_numpy())
+        text = wrap(label + (" (1 run)" if runs == 1 else ""))
+        single = runs == 1 or q[0.5].notna().sum() <= 2
+        ax.plot(q.index, q[0.5], color=color, lw=1.6, ls=ls, label=None if single else text)
+        if single:
+            x0 = q[0.5].first_valid_index()
+            y = q[0.5].iloc[-1]
+            ax.plot([q.index[-1], max(last, q.index[-1])], [y, y], color=color, lw=1.2, ls=":")
+            ax.plot([x0], [q[0.5][x0]], marker="D", ms=5, color=color, ls=ls, lw=1.2, label=text)
+        else:
+            ax.fill_between(q.index, q[0.25], q[0.75], color=color, alpha=0.18, lw=0)
     # OMPL's thousands of iterations beside ACO's tens need a log axis.
-    return _convergence_axes(fig, ax, "iteration", title, hist["iteration"].max() > 500, out)
+    return _convergence_axes(fig, ax, "iteration", title, hist["iteration"].max() > 500, out, style)
 
 
 def best_over_time(hist: pd.DataFrame, points: int = 200) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -101,27 +197,38 @@ def best_over_time(hist: pd.DataFrame, points: int = 200) -> tuple[np.ndarray, d
     return grid, {label: np.vstack(r) for label, r in rows.items()}
 
 
-def convergence_time(hist: pd.DataFrame, title: str, out: FsPath) -> FsPath:
-    """Best length so far against seconds: median over runs with the interquartile band, log time axis."""
+def convergence_time(hist: pd.DataFrame, title: str, out: FsPath, style: FigureStyle = FigureStyle()) -> list[FsPath]:
+    """Best length so far against seconds: median over runs with the interquartile band, log time axis.
+
+    Single-run labels are marked where their first path appears; a curve equal to an earlier one is dashed.
+    """
     plt = _pyplot()
-    import seaborn as sns
 
     grid, curves = best_over_time(hist)
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    labels = list(curves)
-    for color, label in zip(sns.color_palette("tab10", len(labels)), labels):
+    runs = hist.groupby("label")["key"].nunique().to_dict() if len(hist) else {}
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    repeats = _Repeats()
+    for label in curves:
+        color = style.color(label)
         none = 1e300  # "no path yet" as a finite sentinel, so quantiles need no inf arithmetic
         q = np.quantile(np.minimum(curves[label], none), [0.25, 0.5, 0.75], axis=0)
         q[q >= none / 2] = np.nan
         if np.isnan(q[1]).all():
             continue
-        ax.step(grid, q[1], where="post", color=color, lw=1.6, label=label)
-        ax.fill_between(grid, q[0], q[2], step="post", color=color, alpha=0.18, lw=0)
-    return _convergence_axes(fig, ax, "seconds", title, True, out)
+        ls, _ = repeats.dash(q[1])
+        single = runs.get(label, 0) == 1
+        text = wrap(label + (" (1 run)" if single else ""))
+        ax.step(grid, q[1], where="post", color=color, lw=1.6, ls=ls, label=None if single else text)
+        if single:
+            i = int(np.flatnonzero(np.isfinite(q[1]))[0])
+            ax.plot([grid[i]], [q[1][i]], marker="D", ms=5, color=color, ls=ls, lw=1.6, label=text)
+        else:
+            ax.fill_between(grid, q[0], q[2], step="post", color=color, alpha=0.18, lw=0)
+    return _convergence_axes(fig, ax, "seconds", title, True, out, style)
 
 
-def distributions(runs: pd.DataFrame, title: str, out: FsPath) -> FsPath:
-    """Box plots with the runs on top: length, turns and convergence generation per algorithm."""
+def distributions(runs: pd.DataFrame, title: str, out: FsPath, style: FigureStyle = FigureStyle()) -> list[FsPath]:
+    """Box plots with the runs on top: length, turns and convergence generation per algorithm (its report colour)."""
     plt = _pyplot()
     import seaborn as sns
 
@@ -135,17 +242,24 @@ def distributions(runs: pd.DataFrame, title: str, out: FsPath) -> FsPath:
     for ax, (col, name) in zip(axes, metrics):
         if ok.empty:
             continue
-        sns.boxplot(data=ok, x="label", y=col, order=order, ax=ax, color="#cfe0f3", fliersize=0, linewidth=0.8)
+        palette = {label: style.color(label) for label in order}
+        sns.boxplot(data=ok, x="label", y=col, order=order, ax=ax, hue="label", hue_order=order, palette=palette,
+                    legend=False, fliersize=0, linewidth=0.8, boxprops={"alpha": 0.35})
         np.random.seed(0)  # seaborn's jitter draws from numpy's global generator: fix it for identical figures
-        sns.stripplot(data=ok, x="label", y=col, order=order, ax=ax, size=2.5, color="#1f4e79", alpha=0.6, jitter=0.25)
+        sns.stripplot(data=ok, x="label", y=col, order=order, ax=ax, hue="label", hue_order=order, palette=palette,
+                      legend=False, size=2.5, alpha=0.8, jitter=0.25)
         ax.set_xlabel("")
         ax.set_ylabel(name)
-        ax.tick_params(axis="x", rotation=60, labelsize=7)
+        ax.set_xticks(range(len(order)), [wrap(label, 16) for label in order])
+        ax.tick_params(axis="x", rotation=55, labelsize=7)
+        for t in ax.get_xticklabels():
+            t.set_horizontalalignment("right")
+            t.set_rotation_mode("anchor")
     fig.suptitle(title)
-    return _save(fig, out)
+    return _save(fig, out, style)
 
 
-def smoothed_path(run: pd.Series, grid, title: str, out: FsPath) -> FsPath:
+def smoothed_path(run: pd.Series, grid, title: str, out: FsPath, style: FigureStyle = FigureStyle()) -> list[FsPath]:
     """The Bezier-smoothed path of a run with its curvature along the curve (the paper's Fig. 9)."""
     plt = _pyplot()
     from matplotlib.collections import LineCollection
@@ -168,5 +282,5 @@ def smoothed_path(run: pd.Series, grid, title: str, out: FsPath) -> FsPath:
         fig.colorbar(lc, ax=ax, fraction=0.046, pad=0.04, label="curvature, 1/cell (clipped at 2)")
         ax.plot([], [], color="purple", lw=2.4, label=f"Bezier {run['smoothed_length']:.2f}, max curvature {run['smoothed_max_curvature']:.2f}")
     ax.set_title(title)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.05), fontsize=8, frameon=False)
-    return _save(fig, out)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), fontsize=8, frameon=False)
+    return _save(fig, out, style)
