@@ -21,21 +21,22 @@ def _cmd_run(args) -> int:
 
 
 def _fmt(v) -> str:
-    if isinstance(v, float):
-        return "nan" if v != v else f"{v:.3f}"
-    return str(v)
+    from planbench.report.numbers import fmt_value
+
+    return "nan" if isinstance(v, float) and v != v else fmt_value(v, decimals=3)
 
 
 def _cmd_results(args) -> int:
     from planbench.harness import aggregate_table, load_runs
 
     table = aggregate_table(load_runs(args.store, args.campaign))
+    table["median_time_ms"] = table["median_time_s"] * 1e3  # one unit for planning time everywhere: ms
     if args.csv:
         table.to_csv(sys.stdout, index=False, float_format="%.6g")
         return 0
     cols = ["experiment", "map", "label", "planner", "runs", "success_rate", "best_length", "mean_length", "std_length", "mean_turns",
-            "mean_convergence_generation", "gap_to_optimum", "median_time_s"]
-    head = ["experiment", "map", "label", "planner", "runs", "success", "best", "mean", "std", "turns", "conv", "gap %", "median s"]
+            "mean_convergence_generation", "gap_to_optimum", "median_time_ms"]
+    head = ["experiment", "map", "label", "planner", "runs", "success", "best", "mean", "std", "turns", "conv", "gap %", "median ms"]
     rows = [[_fmt(r[c]) for c in cols] for _, r in table.iterrows()]
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
     print("  ".join(h.ljust(w) for h, w in zip(head, widths)))
@@ -47,7 +48,9 @@ def _cmd_results(args) -> int:
 def _cmd_report(args) -> int:
     from planbench.report import build_report
 
-    out = build_report(args.store, args.output, args.campaign)
+    from planbench.cli_report import report_options
+
+    out = build_report(args.store, args.output, args.campaign, options=report_options(args))
     print(f"report written to {out}/ (report.md, index.html, figures/, tables/)")
     return 0
 
@@ -68,6 +71,7 @@ def _cmd_reproduce(args) -> int:
     from planbench.errors import SpecError
     from planbench.harness import load_spec, make_executor, run_campaign
     from planbench.registry import registry
+    from planbench.cli_report import report_options
     from planbench.report import build_report
 
     spec_path = FsPath(args.spec) if args.spec else REPORTS_DIR / f"{args.which}.toml"
@@ -79,13 +83,15 @@ def _cmd_reproduce(args) -> int:
     spec = load_spec(spec_path, reg)
     s = run_campaign(spec, store, make_executor(args.workers, args.dask), reg, quiet=args.quiet)
     print(f"campaign {spec.name}: {s.total} runs, {s.skipped} already in {store}, {s.ran} computed, {s.failed} failed or invalid")
-    build_report(store, out, spec.name)
+    build_report(store, out, spec.name, options=report_options(args))
     print(f"report written to {out}/ (report.md, index.html, figures/, tables/)")
     return 0
 
 
 def add_commands(sub) -> None:
     """Register the campaign sub-commands on the ``planbench`` parser."""
+    from planbench.cli_report import add_report_options
+
     s = sub.add_parser("run", help="run (or resume) a campaign spec into a SQLite store")
     s.add_argument("spec")
     s.add_argument("--store", help="SQLite file (default: the spec's name with .sqlite)")
@@ -105,6 +111,7 @@ def add_commands(sub) -> None:
     s.add_argument("store")
     s.add_argument("--campaign")
     s.add_argument("-o", "--output", required=True, help="output folder")
+    add_report_options(s)
     s.set_defaults(func=_cmd_report)
 
     s = sub.add_parser("export", help="write a store as OMPL benchmark logs (one per map) for ompl_benchmark_statistics")
@@ -122,4 +129,5 @@ def add_commands(sub) -> None:
     s.add_argument("--workers", type=int, default=None)
     s.add_argument("--dask", metavar="ADDR")
     s.add_argument("--quiet", action="store_true")
+    add_report_options(s)
     s.set_defaults(func=_cmd_reproduce)
