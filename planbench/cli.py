@@ -44,31 +44,6 @@ def parse_params(items: Sequence[str] | None) -> dict[str, str]:
     return out
 
 
-def _cmd_plugins(args) -> int:
-    from planbench.core.interfaces import describe_params, first_doc_line
-    from planbench.registry import registry
-
-    reg = registry()
-    for title, table in (("planners", reg.planners), ("smoothers", reg.smoothers)):
-        print(f"{title}:")
-        for name in sorted(table):
-            cls = table[name]
-            print(f"  {name:<12} {first_doc_line(cls)}  [{reg.origins.get(title[:-1] + ':' + name, '')}]")
-            for pname, ptype, default, doc in describe_params(cls.Params):
-                print(f"      {pname} ({ptype}) = {default!r}" + (f"  {doc}" if doc else ""))
-    print("map formats:")
-    for name in sorted(reg.formats):
-        fmt = reg.formats[name]
-        rw = "read/write" if fmt.writable else "read"
-        print(f"  {name:<14} {' '.join(fmt.suffixes):<18} {rw:<10} {first_doc_line(type(fmt))}")
-    print("metrics:")
-    for name in sorted(reg.metrics):
-        print(f"  {name:<14} {reg.metrics[name].doc}")
-    for ep, err in sorted(reg.broken.items()):
-        print(f"broken plugin {ep}: {err}", file=sys.stderr)
-    return 0
-
-
 def load_problem(map_file: str, start: str | None, goal: str | None, corner: str | None):
     """Read a map and build a Problem; a .scen file without --start/--goal uses its first line."""
     from planbench.core.model import Problem
@@ -153,8 +128,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="planbench", description="Compare path planners on grid maps, reproducibly.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    s = sub.add_parser("plugins", help="list planners, smoothers, map formats and metrics")
-    s.set_defaults(func=_cmd_plugins)
+    from planbench import cli_plugins
+
+    cli_plugins.add_command(sub)
 
     s = sub.add_parser("plan", help="plan one problem and print the refereed result")
     s.add_argument("map")

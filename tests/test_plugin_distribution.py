@@ -15,8 +15,9 @@ def _cli(site, *args):
 
 def test_toy_plugin_listed_and_plans(toy_site, tmp_path):
     r = _cli(toy_site, "plugins")
-    assert r.returncode == 0 and "toy-bfs" in r.stdout and "planbench-toy" in r.stdout
-    assert "diagonal_moves (bool) = True" in r.stdout
+    assert r.returncode == 0 and "toy-bfs" in r.stdout
+    r = _cli(toy_site, "plugins", "toy-bfs")
+    assert r.returncode == 0 and "planbench-toy" in r.stdout and "diagonal_moves (bool) = True" in r.stdout
     f = tmp_path / "m.txt"
     f.write_text("00000\n01110\n00000\n")
     r = _cli(toy_site, "plan", f, "--start", "0,0", "--goal", "4,2", "--planner", "toy-bfs", "--json")
