@@ -4,8 +4,10 @@ from planbench.errors import (
     MapFormatError,
     ParameterError,
     PlanbenchError,
+    PlannerCheckError,
     PluginError,
     ProblemError,
+    ReportError,
     SpecError,
     StoreError,
     UnknownPluginError,
@@ -24,7 +26,7 @@ __version__ = "0.1.0"
 _LAZY = {
     "load_spec": "planbench.harness", "run_campaign": "planbench.harness", "make_executor": "planbench.harness",
     "load_runs": "planbench.harness", "aggregate_table": "planbench.harness", "build_report": "planbench.report",
-    "write_ompl_logs": "planbench.export_ompl",
+    "write_ompl_logs": "planbench.export_ompl", "check_planner": "planbench.testing",
 }
 
 
@@ -37,7 +39,8 @@ def __getattr__(name: str):
 
 __all__ = [
     "Aggregate", "CORNER_RULES", "GridMap", "MapFormat", "MapFormatError", "Metric", "NoParams", "ParameterError",
-    "Path", "PlanResult", "PlanbenchError", "Planner", "PluginError", "Problem", "ProblemError", "Registry",
+    "Path", "PlanResult", "PlanbenchError", "Planner", "PlannerCheckError", "PluginError", "Problem", "ProblemError",
+    "Registry", "ReportError",
     "RunOutcome", "ScenarioLine", "Smoother", "SpecError", "StoreError", "UnknownPluginError", "Verdict",
     "aggregate", "check_path", "convergence_generation", "hookimpl", "make_params", "read_map", "registry", "run_once",
     *_LAZY,
