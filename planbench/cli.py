@@ -128,9 +128,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="planbench", description="Compare path planners on grid maps, reproducibly.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    from planbench import cli_plugins
+    from planbench import cli_new_plugin, cli_plugins
 
     cli_plugins.add_command(sub)
+    cli_new_plugin.add_command(sub)
 
     s = sub.add_parser("plan", help="plan one problem and print the refereed result")
     s.add_argument("map")

@@ -1,0 +1,24 @@
+"""`planbench new-plugin NAME -o DIR`: write a ready plugin distribution (see planbench.scaffold)."""
+from __future__ import annotations
+
+import argparse
+
+
+def cmd_new_plugin(args: argparse.Namespace) -> int:
+    from planbench.registry import registry
+    from planbench.scaffold import PluginNames, write_plugin
+
+    names = PluginNames.of(args.name)
+    out = args.output or names.distribution
+    files = write_plugin(args.name, out, set(registry().planners))
+    print(f"wrote {names.distribution} to {out}/: " + ", ".join(str(f.relative_to(out)) for f in files))
+    print(f"next: pip install -e {out} && planbench plugins {args.name} && pytest {out}")
+    return 0
+
+
+def add_command(sub) -> None:
+    """Register `new-plugin` on the ``planbench`` parser."""
+    s = sub.add_parser("new-plugin", help="write a ready planner plugin distribution (pyproject, planner, README, test)")
+    s.add_argument("name", help="planner name, lower-case words joined by '-', e.g. my-planner")
+    s.add_argument("-o", "--output", help="folder to create (default: planbench-NAME)")
+    s.set_defaults(func=cmd_new_plugin)
