@@ -14,8 +14,23 @@ def _cli(*args, env=None, cwd=None):
                           env=env, cwd=cwd)
 
 
-def test_plugins_one_planner_only():
-    r = _cli("plugins", "nms-eaco")
+@pytest.fixture
+def cli(capsys):
+    """The CLI in this process (no interpreter start-up per call): returns (exit status, stdout, stderr)."""
+    from types import SimpleNamespace
+
+    from planbench.cli import main
+
+    def run(*args):
+        code = main([str(a) for a in args])
+        out = capsys.readouterr()
+        return SimpleNamespace(returncode=code, stdout=out.out, stderr=out.err)
+
+    return run
+
+
+def test_plugins_one_planner_only(cli):
+    r = cli("plugins", "nms-eaco")
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     assert lines[0] == "nms-eaco (planner, from planbench)"
@@ -24,21 +39,21 @@ def test_plugins_one_planner_only():
     assert not any(ln.split(" ")[0] in others for ln in lines)
 
 
-def test_plugins_json_and_kind(reg):
-    r = _cli("plugins", "nms-eaco", "--json")
+def test_plugins_json_and_kind(reg, cli):
+    r = cli("plugins", "nms-eaco", "--json")
     doc = json.loads(r.stdout)
     assert doc["name"] == "nms-eaco" and doc["kind"] == "planners"
     params = {p["name"]: p for p in doc["params"]}
     assert params["ants"]["default"] == 50 and params["ants"]["type"] == "int" and "Table 1" in params["ants"]["doc"]
-    r = _cli("plugins", "--kind", "formats", "--json")
+    r = cli("plugins", "--kind", "formats", "--json")
     formats = json.loads(r.stdout)
     assert {f["name"] for f in formats} == set(reg.formats) and all(f["kind"] == "formats" for f in formats)
-    full = json.loads(_cli("plugins", "--json").stdout)
+    full = json.loads(cli("plugins", "--json").stdout)
     assert len(full) == len(reg.planners) + len(reg.smoothers) + len(reg.formats) + len(reg.metrics)
 
 
-def test_plugins_compact_list_is_aligned_and_one_line_each(reg):
-    r = _cli("plugins", "--kind", "planners")
+def test_plugins_compact_list_is_aligned_and_one_line_each(reg, cli):
+    r = cli("plugins", "--kind", "planners")
     rows = [ln for ln in r.stdout.splitlines() if ln.startswith("  ")]
     assert len(rows) == len(reg.planners)
     # the doc column starts at the same place for every name, long or short
@@ -47,10 +62,10 @@ def test_plugins_compact_list_is_aligned_and_one_line_each(reg):
     assert "smoothers:" not in r.stdout and "(int)" not in r.stdout
 
 
-def test_plugins_unknown_name_is_one_line_exit_2():
-    r = _cli("plugins", "no-such-planner")
+def test_plugins_unknown_name_is_one_line_exit_2(cli):
+    r = cli("plugins", "no-such-planner")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "no plugin named 'no-such-planner'" in r.stderr
-    r = _cli("plugins", "bezier", "--kind", "planners")
+    r = cli("plugins", "bezier", "--kind", "planners")
     assert r.returncode == 2 and "no planners named 'bezier'" in r.stderr
 
 
@@ -98,14 +113,14 @@ def test_new_plugin_installed_is_listed_and_its_test_passes(generated, tmp_path)
     assert r.returncode == 0 and json.loads(r.stdout)["valid"] is True
 
 
-def test_new_plugin_refuses_bad_names_and_used_folders(tmp_path):
-    r = _cli("new-plugin", "My_Planner", "-o", tmp_path / "a")
+def test_new_plugin_refuses_bad_names_and_used_folders(tmp_path, cli):
+    r = cli("new-plugin", "My_Planner", "-o", tmp_path / "a")
     assert r.returncode == 2 and "lower-case words joined by '-'" in r.stderr
-    r = _cli("new-plugin", "nms-eaco", "-o", tmp_path / "b")
+    r = cli("new-plugin", "nms-eaco", "-o", tmp_path / "b")
     assert r.returncode == 2 and "already installed" in r.stderr
     (tmp_path / "c").mkdir()
     (tmp_path / "c" / "mine.txt").write_text("keep")
-    r = _cli("new-plugin", "fresh-one", "-o", tmp_path / "c")
+    r = cli("new-plugin", "fresh-one", "-o", tmp_path / "c")
     assert r.returncode == 2 and "not an empty folder" in r.stderr
     assert [p.name for p in (tmp_path / "c").iterdir()] == ["mine.txt"]
 

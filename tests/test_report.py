@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import filecmp
+import json
 import shutil
 import subprocess
 import sys
@@ -166,3 +167,169 @@ def test_best_over_time_steps_and_spreads_generations():
     assert np.isinf(o[at(0.15)]) and o[at(0.3)] == 9.0 and o[-1] == 7.0
     # ACO's two generations are placed at 0.2 s and 0.4 s (its run time spread evenly).
     assert np.isinf(a[at(0.15)]) and a[at(0.3)] == 8.0 and a[at(0.45)] == 6.0
+
+
+def test_vector_figures_and_latex_tables(store, tmp_path):
+    import re
+
+    import pandas as pd
+
+    from planbench.cli import main
+
+    out = tmp_path / "vec"
+    assert main(["report", str(store), "-o", str(out), "--format", "svg,pdf", "--dpi", "72"]) == 0
+    figs = sorted(p.name for p in (out / "figures").iterdir())
+    assert not any(n.endswith(".png") for n in figs)
+    stems = {n.rsplit(".", 1)[0] for n in figs}
+    assert figs == sorted([f"{s}.svg" for s in stems] + [f"{s}.pdf" for s in stems]) and len(stems) == 4
+    for s in stems:
+        assert (out / "figures" / f"{s}.pdf").read_bytes().startswith(b"%PDF-")
+        svg = (out / "figures" / f"{s}.svg").read_text()
+        assert "<svg" in svg and "<path" in svg and "<text" in svg  # vector, text kept as text
+    page = (out / "index.html").read_text()
+    assert page.count("data:image/svg+xml;base64,") == 4
+    csvs = sorted((out / "tables").glob("*.csv"))
+    assert csvs and sorted(p.stem for p in (out / "tables").glob("*.tex")) == [p.stem for p in csvs]
+    for csv in csvs:
+        tex = csv.with_suffix(".tex").read_text()
+        body = tex[tex.index(r"\begin{tabular}"):tex.index(r"\end{tabular}")]
+        assert tex.count(r"\begin{tabular}") == 1 and r"\begin{table}" in tex and rf"\label{{tab:{csv.stem}}}" in tex
+        assert body.index(r"\toprule") < body.index(r"\midrule") < body.index(r"\bottomrule")
+        rows = body.split(r"\midrule")[1].split(r"\bottomrule")[0].strip().splitlines()
+        df = pd.read_csv(csv)
+        assert len(rows) == len(df) and all(r.rstrip().endswith(r"\\") for r in rows)
+        assert all(r.count(" & ") == len(df.columns) - 1 for r in rows)  # no unescaped & inside a cell
+        assert not re.search(r"(?<!\\)[%_#$]", body)  # every special character escaped
+    metrics = (out / "tables" / "comparison-map-1-metrics.tex").read_text()
+    assert r"gap \%" in metrics and "Alg.5 NMS-EACO" in metrics
+    paper = (out / "tables" / "comparison-map-1-vs-paper.tex").read_text()
+    assert "best (paper)" in paper and "56.52" in paper  # the paper's numbers beside ours
+
+
+def test_latex_escapes_labels_and_formats_numbers():
+    import pandas as pd
+
+    from planbench.report.latex import latex_table
+
+    df = pd.DataFrame({"algorithm": ["A & B_1 50% $x$", "C#"], "mean": [42.18349, -1e-9], "p (Holm)": [4.2e-6, 0.0123]})
+    tex = latex_table(df, "Caption with 5% & _", "t-1")
+    assert r"A \& B\_1 50\% \$x\$ & 42.18 & 4.20e-06 \\" in tex
+    assert r"C\# & 0.00 & 0.012 \\" in tex  # no negative zero; p-values keep their magnitude
+    assert r"\caption{Caption with 5\% \& \_}" in tex and r"\begin{tabular}{lrr}" in tex
+
+
+def test_numbers_p_values_units_and_no_negative_zero():
+    from planbench.report.numbers import fmt_value
+
+    assert fmt_value(4e-6, "p") == "4.00e-06" and fmt_value(0.0005642, "p (Holm)") == "5.64e-04"
+    assert fmt_value(0.0123, "p") == "0.012" and fmt_value(0.0, "p") == "0" and fmt_value(1.0, "p") == "1.000"
+    assert fmt_value(-1e-9, "gap %") == "0.00" and fmt_value(-0.0001, "gap %", decimals=3) == "-0.0001"
+    assert fmt_value(-0.0000004, "gap %", decimals=3) == "0.000" and fmt_value(float("nan")) == "-"
+    assert fmt_value(12.345) == "12.35" and fmt_value(7) == "7"
+
+
+def test_results_prints_planning_time_in_ms(store, capsys):
+    from planbench.cli import main
+    from planbench.harness import aggregate_table, load_runs
+
+    assert main(["results", str(store)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    head = lines[0].split()
+    assert head[-2:] == ["median", "ms"] and "s" not in head
+    agg = aggregate_table(load_runs(store))
+    printed = [float(ln.split()[-1]) for ln in lines[1:]]
+    assert printed == pytest.approx(list(agg["median_time_s"] * 1e3), abs=1e-3)
+    assert not any(" -0.000" in ln for ln in lines)
+
+
+def test_report_keeps_user_files_and_refuses_a_foreign_folder(store, tmp_path):
+    import json
+
+    from planbench.cli import main
+
+    out = tmp_path / "mine"
+    user = {"notes.txt": "my notes", "figures/mine.png": "not a figure of planbench", "tables/mine.csv": "a,b\n1,2\n"}
+    for rel, text in user.items():
+        (out / rel).parent.mkdir(parents=True, exist_ok=True)
+        (out / rel).write_text(text)
+    assert main(["report", str(store), "-o", str(out)]) == 2  # not empty, no manifest: refused, nothing written
+    assert sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file()) == sorted(user)
+    assert main(["report", str(store), "-o", str(out), "--force"]) == 0
+    manifest = json.loads((out / ".planbench-report.json").read_text())["files"]
+    assert "report.md" in manifest and "figures/comparison-map-1-paths.png" in manifest
+    assert not set(user) & set(manifest)
+    # A rerun (no --force: the folder now holds our manifest) in other formats replaces only our own files.
+    assert main(["report", str(store), "-o", str(out), "--format", "svg"]) == 0
+    for rel, text in user.items():
+        assert (out / rel).read_text() == text
+    assert not (out / "figures" / "comparison-map-1-paths.png").exists() and (out / "figures" / "comparison-map-1-paths.svg").exists()
+    # A user's file that collides with a name the report would write is refused, not overwritten.
+    (out / "figures" / "comparison-map-1-paths.pdf").write_text("my own pdf")
+    assert main(["report", str(store), "-o", str(out), "--format", "svg,pdf"]) == 2
+    assert (out / "figures" / "comparison-map-1-paths.pdf").read_text() == "my own pdf"
+    for rel, text in user.items():
+        assert (out / rel).read_text() == text
+
+
+def test_report_folder_claims_and_refuses():
+    import tempfile
+
+    from planbench.errors import ReportError
+    from planbench.report.output import ReportFolder, ReportOptions
+
+    with tempfile.TemporaryDirectory() as d:
+        root = Path(d)
+        (root / "keep.txt").write_text("k")
+        with pytest.raises(ReportError, match="holds no earlier planbench report"):
+            ReportFolder.open(root)
+        f = ReportFolder.open(root, force=True)
+        with pytest.raises(ReportError, match="not written by planbench report"):
+            ReportFolder(root, force=False).claim("keep.txt")
+        f.claim("report.md").write_text("r")
+        f.finish()
+        g = ReportFolder.open(root)  # our manifest: accepted without --force
+        assert g.previous == {"report.md"}
+        g.finish()  # wrote nothing this time: our stale report.md goes, the user's file stays
+        assert sorted(p.name for p in root.iterdir()) == [".planbench-report.json", "figures", "keep.txt", "tables"]
+    with pytest.raises(ReportError, match="not one of png, svg, pdf"):
+        ReportOptions(("gif",))
+    with pytest.raises(ReportError, match="--dpi"):
+        ReportOptions(("png",), 0)
+
+
+def test_figures_share_one_palette_and_mark_single_runs(tmp_path):
+    import matplotlib.colors as mcolors
+    import pandas as pd
+
+    from planbench.core.gridmap import GridMap
+    from planbench.report import figures
+
+    labels = ["multi", "det", "twin"]
+    style = figures.FigureStyle(("svg",), 72, figures.make_palette(labels))
+    rows = []
+    for seed in range(3):
+        rows += [{"key": f"m{seed}", "label": "multi", "iteration": i + 1, "best": b, "time_s": 0.1 * (i + 1)}
+                 for i, b in enumerate([12.0 - seed, 10.0, 9.0])]
+    rows.append({"key": "d0", "label": "det", "iteration": 1, "best": 8.0, "time_s": 0.01})
+    hist = pd.DataFrame(rows).assign(experiment="e", map="m", seed=0)
+    svg = figures.convergence(hist, "c", tmp_path / "conv", style)[0].read_text()
+    assert "det (1 run)" in svg and "multi (1 run)" not in svg
+    hexes = {label: mcolors.to_hex(style.color(label)) for label in labels}
+    assert hexes["multi"] in svg and hexes["det"] in svg
+    grid = GridMap(np.zeros((6, 6), bool))
+    cells = [[0, 0], [1, 1], [2, 2], [3, 3], [4, 4], [5, 5]]
+    runs = pd.DataFrame({"label": ["det", "twin"], "valid": [True, True], "length": [7.07, 7.07],
+                         "path": [json.dumps(cells)] * 2, "start_x": 0, "start_y": 0, "goal_x": 5, "goal_y": 5})
+    svg = figures.best_paths(runs, grid, "p", tmp_path / "paths", style=style)[0].read_text()
+    assert "twin: 7.07 (same path as det)" in svg and hexes["det"] in svg and hexes["twin"] in svg
+    assert "x (cells)" in svg and "y (cells)" in svg
+
+
+def test_offset_polyline_shifts_sideways():
+    from planbench.plot import offset_polyline
+
+    line = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]])
+    shifted = offset_polyline(line, 0.1)
+    np.testing.assert_allclose(shifted[0], [0.0, 0.1])
+    np.testing.assert_allclose(shifted[-1], [1.9, 2.0])
+    np.testing.assert_allclose(shifted[1], [1.9, 0.1])  # the mitred corner keeps both legs 0.1 away

@@ -50,7 +50,8 @@ def _save(fig, out: FsPath, style: FigureStyle) -> list[FsPath]:
     import matplotlib
 
     written = []
-    with matplotlib.rc_context({"svg.hashsalt": "planbench", "svg.fonttype": "path"}):
+    # SVG text stays text (searchable, editable for a paper); fixed ids keep the bytes reproducible.
+    with matplotlib.rc_context({"svg.hashsalt": "planbench", "svg.fonttype": "none"}):
         for fmt in style.formats:
             path = out.with_name(out.name + "." + fmt)
             fig.savefig(path, dpi=style.dpi, metadata=METADATA[fmt], bbox_inches="tight", pad_inches=0.1)
