@@ -52,6 +52,37 @@ def write(name: str, occ: np.ndarray) -> pathlib.Path:
     return f
 
 
+SCENARIO_MAP = "map3"  # maps/movingai/map3.map + map3.scen: a Moving AI scenario of our own, for example specs
+SCENARIO_LINES = 12
+SCENARIO_SEED = 505
+
+
+def write_scenario() -> pathlib.Path:
+    """Map-3 as a Moving AI .map plus a .scen of random problems (octile optima without corner cutting, bucket = optimum // 4)."""
+    from planbench import GridMap, Problem
+    from planbench.oracle import optimum
+    from planbench_formats.movingai import MovingAIMap
+    from planbench_formats.text import TextMatrixFormat
+
+    grid = TextMatrixFormat().read(HERE / f"{SCENARIO_MAP}.txt").with_diagonal("no-cut")
+    out = HERE / "movingai"
+    out.mkdir(exist_ok=True)
+    MovingAIMap().write(grid, out / f"{SCENARIO_MAP}.map")
+    rng = np.random.default_rng(SCENARIO_SEED)
+    free = np.argwhere(~grid.occupied)  # rows of (y, x)
+    lines = ["version 1"]
+    while len(lines) <= SCENARIO_LINES:
+        (sy, sx), (gy, gx) = free[rng.integers(len(free), size=2)]
+        best = optimum(Problem(grid, (int(sx), int(sy)), (int(gx), int(gy))))
+        if not math.isfinite(best) or best < 8:
+            continue
+        lines.append("\t".join(map(str, (int(best // 4), f"{SCENARIO_MAP}.map", grid.width, grid.height, sx, sy, gx, gy,
+                                          f"{best:.8f}"))))
+    f = out / f"{SCENARIO_MAP}.scen"
+    f.write_text("\n".join(lines) + "\n")
+    return f
+
+
 def main() -> None:
     from planbench import GridMap, Problem
     from planbench.oracle import optimum
@@ -69,6 +100,7 @@ def main() -> None:
         table[name] = entry
         print(name, entry)
     (HERE / "optima.json").write_text(json.dumps(table, indent=2) + "\n")
+    print(write_scenario())
 
 
 if __name__ == "__main__":
