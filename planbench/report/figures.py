@@ -84,17 +84,30 @@ def _convergence_axes(fig, ax, xlabel: str, title: str, log_x: bool, out: FsPath
     return _save(fig, out, style)
 
 
+MARKERS = ["D", "o", "s", "^", "v"]
+
+
 class _Repeats:
-    """Dash styles for curves equal to one already drawn, so a hidden twin shows as a dashed line on top."""
+    """Styles for curves equal to one already drawn: a dashed line, another (hollow) marker, and the twin's name."""
 
     def __init__(self) -> None:
-        self.seen: list[np.ndarray] = []
+        self.seen: list[tuple[str, np.ndarray]] = []
 
-    def dash(self, y: np.ndarray) -> tuple[object, int]:
+    def style(self, label: str, y: np.ndarray) -> tuple[object, dict, str]:
+        """(line style, marker keywords, legend suffix) for the curve ``y`` of ``label``."""
         y = np.asarray(y, dtype=float)
-        same = sum(1 for s in self.seen if s.shape == y.shape and np.allclose(s, y, equal_nan=True))
-        self.seen.append(y)
-        return DASHES[same % len(DASHES)], same
+        twins = [other for other, s in self.seen if s.shape == y.shape and np.allclose(s, y, equal_nan=True)]
+        self.seen.append((label, y))
+        same = len(twins)
+        marker = {"marker": MARKERS[same % len(MARKERS)], "ms": 5 + 3 * same}
+        if same:
+            marker["markerfacecolor"] = "none"
+        return DASHES[same % len(DASHES)], marker, f"; same curve as {twins[0]}" if twins else ""
+
+
+def _legend_text(label: str, runs: int, twin: str) -> str:
+    notes = ("1 run" if runs == 1 else "") + twin
+    return wrap(label + (f" ({notes.lstrip('; ')})" if notes else ""))
 
 
 def _path_key(pts: np.ndarray) -> bytes:
@@ -164,15 +177,15 @@ def convergence(hist: pd.DataFrame, title: str, out: FsPath, style: FigureStyle 
         q = g.quantile([0.25, 0.5, 0.75]).unstack().replace(np.inf, np.nan)
         if q.empty or q[0.5].isna().all():
             continue
-        ls, _ = repeats.dash(q[0.5].to_numpy())
-        text = wrap(label + (" (1 run)" if runs == 1 else ""))
+        ls, marker, twin = repeats.style(label, q[0.5].to_numpy())
+        text = _legend_text(label, runs, twin)
         single = runs == 1 or q[0.5].notna().sum() <= 2
         ax.plot(q.index, q[0.5], color=color, lw=1.6, ls=ls, label=None if single else text)
         if single:
             x0 = q[0.5].first_valid_index()
             y = q[0.5].iloc[-1]
             ax.plot([q.index[-1], max(last, q.index[-1])], [y, y], color=color, lw=1.2, ls=":")
-            ax.plot([x0], [q[0.5][x0]], marker="D", ms=5, color=color, ls=ls, lw=1.2, label=text)
+            ax.plot([x0], [q[0.5][x0]], color=color, ls=ls, lw=1.2, label=text, **marker)
         else:
             ax.fill_between(q.index, q[0.25], q[0.75], color=color, alpha=0.18, lw=0)
     # OMPL's thousands of iterations beside ACO's tens need a log axis.
@@ -216,13 +229,13 @@ def convergence_time(hist: pd.DataFrame, title: str, out: FsPath, style: FigureS
         q[q >= none / 2] = np.nan
         if np.isnan(q[1]).all():
             continue
-        ls, _ = repeats.dash(q[1])
+        ls, marker, twin = repeats.style(label, q[1])
         single = runs.get(label, 0) == 1
-        text = wrap(label + (" (1 run)" if single else ""))
+        text = _legend_text(label, runs.get(label, 0), twin)
         ax.step(grid, q[1], where="post", color=color, lw=1.6, ls=ls, label=None if single else text)
         if single:
             i = int(np.flatnonzero(np.isfinite(q[1]))[0])
-            ax.plot([grid[i]], [q[1][i]], marker="D", ms=5, color=color, ls=ls, lw=1.6, label=text)
+            ax.plot([grid[i]], [q[1][i]], color=color, ls=ls, lw=1.6, label=text, **marker)
         else:
             ax.fill_between(grid, q[0], q[2], step="post", color=color, alpha=0.18, lw=0)
     return _convergence_axes(fig, ax, "seconds", title, True, out, style)
