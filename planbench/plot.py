@@ -85,7 +85,6 @@ def save_path_plot(file: str | FsPath, problem, paths: Sequence[tuple[str, np.nd
     draw_map(ax, problem.map)
     draw_paths(ax, paths, problem)
     ax.set_title(title or problem.label)
-    ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(file, dpi=110)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, fontsize=8, frameon=False)  # below the map
+    fig.savefig(file, dpi=110, bbox_inches="tight")
     plt.close(fig)

@@ -333,3 +333,14 @@ def test_offset_polyline_shifts_sideways():
     np.testing.assert_allclose(shifted[0], [0.0, 0.1])
     np.testing.assert_allclose(shifted[-1], [1.9, 2.0])
     np.testing.assert_allclose(shifted[1], [1.9, 0.1])  # the mitred corner keeps both legs 0.1 away
+
+
+@pytest.mark.parametrize("name", ["paper", "head-to-head"])
+def test_committed_reports_carry_their_manifest(name):
+    """`make report` rewrites reports/NAME/: the manifest there lets it replace its own files without --force."""
+    from planbench.report.output import read_manifest
+
+    root = Path(__file__).resolve().parents[1] / "reports" / name
+    files = read_manifest(root)
+    present = sorted(str(p.relative_to(root)) for p in root.rglob("*") if p.is_file() and p.name != ".planbench-report.json")
+    assert files is not None and sorted(files) == present and "report.md" in files
