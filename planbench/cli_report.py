@@ -8,8 +8,9 @@ from planbench.report.output import FORMATS, ReportOptions, parse_formats
 
 def add_report_options(parser: argparse.ArgumentParser) -> None:
     """--format png,svg,pdf (any of them, comma-separated), --dpi N, --force."""
-    parser.add_argument("--format", default="png", metavar="FMT[,FMT]",
-                        help=f"figure formats, comma-separated, from {','.join(FORMATS)} (default png; svg/pdf are vector)")
+    parser.add_argument("--format", action="append", metavar="FMT[,FMT]",
+                        help=f"figure formats from {','.join(FORMATS)}, comma-separated or repeated (default png; svg and "
+                             "pdf are vector; index.html shows png, else svg)")
     parser.add_argument("--dpi", type=int, default=100, help="resolution of PNG figures (default 100)")
     parser.add_argument("--force", action="store_true",
                         help="write into a non-empty folder that holds no earlier report (its files are kept)")
@@ -17,4 +18,5 @@ def add_report_options(parser: argparse.ArgumentParser) -> None:
 
 def report_options(args: argparse.Namespace) -> ReportOptions:
     """The ReportOptions the command line asked for (a bad format or dpi is a ReportError: one line, exit 2)."""
-    return ReportOptions(parse_formats(args.format), args.dpi, args.force)
+    formats = tuple(f for text in (args.format or ["png"]) for f in parse_formats(text))
+    return ReportOptions(formats, args.dpi, args.force)

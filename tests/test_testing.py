@@ -175,12 +175,14 @@ OMPL_CASES = [pytest.param(n, marks=pytest.mark.slow) if n not in ("ompl-rrtstar
 
 @pytest.mark.parametrize("name", OMPL_CASES)
 def test_built_in_ompl_planners_pass(reg, name):
-    report = check_planner(reg.planners[name], params={"max_iterations": OMPL_PARAMS[name]}, budget_slack=60.0)
+    # budget 10 s: the iteration cap, not the clock, ends these plans (so a loaded machine gives the same answers)
+    report = check_planner(reg.planners[name], params={"max_iterations": OMPL_PARAMS[name]}, budget=10.0, budget_slack=60.0)
     assert len(report.passed) == 7
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=pb.PlannerCheckError,
-                   reason="OMPL PRM* grows its roadmap in a second thread: the milestone cap does not make a seed repeatable")
-def test_ompl_prmstar_is_not_seed_repeatable(reg):
-    check_planner(reg.planners["ompl-prmstar"], params={"max_iterations": 500}, budget_slack=60.0)
+@pytest.mark.xfail(strict=False, raises=pb.PlannerCheckError,
+                   reason="OMPL PRM* grows its roadmap in a second thread: under the milestone cap a seed gave two "
+                          "different paths in some runs, and an unreachable goal ran into the child's kill timer")
+def test_ompl_prmstar(reg):
+    check_planner(reg.planners["ompl-prmstar"], params={"max_iterations": 500}, budget=10.0, budget_slack=60.0)
