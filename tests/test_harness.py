@@ -304,15 +304,15 @@ name = "astar"
 
 
 def test_annotated_example_spec_is_valid_and_expands_as_documented(tmp_path):
-    shared_map("movingai/random-32-32-20-random-1.scen")  # the example's scenario map
-    reg = registry()
+    reg = registry()  # the example's scenario is the project's own maps/movingai/map3.scen: no ../shared needed
     spec = load_spec(Path(__file__).resolve().parents[1] / "reports" / "example.toml", reg)
     tasks = expand(spec, reg, optimum)
     by_planner = {}
     for t in tasks:
         by_planner.setdefault(t.planner, set()).add(t.seed)
     problems = {t.problem().label for t in tasks}
-    assert len(problems) == 5  # Map-1 plus 4 scenario lines (buckets 5 and 6, every 3rd, the first 4)
+    # Map-1 plus 2 scenario lines: buckets 9 and 13 hold lines 1, 2, 3, 5, 7; every 2nd gives 1, 3, 7; the first 2
+    assert problems == {"Map-1", "map3-scen#1", "map3-scen#3"}
     assert by_planner["astar"] == {100}  # runs = 1 on the planner entry
-    assert by_planner["nms-eaco"] == by_planner["ompl-bitstar"] == set(range(100, 105))
-    assert len(tasks) == 5 * (1 + 5 + 5)
+    assert by_planner["nms-eaco"] == set(range(100, 105)) and by_planner["ompl-bitstar"] == set(range(100, 103))
+    assert len(tasks) == 3 * (1 + 5 + 3)
