@@ -10,6 +10,12 @@ it fails with the reasons) or returns a CheckReport of what passed::
     def test_my_planner():
         check_planner(MyPlanner)
 
+Each check is also a test of its own, for pytest's parametrize (one failing check, one red line)::
+
+    @pytest.mark.parametrize("name, check", planner_checks(MyPlanner))
+    def test_conformance(name, check):
+        check([])
+
 Planners whose runs are bounded by time rather than by a count (OMPL's) need a count for the
 same-seed check: pass ``params={"max_iterations": 500}``, as sklearn's checks shrink ``n_iter``.
 """
@@ -115,8 +121,8 @@ class CheckReport:
         return "\n".join(lines)
 
 
-class _Failed(Exception):
-    """One check's failure reason (internal: collected into the report)."""
+class _Failed(PlannerCheckError):
+    """One check's failure reason: collected into the report, or raised as is by a check run alone (planner_checks)."""
 
 
 def _plan(planner: Planner, problem: Problem, seed: int, budget: float | None) -> PlanResult:

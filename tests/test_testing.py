@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import planbench as pb
-from planbench.testing import check_planner, check_problems, unreachable_problem
+from planbench.testing import check_planner, check_problems, planner_checks, unreachable_problem
 
 
 def _bfs(problem):
@@ -186,3 +186,14 @@ def test_built_in_ompl_planners_pass(reg, name):
                           "different paths in some runs, and an unreachable goal ran into the child's kill timer")
 def test_ompl_prmstar(reg):
     check_planner(reg.planners["ompl-prmstar"], params={"max_iterations": 500}, budget=10.0, budget_slack=60.0)
+
+
+@pytest.mark.parametrize("name, check", planner_checks(ThroughWalls))
+def test_planner_checks_parametrize_one_test_per_check(name, check):
+    """As documented: each check alone; a planner that cuts through walls fails the referee and the unreachable goal."""
+    failing = {"paths-pass-referee": "referee rejected", "unreachable-goal-fails": "status 'solved' on an unreachable goal"}
+    if name in failing:
+        with pytest.raises(pb.PlannerCheckError, match=failing[name]):
+            check([])
+    else:
+        check([])
