@@ -5,8 +5,10 @@ from planbench.errors import (
     MapFormatError,
     ParameterError,
     PlanbenchError,
+    PlannerCheckError,
     PluginError,
     ProblemError,
+    ReportError,
     SpecError,
     StoreError,
     UnknownPluginError,
@@ -27,7 +29,7 @@ __version__ = "0.1.0"
 _LAZY = {
     "load_spec": "planbench.harness", "run_campaign": "planbench.harness", "make_executor": "planbench.harness",
     "load_runs": "planbench.harness", "aggregate_table": "planbench.harness", "build_report": "planbench.report",
-    "write_ompl_logs": "planbench.export_ompl",
+    "write_ompl_logs": "planbench.export_ompl", "check_planner": "planbench.testing",
 }
 
 
@@ -41,7 +43,8 @@ def __getattr__(name: str):
 __all__ = [
     "Aggregate", "CORNER_RULES", "HarnessError", "SEED_MAX", "child_command", "child_env", "die_with_parent", "generator_seed",
     "kill_group", "GridMap", "MapFormat", "MapFormatError", "Metric", "NoParams", "ParameterError",
-    "Path", "PlanResult", "PlanbenchError", "Planner", "PluginError", "Problem", "ProblemError", "Registry",
+    "Path", "PlanResult", "PlanbenchError", "Planner", "PlannerCheckError", "PluginError", "Problem", "ProblemError",
+    "Registry", "ReportError",
     "RunOutcome", "ScenarioLine", "Smoother", "SpecError", "StoreError", "UnknownPluginError", "Verdict",
     "aggregate", "check_path", "convergence_generation", "hookimpl", "make_params", "read_map", "registry", "run_once",
     *_LAZY,

@@ -36,3 +36,11 @@ class StoreError(PlanbenchError):
 
 class HarnessError(PlanbenchError):
     """The harness itself could not run (a worker could not start or load the plugins): nothing is stored."""
+
+
+class ReportError(PlanbenchError):
+    """A report cannot be written where or how it was asked: a foreign non-empty folder, a bad format or dpi."""
+
+
+class PlannerCheckError(PluginError, AssertionError):
+    """A planner failed planbench.testing.check_planner; an AssertionError too, so pytest shows it as a failed test."""
