@@ -48,6 +48,13 @@ class RunOutcome:
     def length(self) -> float:
         return self.metrics.get("length", math.nan)
 
+    def json_metrics(self) -> dict[str, Any]:
+        """The path metrics plus the planner's own deadlock rate (ACO: lost ants / launched ants), failed runs included."""
+        out = {k: _num(v) for k, v in self.metrics.items()}
+        if "deadlock_rate" in self.info:
+            out["deadlock_rate"] = _num(self.info["deadlock_rate"])
+        return out
+
     def as_json(self) -> dict[str, Any]:
         out = {
             "status": self.status,
@@ -58,7 +65,7 @@ class RunOutcome:
             "iterations": self.iterations,
             "convergence_generation": _num(self.convergence_generation),
             "time_s": self.time_s,
-            "metrics": {k: _num(v) for k, v in self.metrics.items()},
+            "metrics": self.json_metrics(),
             "path": self.path,
         }
         if self.smoothed is not None:

@@ -14,7 +14,8 @@ from planbench.metrics import STD_DDOF
 
 AGG_COLUMNS = ["experiment", "map", "planner", "label", "runs", "success_rate", "best_length", "mean_length", "mean_turns",
                "mean_convergence_generation", "std_length", "gap_to_optimum", "median_time_s", "optimum",
-               "smoothed_mean_length", "smoothed_max_curvature", "smoothed_valid_rate", "median_first_solution_s"]
+               "smoothed_mean_length", "smoothed_max_curvature", "smoothed_valid_rate", "median_first_solution_s",
+               "deadlock_rate"]
 
 
 def load_runs(path: str | FsPath, campaign: str | None = None) -> pd.DataFrame:
@@ -79,6 +80,18 @@ def median_first_solution_s(runs: pd.DataFrame) -> float:
     return float(np.median(t)) if len(t) else float("nan")
 
 
+def deadlock_rate(runs: pd.DataFrame) -> float:
+    """Mean share of launched ants that deadlocked (from each run's info; every run counts, failed ones too); NaN when
+    no run records it (non-ACO planners)."""
+    rates = []
+    for info in runs["info"]:
+        if isinstance(info, str) and '"deadlock_rate"' in info:
+            v = json.loads(info).get("deadlock_rate")
+            if v is not None:
+                rates.append(float(v))
+    return float(np.mean(rates)) if rates else float("nan")
+
+
 def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
     """The paper's five metrics plus success rate, gap to optimum, median time and time to a first path, per map and label."""
     out = []
@@ -100,5 +113,6 @@ def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
             "smoothed_mean_length": sm["smoothed_length"].mean() if len(sm) else np.nan,
             "smoothed_max_curvature": sm["smoothed_max_curvature"].max() if len(sm) else np.nan,
             "smoothed_valid_rate": len(sm) / n if n and g["smoother"].notna().any() else np.nan,
+            "deadlock_rate": deadlock_rate(g),
         })
     return pd.DataFrame(out, columns=AGG_COLUMNS)

@@ -144,8 +144,9 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, out: FsPat
                f"exact A* optimum {opt:.3f}.")
         slug = _slug(f"{ex}-{m}")
         main = tables.main_table(a_m)
-        s.table(f"{slug}-metrics", main, "Five metrics of the paper plus success rate, gap to the optimum, median time and, "
-                "where a smoother ran, the smoothed path's mean length and largest curvature.")
+        s.table(f"{slug}-metrics", main, "Five metrics of the paper plus success rate, gap to the optimum, median time, "
+                "where a smoother ran the smoothed path's mean length and largest curvature, and for ACO planners the "
+                "deadlock rate (share of launched ants that got stuck, over all runs).")
         side = tables.beside_paper(a_m, m, paper_table)
         if side is not None:
             which = "Table 3" if paper_table == "3" else tables.PN.TABLE_OF_MAP.get(m, "")

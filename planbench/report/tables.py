@@ -12,16 +12,20 @@ MAIN_COLUMNS = {
     "label": "algorithm", "runs": "runs", "success_rate": "success", "best_length": "best", "mean_length": "mean",
     "std_length": "std", "mean_turns": "turns", "mean_convergence_generation": "conv. gen.", "gap_to_optimum": "gap %",
     "median_time_ms": "median ms", "smoothed_mean_length": "smoothed length", "smoothed_max_curvature": "max curvature",
+    "deadlock_rate": "deadlock rate",
 }
 
 
 def main_table(agg: pd.DataFrame) -> pd.DataFrame:
-    """The paper's five metrics plus success rate, gap to the A* optimum, median time and the smoothed path."""
+    """The paper's five metrics plus success rate, gap to the A* optimum, median time, the smoothed path and the
+    deadlock rate (share of launched ants lost: a colony that loses half its ants pays for it here)."""
     t = agg.copy()
     t["median_time_ms"] = t["median_time_s"] * 1e3
     t = t[list(MAIN_COLUMNS)].rename(columns=MAIN_COLUMNS)
     if t["smoothed length"].isna().all():
         t = t.drop(columns=["smoothed length", "max curvature"])
+    if t["deadlock rate"].isna().all():  # no ACO planner in this table
+        t = t.drop(columns=["deadlock rate"])
     return t
 
 

@@ -80,8 +80,13 @@ def engine_arrays(p) -> tuple[np.ndarray, np.ndarray]:
     P[E.P_ALPHA], P[E.P_BETA], P[E.P_RHO], P[E.P_Q], P[E.P_TAU0] = p.alpha, p.beta, p.rho, p.Q, p.tau0
     P[E.P_EPS], P[E.P_GAMMA_TURN] = p.epsilon, p.gamma_turn
     S[E.S_HEUR] = E.HEUR_EQ5 if p.astar_heuristic else HEUR[p.heuristic]
-    S[E.S_UMODE] = E.U_EXPONENT if p.u_mode == "exponent" else E.U_FACTOR
-    S[E.S_EPSMODE] = E.EPS_RISING if p.epsilon_mode == "rising" else E.EPS_CONST
+    if p.astar_heuristic:
+        # Eqs. 5-6 belong to the A*-guided heuristic alone: u (and a rising epsilon) act only where it is on, so
+        # ACO, ACO2-ACO4 and nf-aco stay "basic ACO plus exactly one strategy" whatever u_mode says.
+        S[E.S_UMODE] = E.U_EXPONENT if p.u_mode == "exponent" else E.U_FACTOR  # Eq. 6
+        S[E.S_EPSMODE] = E.EPS_RISING if p.epsilon_mode == "rising" else E.EPS_CONST  # Eq. 5
+    else:
+        S[E.S_UMODE], S[E.S_EPSMODE] = E.U_NONE, E.EPS_CONST
     S[E.S_UPDATE] = E.UPD_NMS if p.enhanced_update else E.UPD_AS
     S[E.S_DEPOSIT] = DEPOSIT[p.deposit]
     S[E.S_GOAL_TAKE] = int(p.goal_take)
@@ -108,9 +113,12 @@ def run(problem: Problem, setup: EngineSetup, seed: int) -> PlanResult:
     )
     iterations = int(S[E.S_ITERS])
     elapsed = time.perf_counter() - t0
+    launched = int(S[E.S_ANTS]) * iterations
     info = {
         "ant_steps": int(steps),
+        "ants_launched": launched,
         "deadlocks": int(h_dead.sum()),
+        "deadlock_rate": float(h_dead.sum()) / launched,  # lost ants cost something: reported beside length
         "iteration_best": h_iter.tolist(),
         "iteration_mean": h_mean.tolist(),
         "deadlocks_per_iteration": h_dead.tolist(),

@@ -27,17 +27,18 @@ from planbench_search.kernels import COST, DX, DY
 
 # ---- float parameters P[...]
 (P_ALPHA, P_BETA, P_RHO, P_Q, P_TAU0, P_EPS, P_GAMMA_TURN, P_Q0, P_XI, P_TAU_MIN, P_TAU_MAX, P_SIGMA, P_EXT_FRACTION,
- P_NEG_FLOOR, P_KAPPA, P_LSG, P_PBEST, P_AVG, P_DISC_STRAIGHT, P_DISC_DIAG, P_EXT_START) = range(21)
+ P_NEG_FLOOR, P_KAPPA, P_LSG, P_PBEST, P_AVG, P_DISC_STRAIGHT, P_DISC_DIAG, P_EXT_START, P_EXT_BETA, P_EXT_WEIGHT) = range(23)
 N_P = 24
 # ---- int parameters S[...]
 (S_ANTS, S_ITERS, S_HEUR, S_UMODE, S_EPSMODE, S_UPDATE, S_DEPOSIT, S_GOAL_TAKE, S_REINIT, S_NEG_FEEDBACK, S_EXTENDED,
- S_Q0MODE, S_CLAMP, S_TOPK, S_RULE) = range(15)
+ S_Q0MODE, S_CLAMP, S_TOPK, S_RULE, S_EXT_PREFIX) = range(16)
 N_S = 16
 
 # heuristic modes (S_HEUR): built-in 1/d_jE, 1/d_ij, Eq. 5, or a per-edge table computed by the variant
 HEUR_GOAL_INV, HEUR_STEP_INV, HEUR_EQ5, HEUR_TABLE = 0, 1, 2, 3
 # how u of Eq. 6 enters Eq. 5 (S_UMODE)
-U_FACTOR, U_EXPONENT, U_IAACO = 0, 1, 2  # IAACO: eps(t) = exp(-2 (t / NC)^2) scales the exponent
+U_FACTOR, U_EXPONENT, U_IAACO, U_NONE = 0, 1, 2, 3  # IAACO: eps(t) = exp(-2 (t / NC)^2) scales the exponent
+# U_NONE: no Eq. 6 at all (every planner without the A*-guided heuristic); like U_FACTOR, beta stays fixed
 # epsilon of Eq. 5 (S_EPSMODE)
 EPS_CONST, EPS_RISING = 0, 1
 # pheromone update rules (S_UPDATE)
@@ -215,7 +216,7 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, tau_ini
     H = np.zeros(n_cells * 8)
     H2 = np.zeros(n_cells * 8 if turn_table else 0)
     row_iter = np.full(n_cells, -1, dtype=np.int64)
-    beta_varies = S[S_UMODE] != U_FACTOR or S[S_EPSMODE] == EPS_RISING
+    beta_varies = (S[S_UMODE] != U_FACTOR and S[S_UMODE] != U_NONE) or S[S_EPSMODE] == EPS_RISING
     qv = np.zeros(n_cells)  # IQACO's node values
     qv[goal] = 1.0
     visited = np.zeros(n_cells, dtype=np.int32)
@@ -271,12 +272,27 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, tau_ini
             z = 0
             cells[k, 0] = start
             lengths[k] = np.inf
+            n_back = 0
+            if is_ext and S[S_EXT_PREFIX] == 1 and best_steps > 0:
+                # An extended ant may set out from a random cell of the best path so far (keeping its prefix),
+                # re-walking the rest by its own rule: a late-stage local search around the incumbent.
+                i0 = np.random.randint(0, best_steps)
+                for s in range(i0):
+                    dirs[k, s] = best_dirs[s]
+                    cells[k, s + 1] = best_cells[s + 1]
+                    visited[best_cells[s + 1]] = walk_id
+                n = i0
+                cur = best_cells[i0]
+                prev = best_dirs[i0 - 1] if i0 > 0 else first_prev
+                n_back = 1 if i0 > 0 else 0  # recount length and turns at the end
             while cur != goal:
                 stamp = it if beta_varies else 0
                 if rule == RULE_ACO and row_iter[cur] != stamp:
                     _fill_row(cur, w, mask, dist_goal, log_eta, log_eta_turn, log_static, S, beta_eff, eps, H, H2)
                     row_iter[cur] = stamp
                 a_k = 0.0 if is_ext else alpha  # extended ants ignore the trail
+                # Extended ants' own rule: eta^beta_ext alone (H is eta^beta_eff, normalised per cell).
+                ext_pow = P[P_EXT_BETA] / beta_eff if (is_ext and beta_eff > 0.0 and P[P_EXT_BETA] > 0.0) else 1.0
                 moves = mask[cur]
                 total = 0.0
                 goal_dir = -1
@@ -293,6 +309,8 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, tau_ini
                                 wt = (1.0 - wk) / max(dist_goal[v], D_MIN) + wk * (1.0 + qv[v])
                             else:
                                 wt = H2[e] if (turn_table and prev >= 0 and d != prev) else H[e]
+                                if ext_pow != 1.0:
+                                    wt = wt ** ext_pow
                                 if a_k == 1.0:
                                     wt *= tau[e]
                                 elif a_k != 0.0:
@@ -327,6 +345,16 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, tau_ini
                             if cur + offs[d] == goal:
                                 goal_dir = d
                 if total <= 0.0:
+                    if is_ext and n > 0:
+                        # Extended ants back out of dead ends: step back one cell and keep the dead end
+                        # taboo (still marked visited), so the walk stays a simple path and ends, since
+                        # every cell is entered at most once. Only a fully walled-in start deadlocks.
+                        n -= 1
+                        length -= COST[dirs[k, n]]
+                        cur = cells[k, n]
+                        prev = dirs[k, n - 1] if n > 0 else first_prev
+                        n_back += 1
+                        continue
                     break  # deadlock: no allowed move
                 greedy = wk if rule == RULE_IQACO else q0
                 if goal_dir >= 0 and S[S_GOAL_TAKE] == 1:
@@ -355,9 +383,18 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, tau_ini
                 n += 1
                 cells[k, n] = cur
                 prev = d
-            total_steps += n
+            total_steps += n + 2 * n_back  # moves made, backing out counted
             steps[k] = n
             if cur == goal:
+                if n_back > 0:  # turns of the path kept, not of the steps backed out of
+                    z = 0
+                    length = 0.0
+                    p_d = first_prev
+                    for s in range(n):
+                        if p_d >= 0 and dirs[k, s] != p_d:
+                            z += 1
+                        p_d = dirs[k, s]
+                        length += COST[p_d]
                 lengths[k] = length
                 turns[k] = z
             else:
@@ -448,13 +485,19 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, tau_ini
             # Extended ants walk apart from the trail; a path of theirs that beats the best so far joins it.
             for k in range(ants):
                 if extended[k] and lengths[k] < prev_best:
-                    _deposit(tau, cells, dirs, k, steps[k], Q / lengths[k])
-        if S[S_NEG_FEEDBACK] == 1 and iw >= 0 and iw != ib:
-            # Negative feedback on the worst path, weighted up as the run goes on (balancing factor).
+                    _deposit(tau, cells, dirs, k, steps[k], max(P[P_EXT_WEIGHT], 1.0) * Q / lengths[k])
+        if S[S_NEG_FEEDBACK] == 1 and n_ok > 1:
+            # Negative feedback: every main ant longer than the iteration mean takes sigma (N / N_max) Q / L_k
+            # off its edges (after its own positive deposit), so the balancing factor shifts the worse half of
+            # the colony from positive to negative feedback as the run goes on; the worst path is one of them.
             sigma = P[P_SIGMA] * n_it / iters
-            for s in range(steps[iw]):
-                e = cells[iw, s] * 8 + dirs[iw, s]
-                tau[e] = max(tau[e] - sigma * Q / iw_len, P[P_NEG_FLOOR])
+            mean_len = acc_len / n_ok
+            for k in range(ants):
+                if lengths[k] == np.inf or extended[k] or lengths[k] <= mean_len + 1e-12 or k == ib:
+                    continue
+                for s in range(steps[k]):
+                    e = cells[k, s] * 8 + dirs[k, s]
+                    tau[e] = max(tau[e] - sigma * Q / lengths[k], P[P_NEG_FLOOR])
         if S[S_CLAMP] == CLAMP_MMAS and best_steps > 0:
             tau_max = 1.0 / (rho * best_len)
             pdec = P[P_PBEST] ** (1.0 / best_steps)

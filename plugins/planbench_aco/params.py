@@ -45,9 +45,10 @@ class AcoParams:
     # Strategy 1: A*-guided heuristic, Eqs. 5-6.
     astar_heuristic: bool = _p(False, "Eqs. 5-6: eta = u / exp(eps d_ij + (1 - eps) d_je)")
     epsilon: float = _p(0.3, "Eq. 5's distance weight (undefined in the paper)")
-    epsilon_mode: Literal["constant", "rising"] = _p("constant", "constant epsilon, or epsilon * N / N_max")
+    epsilon_mode: Literal["constant", "rising"] = _p("constant", "constant epsilon, or epsilon * N / N_max (only with astar_heuristic)")
     u_mode: Literal["exponent", "factor"] = _p(
-        "exponent", "u of Eq. 6 scales the heuristic exponent (exponent) or multiplies eta literally (factor: cancels in Eq. 1)"
+        "exponent", "u of Eq. 6 scales the heuristic exponent (exponent) or multiplies eta literally (factor: cancels in Eq. 1); "
+        "only with astar_heuristic (Eq. 6 is part of the A*-guided heuristic), ignored otherwise"
     )
     # Strategy 2: adaptive enhanced elite pheromone update with turn penalty, Eqs. 7-10.
     enhanced_update: bool = _p(False, "Eqs. 7-10: rho-weighted deposits Q/(L + gamma Z) plus an elite bonus q Q/L_b")

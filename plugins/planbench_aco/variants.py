@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
@@ -268,15 +269,20 @@ class Iqaco(EnginePlanner):
 class NfAcoParams(AcoParams):
     """Basic ACO (Table 1) plus negative feedback and extended ants."""
 
-    sigma: float = _p(1.0, "balancing factor: the worst path loses sigma (N/N_max) Q / L_worst")
+    sigma: float = _p(1.0, "balancing factor: main ants longer than the iteration mean lose sigma (N/N_max) Q / L_k")
     tau_floor: float = _p(0.01, "pheromone never drops below this under negative feedback")
     extended_fraction: float = _p(0.2, "share of the colony that walks as extended ants")
     extended_from: float = _p(0.5, "extended ants walk after this fraction of the iterations")
+    extended_beta: float = _p(12.0, "extended ants' own heuristic exponent: they walk on eta^extended_beta alone (no trail)")
+    extended_start: Literal["start", "best-path"] = _p(
+        "best-path", "extended ants set out from the start, or from a random cell of the best path so far (keeping its prefix)")
+    extended_weight: float = _p(10.0, "a path of an extended ant that beats the best so far deposits extended_weight Q / L")
 
     def __post_init__(self) -> None:
         super().__post_init__()
         _check([(self.sigma >= 0 and self.tau_floor > 0, "sigma >= 0 and tau_floor > 0"),
-                (0 <= self.extended_fraction < 1 and 0 <= self.extended_from <= 1, "fractions must lie in [0, 1)")])
+                (0 <= self.extended_fraction < 1 and 0 <= self.extended_from <= 1, "fractions must lie in [0, 1)"),
+                (self.extended_beta > 0 and self.extended_weight >= 1, "extended_beta > 0 and extended_weight >= 1")])
 
 
 class NfAco(EnginePlanner):
@@ -284,11 +290,18 @@ class NfAco(EnginePlanner):
 
     "A negative feedback balancing factor ... along with extended ants independent of the main
     pheromone trail, helping to escape local optima in later stages." Choices: basic ACO with Table 1
-    parameters; negative feedback takes sigma (N/N_max) Q / L_worst from the worst successful path
-    each iteration (floor ``tau_floor``), so its weight grows as the run goes on (the balancing
-    factor); after ``extended_from`` of the iterations, ``extended_fraction`` of the ants walk with
-    alpha = 0 (no trail) and deposit nothing, unless a path of theirs beats the best so far, which
-    is then deposited (Q / L) on the main trail.
+    parameters. Negative feedback: each iteration every main ant longer than the iteration mean takes
+    sigma (N/N_max) Q / L_k back off its edges (floor ``tau_floor``), so the balancing factor moves the
+    worse half of the colony from positive to negative feedback as the run goes on. Extended ants:
+    after ``extended_from`` of the iterations, ``extended_fraction`` of the ants walk by their own
+    rule, eta^extended_beta with no trail (alpha = 0, no local or global deposit of their own), set
+    out from a random cell of the best path so far (``extended_start = "best-path"``: a late-stage
+    local search around the incumbent) and back out of dead ends: a stuck extended ant steps back
+    one cell and keeps the dead end taboo, so it never deadlocks unless the start is walled in. A path
+    of theirs that beats the best so far is deposited on the main trail, extended_weight Q / L.
+    Measured on map_base_40 (corner cut, 30 seeds): mean 78.3 against 88.5 with extended_fraction = 0
+    (Mann-Whitney p = 0.001, tests/test_nf_aco.py); the version whose extended ants walked from the
+    start with alpha = 0 and no backing out lost all of them to deadlocks (p = 0.94).
     """
 
     name = "nf-aco"
@@ -300,6 +313,8 @@ class NfAco(EnginePlanner):
         s.S[E.S_NEG_FEEDBACK], s.S[E.S_EXTENDED] = 1, 1
         s.P[E.P_SIGMA], s.P[E.P_NEG_FLOOR] = p.sigma, p.tau_floor
         s.P[E.P_EXT_FRACTION], s.P[E.P_EXT_START] = p.extended_fraction, p.extended_from
+        s.P[E.P_EXT_BETA], s.P[E.P_EXT_WEIGHT] = p.extended_beta, p.extended_weight
+        s.S[E.S_EXT_PREFIX] = int(p.extended_start == "best-path")
         return s
 
 
