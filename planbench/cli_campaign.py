@@ -12,7 +12,7 @@ def _cmd_run(args) -> int:
     from planbench.registry import registry
 
     reg = registry()
-    spec = load_spec(args.spec, reg)
+    spec = load_spec(args.spec, reg, tuned=args.tuned)
     store = args.store or str(FsPath(args.spec).with_suffix(".sqlite"))
     executor = make_executor(args.workers, args.dask, serial=args.serial)
     s = run_campaign(spec, store, executor, reg, quiet=args.quiet)
@@ -94,6 +94,7 @@ def add_commands(sub) -> None:
     s.add_argument("--dask", metavar="ADDR", help="tcp://HOST:PORT of a Dask scheduler, or 'local' for an embedded cluster")
     s.add_argument("--serial", action="store_true", help="run in this process (no isolation; for debugging)")
     s.add_argument("--quiet", action="store_true", help="no progress output")
+    s.add_argument("--tuned", metavar="TUNED.toml", help="apply tuned parameters (from `planbench tune`) to entries with the same label")
     s.set_defaults(func=_cmd_run)
 
     s = sub.add_parser("results", help="aggregate table per map and planner from a store")

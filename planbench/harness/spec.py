@@ -12,13 +12,14 @@ from typing import Any
 from planbench.core.gridmap import CORNER_RULES
 from planbench.errors import PlanbenchError, SpecError
 
-CAMPAIGN_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "time_limit": (int, float), "description": str}
+CAMPAIGN_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "time_limit": (int, float), "description": str,
+                 "tuned": str}
 MAP_KEYS = {"file": str, "scen": str, "name": str, "corner": str, "start": list, "goal": list, "buckets": list,
             "every": int, "lines": list, "limit": int, "start_heading": (int, float), "goal_heading": (int, float)}
-PLANNER_KEYS = {"name": str, "label": str, "params": dict, "smoother": str, "smoother_params": dict, "runs": int}
+PLANNER_KEYS = {"name": str, "label": str, "params": dict, "smoother": str, "smoother_params": dict, "runs": int, "tune": dict}
 TOP_KEYS = {"campaign": dict, "maps": list, "planners": list, "experiments": list}
 EXPERIMENT_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "maps": list, "planners": list,
-                   "description": str, "paper_table": str, "turning_radius": (int, float)}
+                   "description": str, "paper_table": str, "turning_radius": (int, float), "tuned": str}
 DEFAULT_TIME_LIMIT = 300.0
 
 
@@ -50,6 +51,7 @@ class PlannerEntry:
     smoother: str | None = None
     smoother_params: dict[str, Any] = field(default_factory=dict)
     runs: int | None = None
+    tune: dict[str, Any] = field(default_factory=dict)  # search-space overrides for `planbench tune`
 
 
 @dataclass(frozen=True)
@@ -178,6 +180,7 @@ def _planner_entry(file: FsPath, i: int, t: dict, registry, within: str = "") ->
         smoother=t.get("smoother"),
         smoother_params=dict(t.get("smoother_params", {})),
         runs=t.get("runs"),
+        tune=dict(t.get("tune", {})),
     )
 
 
@@ -186,6 +189,28 @@ def _number(file: FsPath, where: str, table: dict, key: str, default, low: float
     if v is not None and (v <= low if strict else v < low):
         raise SpecError(f"{file}: {where}: {key} must be {'>' if strict else '>='} {low:g}, got {v}")
     return v
+
+
+def _apply_tuned(file: FsPath, where: str, planners: tuple[PlannerEntry, ...], tuned: FsPath, registry) -> tuple[PlannerEntry, ...]:
+    """Entries whose label has a table in the tuned file get its parameters; the entry's own ``params`` win."""
+    from planbench.tune.tuned import read_tuned
+
+    table = read_tuned(tuned)
+    out = []
+    for pe in planners:
+        te = table.get(pe.label)
+        if te is None:
+            out.append(pe)
+            continue
+        if te.planner != pe.name:
+            raise SpecError(f"{file}: {where}: {tuned.name} tunes {pe.label!r} as planner {te.planner!r}, the spec runs {pe.name!r}")
+        params = {**te.params, **pe.params}
+        try:
+            registry.planner(pe.name).configure(params)
+        except PlanbenchError as exc:
+            raise SpecError(f"{file}: {where}: tuned parameters of {pe.label!r} from {tuned.name}: {exc}") from None
+        out.append(PlannerEntry(pe.name, pe.label, params, pe.smoother, pe.smoother_params, pe.runs, pe.tune))
+    return tuple(out)
 
 
 def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults: dict) -> Experiment:
@@ -197,6 +222,10 @@ def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults
                 raise SpecError(f"{file}: {where}: {section} must be an array of tables, entry {i + 1} is {entry!r}")
     maps = tuple(_map_entry(file, i, m, where) for i, m in enumerate(t["maps"]))
     planners = tuple(_planner_entry(file, i, p, registry, where) for i, p in enumerate(t["planners"]))
+    tuned = defaults.get("tuned_override") or t.get("tuned") or defaults.get("tuned")
+    if tuned:
+        path = tuned if isinstance(tuned, FsPath) else (file.parent / tuned).resolve()
+        planners = _apply_tuned(file, where, planners, path, registry)
     labels = [p.label for p in planners]
     dup = {x for x in labels if labels.count(x) > 1}
     if dup:
@@ -213,8 +242,11 @@ def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults
     )
 
 
-def parse_spec(text: str, file: FsPath, registry) -> CampaignSpec:
-    """Validate a spec's text; every problem is a SpecError naming the file, the table and the key."""
+def parse_spec(text: str, file: FsPath, registry, tuned: str | FsPath | None = None) -> CampaignSpec:
+    """Validate a spec's text; every problem is a SpecError naming the file, the table and the key.
+
+    ``tuned`` (a TUNED.toml, e.g. from `planbench run --tuned`) applies to every experiment, before the spec's own
+    ``tuned`` keys; an entry's label picks its table."""
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -223,7 +255,9 @@ def parse_spec(text: str, file: FsPath, registry) -> CampaignSpec:
     camp = doc.get("campaign", {})
     _check_keys(file, "[campaign]", camp, CAMPAIGN_KEYS)
     name = camp.get("name", file.stem)
-    defaults = {k: camp[k] for k in ("runs", "seed", "budget") if k in camp}
+    defaults = {k: camp[k] for k in ("runs", "seed", "budget", "tuned") if k in camp}
+    if tuned is not None:
+        defaults["tuned_override"] = FsPath(tuned).resolve()
     _number(file, "[campaign]", camp, "runs", 1, 1)
     _number(file, "[campaign]", camp, "budget", None, 0, strict=True)
     if "experiments" in doc:
@@ -258,9 +292,9 @@ def parse_spec(text: str, file: FsPath, registry) -> CampaignSpec:
     )
 
 
-def load_spec(path: str | FsPath, registry) -> CampaignSpec:
-    """Read and validate a spec file."""
+def load_spec(path: str | FsPath, registry, tuned: str | FsPath | None = None) -> CampaignSpec:
+    """Read and validate a spec file (optionally with a TUNED.toml applied, see ``parse_spec``)."""
     p = FsPath(path)
     if not p.is_file():
         raise SpecError(f"{p}: no such campaign spec")
-    return parse_spec(p.read_text(encoding="utf-8"), p.resolve(), registry)
+    return parse_spec(p.read_text(encoding="utf-8"), p.resolve(), registry, tuned)

@@ -15,12 +15,27 @@ import numpy as np
 from planbench.core.model import Problem
 from planbench_aco import colony, engine as E
 from planbench_aco.edges import Edges, log_or_inf, mean_branching, octile
-from planbench_aco.params import AcoParams
+from planbench_aco.params import AcoParams, _p
 from planbench_aco.planners import EnginePlanner
 
 
-def _p(default, doc):
-    return field(default=default, metadata={"doc": doc})
+
+
+def _apply_preset(params, values: dict) -> None:
+    """Give every field still at its source default the preset's value (explicit values stay; the key sees the result)."""
+    from dataclasses import fields
+
+    for f in fields(params):
+        if f.name in values and getattr(params, f.name) == f.default:
+            object.__setattr__(params, f.name, values[f.name])
+
+
+# preset = "grid": values for 50-iteration runs on 8-connected grids (the source defaults are TSP values).
+# ACS: measured on map_base_40 (corner cut, 30 seeds): mean 59.22, 1.0 % deadlocks (source defaults: 59.52, 2.5 %).
+ACS_GRID = {"beta": 5.0, "rho": 0.3}
+# MMAS: issue 12's review (beta 7, rho 0.2): mean 62.46 (sd 1.8) on map_base_40 against 138.8 at the source defaults,
+# whose flat trail loses 99 % of the ants.
+MMAS_GRID = {"beta": 7.0, "rho": 0.2}
 
 
 def _check(pairs) -> None:
@@ -34,12 +49,15 @@ def _check(pairs) -> None:
 class AcsParams:
     ants: int = _p(50, "ants per iteration")
     iterations: int = _p(50, "iterations")
-    beta: float = _p(2.0, "heuristic exponent (Dorigo & Gambardella: 2)")
-    rho: float = _p(0.1, "global evaporation on the best-so-far tour")
-    xi: float = _p(0.1, "local update strength")
-    q0: float = _p(0.9, "probability of the greedy (pseudo-random proportional) choice")
+    beta: float = _p(2.0, "heuristic exponent (Dorigo & Gambardella: 2)", tune=(1.0, 12.0))
+    rho: float = _p(0.1, "global evaporation on the best-so-far tour", tune=(0.01, 0.9), log=True)
+    xi: float = _p(0.1, "local update strength", tune=(0.0, 0.5))
+    q0: float = _p(0.9, "probability of the greedy (pseudo-random proportional) choice", tune=(0.0, 0.99))
+    preset: Literal["source", "grid"] = _p("source", "source: the values above; grid: ACS_GRID for 50-iteration grid runs")
 
     def __post_init__(self) -> None:
+        if self.preset == "grid":
+            _apply_preset(self, ACS_GRID)
         _check([(self.ants >= 1 and self.iterations >= 1, "ants and iterations must be >= 1"),
                 (0 < self.rho <= 1 and 0 <= self.xi <= 1, "rho in (0, 1] and xi in [0, 1]"),
                 (0 <= self.q0 <= 1, "q0 must lie in [0, 1]")])
@@ -51,7 +69,8 @@ class Acs(EnginePlanner):
     Choices: eta = 1/d_jE (straight line to the goal); tau0 = 1 / (K * L_oct), the grid analogue of
     1/(n L_nn), with L_oct the octile start-goal distance and K the number of moves of such a path;
     the global update deposits rho / L_best on the best-so-far path only (Q = 1), with no evaporation
-    elsewhere, as in ACS.
+    elsewhere, as in ACS. ``preset = "grid"`` swaps the fields left at their source defaults for ACS_GRID
+    (beta 5, rho 0.3: measured for 50-iteration grid runs); the defaults stay the source's.
     """
 
     name = "acs"
@@ -73,14 +92,19 @@ class Acs(EnginePlanner):
 class MmasParams:
     ants: int = _p(50, "ants per iteration")
     iterations: int = _p(50, "iterations")
-    alpha: float = _p(1.0, "pheromone exponent")
-    beta: float = _p(2.0, "heuristic exponent")
-    rho: float = _p(0.02, "evaporation (Stuetzle & Hoos: 0.02)")
-    p_best: float = _p(0.05, "probability of building the best path at convergence, sets tau_min")
-    reinit_after: int = _p(20, "re-initialise the trail at tau_max after this many iterations without improvement (0: never)")
-    deposit: str = _p("iteration-best", "which ant deposits: iteration-best or best-so-far")
+    alpha: float = _p(1.0, "pheromone exponent", tune=(0.5, 3.0))
+    beta: float = _p(2.0, "heuristic exponent", tune=(1.0, 12.0))
+    rho: float = _p(0.02, "evaporation (Stuetzle & Hoos: 0.02)", tune=(0.01, 0.9), log=True)
+    p_best: float = _p(0.05, "probability of building the best path at convergence, sets tau_min", tune=(0.001, 0.5), log=True)
+    reinit_after: int = _p(20, "re-initialise the trail at tau_max after this many iterations without improvement (0: never)",
+                           tune=(0, 50))
+    deposit: str = _p("iteration-best", "which ant deposits: iteration-best or best-so-far",
+                      choices=("iteration-best", "best-so-far"))
+    preset: Literal["source", "grid"] = _p("source", "source: the values above; grid: MMAS_GRID for 50-iteration grid runs")
 
     def __post_init__(self) -> None:
+        if self.preset == "grid":
+            _apply_preset(self, MMAS_GRID)
         _check([(self.ants >= 1 and self.iterations >= 1, "ants and iterations must be >= 1"),
                 (0 < self.rho <= 1, "rho must lie in (0, 1]"), (0 < self.p_best < 1, "p_best must lie in (0, 1)"),
                 (self.reinit_after >= 0, "reinit_after must be >= 0"),
@@ -95,6 +119,9 @@ class Mmas(EnginePlanner):
     ((avg - 1) p^(1/n)), n = moves of the best path, avg = the map's mean number of legal moves per
     free cell; the trail starts at 1/(rho L_oct) (tau_max for the octile lower bound); stagnation is
     read as `reinit_after` iterations without improvement, which resets the trail to tau_max.
+    At the source's TSP defaults (beta 2, rho 0.02) the trail stays almost flat for 50 iterations and
+    nearly every ant deadlocks; ``preset = "grid"`` swaps the fields left at their source defaults for
+    MMAS_GRID (beta 7, rho 0.2, from issue 12's review), the defaults stay the source's.
     """
 
     name = "mmas"
@@ -117,14 +144,14 @@ class Mmas(EnginePlanner):
 class IaacoParams:
     ants: int = _p(50, "ants per iteration (m)")
     iterations: int = _p(30, "iterations (NC = 30 in the source)")
-    alpha: float = _p(1.0, "pheromone exponent")
-    beta: float = _p(7.0, "heuristic exponent")
-    lam: float = _p(7.0, "angle-guidance exponent (lambda)")
-    kappa: float = _p(0.9, "adaptive evaporation rho = kappa L_SG / J_best")
+    alpha: float = _p(1.0, "pheromone exponent", tune=(0.5, 3.0))
+    beta: float = _p(7.0, "heuristic exponent", tune=(1.0, 12.0))
+    lam: float = _p(7.0, "angle-guidance exponent (lambda)", tune=(0.0, 10.0))
+    kappa: float = _p(0.9, "adaptive evaporation rho = kappa L_SG / J_best", tune=(0.1, 1.0))
     sigma1: float = _p(0.1, "weight of d_ij in eta")
     sigma2: float = _p(0.9, "weight of d_jG in eta")
-    delta0: float = _p(0.15, "q0(t) = delta0 exp(-0.5 (t/NC)^2)")
-    Q: float = _p(2.5, "deposit constant (also tau0)")
+    delta0: float = _p(0.15, "q0(t) = delta0 exp(-0.5 (t/NC)^2)", tune=(0.0, 0.9))
+    Q: float = _p(2.5, "deposit constant (also tau0)", tune=(0.5, 20.0), log=True)
     rs: float = _p(0.5, "obstacle-exclusion radius Rs, cells")
     xi_floor: float = _p(0.1, "obstacle-exclusion factor next to an obstacle (the source's 0 would seal corridors)")
     angle_floor: float = _p(0.05, "smallest angle-guidance factor, so moves away from the goal stay possible")
@@ -176,12 +203,12 @@ class Iaaco(EnginePlanner):
 class MaacoParams:
     ants: int = _p(50, "ants per iteration (m)")
     iterations: int = _p(30, "iterations (NC = 30 in the source)")
-    alpha: float = _p(1.0, "pheromone exponent")
-    beta: float = _p(7.0, "heuristic exponent")
-    rho: float = _p(0.2, "evaporation")
-    Q: float = _p(2.5, "deposit constant")
+    alpha: float = _p(1.0, "pheromone exponent", tune=(0.5, 3.0))
+    beta: float = _p(7.0, "heuristic exponent", tune=(1.0, 12.0))
+    rho: float = _p(0.2, "evaporation", tune=(0.02, 0.9), log=True)
+    Q: float = _p(2.5, "deposit constant", tune=(0.5, 20.0), log=True)
     t0: float = _p(1.0, "scale of the initial pheromone tau0(i) = t0 d_SG / (d_Si + d_iG)")
-    q0: float = _p(0.5, "start value of the V-shaped exploitation schedule")
+    q0: float = _p(0.5, "start value of the V-shaped exploitation schedule", tune=(0.0, 0.9))
     a: float = _p(1.0, "weight of the turn indicator c_j in eta")
     wh_max: float = _p(0.9, "largest weight h of d_jT")
     wh_min: float = _p(0.2, "smallest weight h of d_jT")
@@ -235,8 +262,8 @@ class Maaco(EnginePlanner):
 class IqacoParams:
     ants: int = _p(50, "ants per iteration (m)")
     iterations: int = _p(50, "iterations")
-    d_straight: float = _p(0.9, "discount of a straight move in the Q back-propagation")
-    d_diagonal: float = _p(0.85, "discount of a diagonal move")
+    d_straight: float = _p(0.9, "discount of a straight move in the Q back-propagation", tune=(0.5, 0.99))
+    d_diagonal: float = _p(0.85, "discount of a diagonal move", tune=(0.5, 0.99))
 
     def __post_init__(self) -> None:
         _check([(self.ants >= 1 and self.iterations >= 1, "ants and iterations must be >= 1"),
@@ -269,11 +296,13 @@ class Iqaco(EnginePlanner):
 class NfAcoParams(AcoParams):
     """Basic ACO (Table 1) plus negative feedback and extended ants."""
 
-    sigma: float = _p(1.0, "balancing factor: main ants longer than the iteration mean lose sigma (N/N_max) Q / L_k")
+    sigma: float = _p(1.0, "balancing factor: main ants longer than the iteration mean lose sigma (N/N_max) Q / L_k",
+                       tune=(0.0, 3.0))
     tau_floor: float = _p(0.01, "pheromone never drops below this under negative feedback")
-    extended_fraction: float = _p(0.2, "share of the colony that walks as extended ants")
+    extended_fraction: float = _p(0.2, "share of the colony that walks as extended ants", tune=(0.0, 0.5))
     extended_from: float = _p(0.5, "extended ants walk after this fraction of the iterations")
-    extended_beta: float = _p(12.0, "extended ants' own heuristic exponent: they walk on eta^extended_beta alone (no trail)")
+    extended_beta: float = _p(12.0, "extended ants' own heuristic exponent: they walk on eta^extended_beta alone (no trail)",
+                               tune=(1.0, 20.0))
     extended_start: Literal["start", "best-path"] = _p(
         "best-path", "extended ants set out from the start, or from a random cell of the best path so far (keeping its prefix)")
     extended_weight: float = _p(10.0, "a path of an extended ant that beats the best so far deposits extended_weight Q / L")

@@ -1,0 +1,45 @@
+"""`planbench tune SPEC -o TUNED.toml`: the same TPE trial budget for every planner entry of a spec."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path as FsPath
+
+
+def _cmd_tune(args) -> int:
+    from planbench.harness import load_spec
+    from planbench.registry import registry
+    from planbench.tune import tune_spec, write_tuned
+    from planbench.tune.study import resolve_executor
+
+    reg = registry()
+    spec = load_spec(args.spec, reg)
+    store = args.store or str(FsPath(args.spec).with_suffix(".tune.sqlite"))
+    log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
+    s = tune_spec(spec, store, resolve_executor(args.workers, args.dask, args.serial), reg, trials=args.trials, seed=args.seed,
+                  penalty=args.penalty, log=log)
+    header = (f"Tuned by `planbench tune {FsPath(args.spec).name} --trials {args.trials} --seed {args.seed}` "
+              f"(TPE, one job; objective: mean gap % over {spec.name}'s problems, unsolved run = {args.penalty:g} %).\n"
+              "Apply with `[campaign] tuned = \"FILE\"` (or per experiment) or `planbench run SPEC --tuned FILE`.")
+    write_tuned(args.output, s.entries, header)
+    for e in s.entries:
+        print(f"{e.label}: gap {e.objective:.3f} % after {e.trials} trials, params {e.params}")
+    print(f"tuned {len(s.entries)} planner(s): {s.computed} trials computed, {s.resumed} already in {s.store}; "
+          f"{s.seconds:.1f} s; written to {args.output}")
+    return 0
+
+
+def add_commands(sub) -> None:
+    """Register ``tune`` on the ``planbench`` parser."""
+    s = sub.add_parser("tune", help="tune every planner entry of a spec with the same Optuna (TPE) budget; writes TUNED.toml")
+    s.add_argument("spec", help="training spec: its problems, seeds (runs, seed) and planner entries")
+    s.add_argument("-o", "--output", required=True, help="TUNED.toml to write (one table per planner label)")
+    s.add_argument("--trials", type=int, default=30, help="trials per planner entry (default 30)")
+    s.add_argument("--seed", type=int, default=0, help="TPE seed (default 0)")
+    s.add_argument("--penalty", type=float, default=100.0, help="gap %% counted for a run without a valid path (default 100)")
+    s.add_argument("--store", help="SQLite file for the studies and their runs (default: the spec's name with .tune.sqlite)")
+    g = s.add_mutually_exclusive_group()
+    g.add_argument("--workers", type=int, default=None, help="sandboxed worker processes (default: one per core)")
+    g.add_argument("--dask", metavar="ADDR", help="tcp://HOST:PORT of a Dask scheduler, or 'local'")
+    s.add_argument("--serial", action="store_true", help="run in this process (no isolation; for debugging)")
+    s.add_argument("--quiet", action="store_true", help="no progress output")
+    s.set_defaults(func=_cmd_tune)
