@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test test-all report bench clean
+.PHONY: setup test test-all report tune bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -23,6 +23,11 @@ test-all: $(STAMP)
 report: $(STAMP)
 	$(BIN)/planbench reproduce paper
 	$(BIN)/planbench reproduce head-to-head
+
+# Every ACO variant tuned with the same budget on the training maps (reports/tune.toml); writes reports/tuned.toml,
+# which reports/paper.toml's `tuned` experiment applies. Resumable (studies in reports/tune.sqlite); not part of `make report`.
+tune: $(STAMP)
+	$(BIN)/planbench tune reports/tune.toml -o reports/tuned.toml --trials 30 --seed 0 --store reports/tune.sqlite
 
 bench: $(STAMP)
 	for f in benchmarks/*.py; do $(BIN)/python $$f || exit 1; done

@@ -22,6 +22,10 @@ MAPS = {
     "map2": (40, 0.24, 0.65, 202),
     "map3": (50, 0.27, 0.75, 303),
     "ablation": (40, 0.22, 0.5, 404),
+    # Training maps for `make tune` (reports/tune.toml): the same family as Map-1/2/3, other seeds, never tested on.
+    "train1": (30, 0.26, 0.7, 1101),
+    "train2": (40, 0.24, 0.65, 2202),
+    "train3": (50, 0.27, 0.75, 3303),
 }
 
 

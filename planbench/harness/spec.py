@@ -19,7 +19,8 @@ MAP_KEYS = {"file": str, "scen": str, "name": str, "corner": str, "start": list,
 PLANNER_KEYS = {"name": str, "label": str, "params": dict, "smoother": str, "smoother_params": dict, "runs": int, "tune": dict}
 TOP_KEYS = {"campaign": dict, "maps": list, "planners": list, "experiments": list}
 EXPERIMENT_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "maps": list, "planners": list,
-                   "description": str, "paper_table": str, "turning_radius": (int, float), "tuned": str}
+                   "description": str, "paper_table": str, "turning_radius": (int, float), "tuned": str,
+                   "tuning_budget": str}
 DEFAULT_TIME_LIMIT = 300.0
 
 

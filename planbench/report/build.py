@@ -184,6 +184,10 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, out: FsPat
                                            out / "figures" / f"{slug}-bezier.png"),
                      "The paper's Fig. 9: the cubic Bezier smoothing of NMS-EACO's best path, coloured by curvature.")
         sections.append(s)
+    if meta.get("tuned") and ref is not None:
+        s = Section(f"{ex}: does NMS-EACO still lead?", level=3)
+        s.items(tables.tuned_leads(agg, ref, meta.get("tuning_budget", "")))
+        sections.append(s)
     if paper_table == "6-8" and ref is not None and agg["map"].nunique() > 1:
         s = Section(f"{ex}: Table 9 and the paper's orderings", level=3)
         s.table(f"{_slug(ex)}-table9", tables.table9(agg, ref), "Mean over the maps of (other - NMS-EACO); positive = "

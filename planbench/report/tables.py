@@ -150,3 +150,24 @@ def drivability(runs: pd.DataFrame, turning_radius: float, slack: float = 1.02) 
             "median ms": g["time_s"].median() * 1e3,
         })
     return pd.DataFrame(rows)
+
+
+def tuned_leads(agg: pd.DataFrame, ref: str, budget: str = "") -> list[str]:
+    """One sentence per map: does NMS-EACO still have the lowest mean length when every variant is tuned alike?"""
+    out = []
+    for m, g in agg.groupby("map", sort=False):
+        if ref not in set(g["label"]):
+            continue
+        r = g[g["label"] == ref].iloc[0]
+        others = g[(g["label"] != ref) & g["mean_length"].notna()]
+        if others.empty:
+            continue
+        best = others.loc[others["mean_length"].idxmin()]
+        how = f" ({budget})" if budget else ""
+        if r["mean_length"] <= best["mean_length"] + 1e-9:
+            out.append(f"{m}: with every variant tuned alike{how}, NMS-EACO still leads in mean length "
+                       f"({r['mean_length']:.2f} against the best other, {best['label']}, {best['mean_length']:.2f}).")
+        else:
+            out.append(f"{m}: with every variant tuned alike{how}, NMS-EACO no longer leads in mean length: "
+                       f"{best['label']} is shorter ({best['mean_length']:.2f} against {r['mean_length']:.2f}).")
+    return out

@@ -161,8 +161,10 @@ def tune_spec(spec: CampaignSpec, store_path: str | FsPath, executor, registry, 
     except Exception as exc:
         raise PlanbenchError(f"{store_path}: cannot open the tuning store ({type(exc).__name__}: {exc})") from None
     resumed = 0
+    studies = {}
     for t in targets:
-        study = optuna.create_study(study_name=t.study_name, storage=storage, direction="minimize", load_if_exists=True)
+        study = studies[t.study_name] = optuna.create_study(study_name=t.study_name, storage=storage, direction="minimize",
+                                                            load_if_exists=True)
         _fail_stale(study)
         resumed += min(len(_complete(study)), trials)
     if log and resumed:
@@ -174,11 +176,11 @@ def tune_spec(spec: CampaignSpec, store_path: str | FsPath, executor, registry, 
         while True:
             batch = []
             for t in targets:
-                n = len(_complete(optuna.load_study(study_name=t.study_name, storage=storage)))
+                study = studies[t.study_name]
+                n = len(_complete(study))
                 if n >= trials:
                     continue
-                sampler = TPESampler(seed=seed + n, n_startup_trials=N_STARTUP)
-                study = optuna.load_study(study_name=t.study_name, storage=storage, sampler=sampler)
+                study.sampler = TPESampler(seed=seed + n, n_startup_trials=N_STARTUP)  # trial n: seed + n (see above)
                 trial = study.ask({d.name: d.distribution() for d in t.dims})
                 params = {**t.entry.params, **trial.params}
                 batch.append((t, study, trial, params, n))
@@ -215,7 +217,7 @@ def tune_spec(spec: CampaignSpec, store_path: str | FsPath, executor, registry, 
             pool.close()
     entries, values = [], {}
     for t in targets:
-        done = _complete(optuna.load_study(study_name=t.study_name, storage=storage), trials)
+        done = _complete(studies[t.study_name], trials)
         best = min(done, key=lambda tr: (tr.value, tr.number))
         values[t.entry.label] = [float(tr.value) for tr in done]
         entries.append(TunedEntry(t.entry.label, t.entry.name, {**t.entry.params, **best.params}, len(done), float(best.value),
