@@ -329,7 +329,7 @@ class NfAco(EnginePlanner):
     one cell and keeps the dead end taboo, so it never deadlocks unless the start is walled in. A path
     of theirs that beats the best so far is deposited on the main trail, extended_weight Q / L.
     Measured on map_base_40 (corner cut, 30 seeds): mean 78.3 against 88.5 with extended_fraction = 0
-    (Mann-Whitney p = 0.001, tests/test_nf_aco.py); the version whose extended ants walked from the
+    (Mann-Whitney p = 0.001, tests/test_fair_baselines.py); the version whose extended ants walked from the
     start with alpha = 0 and no backing out lost all of them to deadlocks (p = 0.94).
     """
 

@@ -85,3 +85,66 @@ def test_deadlock_rate_in_plan_json():
     out = json.loads(r.stdout)
     rate = out["metrics"]["deadlock_rate"]
     assert 0.0 <= rate <= 1.0 and rate > 0.5  # MMAS at its TSP defaults loses most of its ants
+
+
+def test_deadlock_rate_in_results_and_report(tmp_path):
+    import csv
+
+    spec = tmp_path / "d.toml"
+    spec.write_text(f"""
+[campaign]
+name = "dead"
+runs = 3
+
+[[maps]]
+file = "{shared_map('iqaco/map_base_20.txt')}"
+name = "base20"
+corner = "cut"
+start = [0, 0]
+goal = [19, 19]
+
+[[planners]]
+name = "mmas"
+label = "MMAS"
+params = {{ iterations = 5 }}
+
+[[planners]]
+name = "astar"
+label = "A*"
+runs = 1
+""")
+    store = tmp_path / "d.sqlite"
+    run = lambda *a: subprocess.run([sys.executable, "-m", "planbench.cli", *map(str, a)], capture_output=True, text=True)
+    assert run("run", spec, "--store", store, "--serial", "--quiet").returncode == 0
+    r = run("results", store, "--csv")
+    rows = {row["label"]: row for row in csv.DictReader(r.stdout.splitlines())}
+    rate = float(rows["MMAS"]["deadlock_rate"])
+    assert 0.0 < rate <= 1.0 and rows["A*"]["deadlock_rate"] == ""
+    table = run("results", store)
+    assert "deadlocks" in table.stdout.splitlines()[0]
+    assert run("report", store, "-o", tmp_path / "rep").returncode == 0
+    metrics = list(csv.DictReader((tmp_path / "rep" / "tables" / "dead-base20-metrics.csv").open()))
+    got = {m["algorithm"]: m["deadlock rate"] for m in metrics}
+    assert float(got["MMAS"]) == pytest.approx(rate, rel=1e-4) and got["A*"] == ""
+
+
+def test_presets_keep_source_defaults(reg):
+    mm = reg.planner("mmas")
+    assert (mm.Params().beta, mm.Params().rho, mm.Params().preset) == (2.0, 0.02, "source")
+    grid = mm.configure({"preset": "grid"}).params
+    assert (grid.beta, grid.rho, grid.alpha) == (7.0, 0.2, 1.0)
+    assert mm.configure({"preset": "grid", "beta": 5.0}).params.beta == 5.0  # explicit values stay
+    acs = reg.planner("acs")
+    assert (acs.Params().beta, acs.Params().rho) == (2.0, 0.1)
+    assert (acs.configure({"preset": "grid"}).params.beta, acs.configure({"preset": "grid"}).params.rho) == (5.0, 0.3)
+
+
+def test_mmas_grid_preset_beats_its_tsp_defaults(reg, base40):
+    def run(**params):
+        pl = reg.planner("mmas").configure(params)
+        rs = [pl.plan(base40, seed=s) for s in range(10)]
+        return np.mean([r.path.length for r in rs]), np.mean([r.info["deadlock_rate"] for r in rs])
+
+    src_len, src_dead = run()
+    grid_len, grid_dead = run(preset="grid")
+    assert grid_len < 0.6 * src_len and grid_dead < src_dead  # measured 62.5 against 138.8 (30 seeds)
