@@ -148,3 +148,34 @@ def test_mmas_grid_preset_beats_its_tsp_defaults(reg, base40):
     src_len, src_dead = run()
     grid_len, grid_dead = run(preset="grid")
     assert grid_len < 0.6 * src_len and grid_dead < src_dead  # measured 62.5 against 138.8 (30 seeds)
+
+
+def test_tuned_lead_sentences():
+    import pandas as pd
+
+    from planbench.report.tables import tuned_leads
+
+    agg = pd.DataFrame({"map": ["A", "A", "B", "B", "C", "C"], "label": ["N", "X"] * 3, "optimum": [10.0] * 6,
+                        "mean_length": [10.0, 10.0, 11.0, 12.0, 13.0, 12.5]})
+    a, b, c = tuned_leads(agg, "N", "30 trials")
+    assert "shares the lead in mean length with X (10.00; optimum 10.00)" in a and "(30 trials)" in a
+    assert "still leads in mean length (11.00 against the best other, X, 12.00)" in b
+    assert "does not lead in mean length: X is shorter (12.50 against 13.00)" in c
+
+
+def test_paper_spec_applies_reports_tuned_to_its_tuned_experiment(reg):
+    import pathlib
+
+    from planbench.harness import load_spec
+    from planbench.tune import read_tuned
+
+    reports = pathlib.Path(__file__).resolve().parents[1] / "reports"
+    spec = load_spec(reports / "paper.toml", reg)
+    ex = {e.name: e for e in spec.experiments}
+    tuned = read_tuned(reports / "tuned.toml")
+    for pe in ex["tuned"].planners:
+        assert pe.params == tuned[pe.label].params and tuned[pe.label].trials == 30  # the same budget for all
+        assert reg.planner(pe.name).configure(pe.params).params.iterations == 50
+    assert {pe.name for pe in ex["tuned"].planners} == {pe.name for pe in ex["comparison"].planners}
+    assert all(reg.planner(pe.name).configure(pe.params).params.iterations == 50 for pe in ex["comparison"].planners)
+    assert {t.training_spec for t in tuned.values()} == {"paper-train"}

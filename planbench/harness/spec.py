@@ -166,7 +166,11 @@ def _planner_entry(file: FsPath, i: int, t: dict, registry, within: str = "") ->
         raise SpecError(f"{file}: {where}: missing key 'name' (a planner from `planbench plugins`)")
     try:
         cls = registry.planner(t["name"])
-        cls.configure(t.get("params", {}))  # validates names and types now, before any run
+        planner = cls.configure(t.get("params", {}))  # validates names and types now, before any run
+        if t.get("tune"):
+            from planbench.tune.space import search_space
+
+            search_space(cls.Params, planner.params, t["tune"], f"planner {t['name']!r}")  # `planbench tune` overrides
         smoother = t.get("smoother")
         if smoother not in (None, "none"):
             registry.smoother(smoother).configure(t.get("smoother_params", {}))

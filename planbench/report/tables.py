@@ -152,7 +152,7 @@ def drivability(runs: pd.DataFrame, turning_radius: float, slack: float = 1.02) 
     return pd.DataFrame(rows)
 
 
-def tuned_leads(agg: pd.DataFrame, ref: str, budget: str = "") -> list[str]:
+def tuned_leads(agg: pd.DataFrame, ref: str, budget: str = "", tol: float = 1e-6) -> list[str]:
     """One sentence per map: does NMS-EACO still have the lowest mean length when every variant is tuned alike?"""
     out = []
     for m, g in agg.groupby("map", sort=False):
@@ -163,11 +163,16 @@ def tuned_leads(agg: pd.DataFrame, ref: str, budget: str = "") -> list[str]:
         if others.empty:
             continue
         best = others.loc[others["mean_length"].idxmin()]
-        how = f" ({budget})" if budget else ""
-        if r["mean_length"] <= best["mean_length"] + 1e-9:
-            out.append(f"{m}: with every variant tuned alike{how}, NMS-EACO still leads in mean length "
-                       f"({r['mean_length']:.2f} against the best other, {best['label']}, {best['mean_length']:.2f}).")
+        how = f"with every variant tuned alike ({budget})" if budget else "with every variant tuned alike"
+        ours, theirs = r["mean_length"], best["mean_length"]
+        tied = others.loc[(others["mean_length"] - ours).abs() <= tol, "label"].tolist()
+        if tied:
+            out.append(f"{m}: {how}, NMS-EACO shares the lead in mean length with {', '.join(tied)} "
+                       f"({ours:.2f}; optimum {r['optimum']:.2f}).")
+        elif ours < theirs:
+            out.append(f"{m}: {how}, NMS-EACO still leads in mean length ({ours:.2f} against the best other, "
+                       f"{best['label']}, {theirs:.2f}).")
         else:
-            out.append(f"{m}: with every variant tuned alike{how}, NMS-EACO no longer leads in mean length: "
-                       f"{best['label']} is shorter ({best['mean_length']:.2f} against {r['mean_length']:.2f}).")
+            out.append(f"{m}: {how}, NMS-EACO does not lead in mean length: {best['label']} is shorter "
+                       f"({theirs:.2f} against {ours:.2f}).")
     return out
