@@ -213,7 +213,7 @@ def tune_spec(spec: CampaignSpec, store_path: str | FsPath, executor, registry, 
                     if log:
                         log(f"{t.entry.label}: trial {n + 1}/{trials} gap {value:.3f} % ({s.ran} runs computed this round)")
     finally:
-        if isinstance(pool, KeepAlivePool):
+        if hasattr(pool, "close"):
             pool.close()
     entries, values = [], {}
     for t in targets:
@@ -225,13 +225,41 @@ def tune_spec(spec: CampaignSpec, store_path: str | FsPath, executor, registry, 
     return TuneSummary(entries, computed, resumed, time.perf_counter() - t0, store_path, values)
 
 
+class LocalDask:
+    """``--dask local`` for a tune: one embedded LocalCluster for all rounds (one per round costs seconds each)."""
+
+    name = "dask"
+
+    def __init__(self, workers: int | None = None) -> None:
+        self.workers = max(1, workers or os.cpu_count() or 1)
+        self.cluster = None
+
+    def map(self, tasks):
+        from planbench.harness.executors import DaskExecutor
+
+        if self.cluster is None:
+            from dask.distributed import LocalCluster
+
+            self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                                        silence_logs=40)
+        yield from DaskExecutor(self.cluster.scheduler_address, self.workers).map(tasks)
+
+    def close(self) -> None:
+        if self.cluster is not None:
+            self.cluster.close()
+            self.cluster = None
+
+
 def resolve_executor(workers: int | None, dask: str | None, serial: bool = False):
-    """The tune's executor: a kept-alive sandbox pool by default, else what ``make_executor`` gives."""
+    """The tune's executor: a kept-alive sandbox pool by default, one LocalCluster for ``--dask local``, else
+    what ``make_executor`` gives (a remote scheduler, or serial)."""
     from planbench.harness.executors import make_executor
 
+    if dask == "local":
+        return LocalDask(workers)
     if serial or dask:
         return make_executor(workers, dask, serial=serial)
     return KeepAlivePool(workers)
 
 
-__all__ = ["KeepAlivePool", "TuneSummary", "objective", "resolve_executor", "tune_spec"]
+__all__ = ["KeepAlivePool", "LocalDask", "TuneSummary", "objective", "resolve_executor", "tune_spec"]
