@@ -24,7 +24,7 @@ __version__ = "0.1.0"
 _LAZY = {
     "load_spec": "planbench.harness", "run_campaign": "planbench.harness", "make_executor": "planbench.harness",
     "load_runs": "planbench.harness", "aggregate_table": "planbench.harness", "build_report": "planbench.report",
-    "write_ompl_logs": "planbench.export_ompl",
+    "write_ompl_logs": "planbench.export_ompl", "tune_spec": "planbench.tune", "read_tuned": "planbench.tune",
 }
 
 

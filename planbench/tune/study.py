@@ -119,6 +119,10 @@ def _targets(spec: CampaignSpec, registry) -> list[_Target]:
             if not dims:
                 raise SpecError(f"{owner}: nothing to tune (no parameter of {pe.name!r} declares a search space; add tune = {{...}})")
             out.append(_Target(ex, pe, f"{spec.name}/{ex.name}/{pe.label}", dims))
+    labels = [t.entry.label for t in out]
+    dup = sorted({x for x in labels if labels.count(x) > 1})
+    if dup:
+        raise SpecError(f"{spec.path or spec.name}: label {dup[0]!r} appears in two experiments; TUNED.toml keys its tables by label")
     return out
 
 

@@ -15,6 +15,11 @@ between the previous and the candidate move (0, 45, 90, 135 or 180 degrees).
 
 Parameters travel as two flat arrays (floats ``P``, ints ``S``) indexed by the constants below, so
 adding a strategy never changes the kernel's signature.
+
+Eq. 6's u (``S_UMODE``) is part of the A*-guided heuristic: colony.py sets ``U_NONE`` for every planner
+without it. Extended ants (nf-aco, ``S_EXTENDED``) walk by their own rule: eta^P_EXT_BETA with no trail,
+optionally from a random cell of the best path so far (``S_EXT_PREFIX``), backing out of dead ends
+instead of deadlocking; every run reports ants launched and deadlocked (colony.run's info).
 """
 from __future__ import annotations
 
