@@ -26,7 +26,7 @@ def _cmd_run(args) -> int:
 
     reg = registry()
     executor = make_executor(args.workers, args.dask, serial=args.serial)
-    spec = load_spec(args.spec, reg)
+    spec = load_spec(args.spec, reg, tuned=args.tuned)
     store = args.store or str(FsPath(args.spec).with_suffix(".sqlite"))
     s = run_campaign(spec, store, executor, reg, quiet=args.quiet, retry_failed=args.retry_failed)
     print("\n".join(s.lines(spec.name, args.spec)))
@@ -48,8 +48,9 @@ def _cmd_results(args) -> int:
         table.to_csv(sys.stdout, index=False, float_format="%.6g")
         return 0
     cols = ["experiment", "map", "label", "planner", "runs", "success_rate", "best_length", "mean_length", "std_length", "mean_turns",
-            "mean_convergence_generation", "gap_to_optimum", "median_time_ms"]
-    head = ["experiment", "map", "label", "planner", "runs", "success", "best", "mean", "std", "turns", "conv", "gap %", "median ms"]
+            "mean_convergence_generation", "gap_to_optimum", "median_time_ms", "deadlock_rate"]
+    head = ["experiment", "map", "label", "planner", "runs", "success", "best", "mean", "std", "turns", "conv", "gap %", "median ms",
+            "deadlocks"]
     rows = [[_fmt(r[c]) for c in cols] for _, r in table.iterrows()]
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
     print("  ".join(h.ljust(w) for h, w in zip(head, widths)))
@@ -115,6 +116,7 @@ def add_commands(sub) -> None:
     s.add_argument("--quiet", action="store_true", help="no progress output")
     s.add_argument("--retry-failed", action="store_true",
                    help="also recompute stored runs that ended in error, timeout, crash, memory or an invalid path")
+    s.add_argument("--tuned", metavar="TUNED.toml", help="apply tuned parameters (from `planbench tune`) to entries with the same label")
     s.set_defaults(func=_cmd_run)
 
     s = sub.add_parser("results", help="aggregate table per map and planner from a store")

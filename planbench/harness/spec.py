@@ -14,13 +14,14 @@ from planbench.core.gridmap import CORNER_RULES
 from planbench.errors import PlanbenchError, SpecError
 
 CAMPAIGN_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "time_limit": (int, float), "description": str,
-                 "memory_limit": (int, float)}
+                 "memory_limit": (int, float), "tuned": str}
 MAP_KEYS = {"file": str, "scen": str, "name": str, "corner": str, "start": list, "goal": list, "buckets": list,
             "every": int, "lines": list, "limit": int, "start_heading": (int, float), "goal_heading": (int, float)}
-PLANNER_KEYS = {"name": str, "label": str, "params": dict, "smoother": str, "smoother_params": dict, "runs": int}
+PLANNER_KEYS = {"name": str, "label": str, "params": dict, "smoother": str, "smoother_params": dict, "runs": int, "tune": dict}
 TOP_KEYS = {"campaign": dict, "maps": list, "planners": list, "experiments": list}
 EXPERIMENT_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "maps": list, "planners": list,
-                   "description": str, "paper_table": str, "turning_radius": (int, float)}
+                   "description": str, "paper_table": str, "turning_radius": (int, float), "tuned": str,
+                   "tuning_budget": str}
 DEFAULT_TIME_LIMIT = 300.0
 INT64_MAX = 2**63 - 1
 MAX_RUNS = 1_000_000
@@ -54,6 +55,7 @@ class PlannerEntry:
     smoother: str | None = None
     smoother_params: dict[str, Any] = field(default_factory=dict)
     runs: int | None = None
+    tune: dict[str, Any] = field(default_factory=dict)  # search-space overrides for `planbench tune`
 
 
 @dataclass(frozen=True)
@@ -184,7 +186,11 @@ def _planner_entry(file: FsPath, i: int, t: dict, registry, within: str = "") ->
         raise SpecError(f"{file}: {where}: missing key 'name' (a planner from `planbench plugins`)")
     try:
         cls = registry.planner(t["name"])
-        cls.configure(t.get("params", {}))  # validates names and types now, before any run
+        planner = cls.configure(t.get("params", {}))  # validates names and types now, before any run
+        if t.get("tune"):
+            from planbench.tune.space import search_space
+
+            search_space(cls.Params, planner.params, t["tune"], f"planner {t['name']!r}")  # `planbench tune` overrides
         smoother = t.get("smoother")
         if smoother not in (None, "none"):
             registry.smoother(smoother).configure(t.get("smoother_params", {}))
@@ -199,6 +205,7 @@ def _planner_entry(file: FsPath, i: int, t: dict, registry, within: str = "") ->
         smoother=t.get("smoother"),
         smoother_params=dict(t.get("smoother_params", {})),
         runs=t.get("runs"),
+        tune=dict(t.get("tune", {})),
     )
 
 
@@ -207,6 +214,28 @@ def _number(file: FsPath, where: str, table: dict, key: str, default, low: float
     if v is not None and (v <= low if strict else v < low):
         raise SpecError(f"{file}: {where}: {key} must be {'>' if strict else '>='} {low:g}, got {v}")
     return v
+
+
+def _apply_tuned(file: FsPath, where: str, planners: tuple[PlannerEntry, ...], tuned: FsPath, registry) -> tuple[PlannerEntry, ...]:
+    """Entries whose label has a table in the tuned file get its parameters; the entry's own ``params`` win."""
+    from planbench.tune.tuned import read_tuned
+
+    table = read_tuned(tuned)
+    out = []
+    for pe in planners:
+        te = table.get(pe.label)
+        if te is None:
+            out.append(pe)
+            continue
+        if te.planner != pe.name:
+            raise SpecError(f"{file}: {where}: {tuned.name} tunes {pe.label!r} as planner {te.planner!r}, the spec runs {pe.name!r}")
+        params = {**te.params, **pe.params}
+        try:
+            registry.planner(pe.name).configure(params)
+        except PlanbenchError as exc:
+            raise SpecError(f"{file}: {where}: tuned parameters of {pe.label!r} from {tuned.name}: {exc}") from None
+        out.append(PlannerEntry(pe.name, pe.label, params, pe.smoother, pe.smoother_params, pe.runs, pe.tune))
+    return tuple(out)
 
 
 def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults: dict) -> Experiment:
@@ -224,6 +253,10 @@ def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults
                             "give each map entry its own name (it names the rows of the report)")
         seen[m.name] = i
     planners = tuple(_planner_entry(file, i, p, registry, where) for i, p in enumerate(t["planners"]))
+    tuned = defaults.get("tuned_override") or t.get("tuned") or defaults.get("tuned")
+    if tuned:
+        path = tuned if isinstance(tuned, FsPath) else (file.parent / tuned).resolve()
+        planners = _apply_tuned(file, where, planners, path, registry)
     labels = [p.label for p in planners]
     dup = {x for x in labels if labels.count(x) > 1}
     if dup:
@@ -247,8 +280,11 @@ def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults
     )
 
 
-def parse_spec(text: str, file: FsPath, registry) -> CampaignSpec:
-    """Validate a spec's text; every problem is a SpecError naming the file, the table and the key."""
+def parse_spec(text: str, file: FsPath, registry, tuned: str | FsPath | None = None) -> CampaignSpec:
+    """Validate a spec's text; every problem is a SpecError naming the file, the table and the key.
+
+    ``tuned`` (a TUNED.toml, e.g. from `planbench run --tuned`) applies to every experiment, before the spec's own
+    ``tuned`` keys; an entry's label picks its table."""
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -258,7 +294,9 @@ def parse_spec(text: str, file: FsPath, registry) -> CampaignSpec:
     camp = doc.get("campaign", {})
     _check_keys(file, "[campaign]", camp, CAMPAIGN_KEYS)
     name = camp.get("name", file.stem)
-    defaults = {k: camp[k] for k in ("runs", "seed", "budget") if k in camp}
+    defaults = {k: camp[k] for k in ("runs", "seed", "budget", "tuned") if k in camp}
+    if tuned is not None:
+        defaults["tuned_override"] = FsPath(tuned).resolve()
     _number(file, "[campaign]", camp, "runs", 1, 1)
     _number(file, "[campaign]", camp, "budget", None, 0, strict=True)
     if "experiments" in doc:
@@ -295,8 +333,8 @@ def parse_spec(text: str, file: FsPath, registry) -> CampaignSpec:
     )
 
 
-def load_spec(path: str | FsPath, registry) -> CampaignSpec:
-    """Read and validate a spec file."""
+def load_spec(path: str | FsPath, registry, tuned: str | FsPath | None = None) -> CampaignSpec:
+    """Read and validate a spec file (optionally with a TUNED.toml applied, see ``parse_spec``)."""
     p = FsPath(path)
     if not p.is_file():
         raise SpecError(f"{p}: no such campaign spec")
@@ -306,4 +344,4 @@ def load_spec(path: str | FsPath, registry) -> CampaignSpec:
         raise SpecError(f"{p}: not UTF-8 text ({exc.reason} at byte {exc.start}); save the spec as UTF-8") from None
     except OSError as exc:
         raise SpecError(f"{p}: cannot read the spec ({exc.strerror})") from None
-    return parse_spec(text, p.resolve(), registry)
+    return parse_spec(text, p.resolve(), registry, tuned)

@@ -156,8 +156,9 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                f"exact A* optimum {opt:.3f}.")
         slug = _slug(f"{ex}-{m}")
         main = tables.main_table(a_m)
-        s.table(f"{slug}-metrics", main, "Five metrics of the paper plus success rate, gap to the optimum, median time and, "
-                "where a smoother ran, the smoothed path's mean length and largest curvature.")
+        s.table(f"{slug}-metrics", main, "Five metrics of the paper plus success rate, gap to the optimum, median time, "
+                "where a smoother ran the smoothed path's mean length and largest curvature, and for ACO planners the "
+                "deadlock rate (share of launched ants that got stuck, over all runs).")
         side = tables.beside_paper(a_m, m, paper_table)
         if side is not None:
             which = "Table 3" if paper_table == "3" else tables.PN.TABLE_OF_MAP.get(m, "")
@@ -195,6 +196,10 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
             s.figure(figures.smoothed_path(best, grid, f"{m}: NMS-EACO best path, Bezier-smoothed (Eq. 15)",
                                            **fig(f"{slug}-bezier")),
                      "The paper's Fig. 9: the cubic Bezier smoothing of NMS-EACO's best path, coloured by curvature.")
+        sections.append(s)
+    if meta.get("tuned") and ref is not None:
+        s = Section(f"{ex}: does NMS-EACO still lead?", level=3)
+        s.items(tables.tuned_leads(agg, ref, meta.get("tuning_budget", "")))
         sections.append(s)
     if paper_table == "6-8" and ref is not None and agg["map"].nunique() > 1:
         s = Section(f"{ex}: Table 9 and the paper's orderings", level=3)

@@ -12,16 +12,20 @@ MAIN_COLUMNS = {
     "label": "algorithm", "runs": "runs", "success_rate": "success", "best_length": "best", "mean_length": "mean",
     "std_length": "std", "mean_turns": "turns", "mean_convergence_generation": "conv. gen.", "gap_to_optimum": "gap %",
     "median_time_ms": "median ms", "smoothed_mean_length": "smoothed length", "smoothed_max_curvature": "max curvature",
+    "deadlock_rate": "deadlock rate",
 }
 
 
 def main_table(agg: pd.DataFrame) -> pd.DataFrame:
-    """The paper's five metrics plus success rate, gap to the A* optimum, median time and the smoothed path."""
+    """The paper's five metrics plus success rate, gap to the A* optimum, median time, the smoothed path and the
+    deadlock rate (share of launched ants lost: a colony that loses half its ants pays for it here)."""
     t = agg.copy()
     t["median_time_ms"] = t["median_time_s"] * 1e3
     t = t[list(MAIN_COLUMNS)].rename(columns=MAIN_COLUMNS)
     if t["smoothed length"].isna().all():
         t = t.drop(columns=["smoothed length", "max curvature"])
+    if t["deadlock rate"].isna().all():  # no ACO planner in this table
+        t = t.drop(columns=["deadlock rate"])
     return t
 
 
@@ -146,3 +150,29 @@ def drivability(runs: pd.DataFrame, turning_radius: float, slack: float = 1.02) 
             "median ms": g["time_s"].median() * 1e3,
         })
     return pd.DataFrame(rows)
+
+
+def tuned_leads(agg: pd.DataFrame, ref: str, budget: str = "", tol: float = 1e-6) -> list[str]:
+    """One sentence per map: does NMS-EACO still have the lowest mean length when every variant is tuned alike?"""
+    out = []
+    for m, g in agg.groupby("map", sort=False):
+        if ref not in set(g["label"]):
+            continue
+        r = g[g["label"] == ref].iloc[0]
+        others = g[(g["label"] != ref) & g["mean_length"].notna()]
+        if others.empty:
+            continue
+        best = others.loc[others["mean_length"].idxmin()]
+        how = f"with every variant tuned alike ({budget})" if budget else "with every variant tuned alike"
+        ours, theirs = r["mean_length"], best["mean_length"]
+        tied = others.loc[(others["mean_length"] - ours).abs() <= tol, "label"].tolist()
+        if tied:
+            out.append(f"{m}: {how}, NMS-EACO shares the lead in mean length with {', '.join(tied)} "
+                       f"({ours:.2f}; optimum {r['optimum']:.2f}).")
+        elif ours < theirs:
+            out.append(f"{m}: {how}, NMS-EACO still leads in mean length ({ours:.2f} against the best other, "
+                       f"{best['label']}, {theirs:.2f}).")
+        else:
+            out.append(f"{m}: {how}, NMS-EACO does not lead in mean length: {best['label']} is shorter "
+                       f"({theirs:.2f} against {ours:.2f}).")
+    return out
