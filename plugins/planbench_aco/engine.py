@@ -36,8 +36,10 @@ from planbench_search.kernels import COST, DX, DY
 N_P = 24
 # ---- int parameters S[...]
 (S_ANTS, S_ITERS, S_HEUR, S_UMODE, S_EPSMODE, S_UPDATE, S_DEPOSIT, S_GOAL_TAKE, S_REINIT, S_NEG_FEEDBACK, S_EXTENDED,
- S_Q0MODE, S_CLAMP, S_TOPK, S_RULE, S_EXT_PREFIX) = range(16)
-N_S = 16
+ S_Q0MODE, S_CLAMP, S_TOPK, S_RULE, S_EXT_PREFIX, S_STOP, S_DONE) = range(18)
+N_S = 18
+# S_STOP: set to 1 by another thread when the run's budget is spent (the kernel releases the GIL and checks it
+# between generations); S_DONE: generations completed, written by the kernel.
 
 # heuristic modes (S_HEUR): built-in 1/d_jE, 1/d_ij, Eq. 5, or a per-edge table computed by the variant
 HEUR_GOAL_INV, HEUR_STEP_INV, HEUR_EQ5, HEUR_TABLE = 0, 1, 2, 3
@@ -190,7 +192,7 @@ def _deposit(tau, cells, dirs, k, steps, amount):
         tau[cells[k, s] * 8 + dirs[k, s]] += amount
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, tau_init, log_eta, log_eta_turn, log_static, align,
                P, S, seed):
     """Run all iterations of one colony.
@@ -252,6 +254,9 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, tau_ini
     since_improve = 0
     n_ext = int(round(P[P_EXT_FRACTION] * ants)) if S[S_EXTENDED] == 1 else 0
     for it in range(iters):
+        if it > 0 and S[S_STOP] != 0:  # the budget is spent: stop between generations (at least one runs)
+            break
+        S[S_DONE] = it + 1
         n_it = it + 1
         u = eq6_u(n_it, iters)  # Eq. 6
         if S[S_UMODE] == U_EXPONENT:

@@ -14,6 +14,10 @@ from dataclasses import dataclass, field, fields, replace
 from typing import Literal
 
 
+MAX_ANTS = 100_000
+MAX_ITERATIONS = 1_000_000
+
+
 def _p(default, doc, tune: tuple | None = None, log: bool = False, choices: tuple | None = None, when: str | None = None):
     """A parameter field: its doc and, for `planbench tune`, its search space.
 
@@ -87,8 +91,9 @@ class AcoParams:
 
     def __post_init__(self) -> None:
         checks = [
-            (self.ants >= 1, "ants must be >= 1"),
-            (self.iterations >= 1, "iterations must be >= 1"),
+            (1 <= self.ants <= MAX_ANTS, f"ants must be between 1 and {MAX_ANTS}"),
+            # The history keeps a few numbers per iteration: a cap keeps a typo from allocating gigabytes.
+            (1 <= self.iterations <= MAX_ITERATIONS, f"iterations must be between 1 and {MAX_ITERATIONS}"),
             (0.0 < self.rho <= 1.0, "rho must lie in (0, 1]"),
             (self.tau0 > 0, "tau0 must be > 0"),
             (self.Q > 0, "Q must be > 0"),
