@@ -123,6 +123,9 @@ def smooth_and_measure(smoother: Smoother, path: Path, problem: Problem, metrics
         "length": _num(values.get("length")),
         "max_curvature": _num(values.get("max_curvature")),
         "min_clearance": _num(values.get("min_clearance")),
+        "turns": _num(values.get("turns")),
+        "min_turn_radius": _num(values.get("min_turn_radius")),
+        "heading_change": _num(values.get("heading_change")),
         "time_s": time.perf_counter() - t0,
         "path": sp.as_cell_coords(),
     }

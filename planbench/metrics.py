@@ -1,13 +1,33 @@
 """Metrics, computed by the harness the same way for every planner, and their aggregates over runs.
 
-Definitions (documented once, used everywhere):
+Definitions (documented once, used everywhere; every path is refereed before it is measured):
 - length: Euclidean length of the returned polyline, in cells.
-- turns: interior waypoints where the heading changes by more than ``TURN_TOL`` rad; collinear
-  waypoints and zero-length segments do not count. On a grid path this is the paper's "turn times".
+- Kinematic claims: a path that claims headings and a minimum turning radius, which the referee
+  verified (chords along the mean heading, heading change per length within 1.02 / radius), is a
+  *verified curve*: its heading is the claimed one and each segment's curvature is |dtheta| / ds.
+  Every other path is a *polyline*: its heading changes only at vertices, where the curvature is
+  unbounded (a real car cannot turn on the spot).
+- min turn radius: on a polyline 0 when any vertex turns by more than ``TURN_TOL`` rad; on a
+  verified curve the smallest ds / |dtheta| over segments that turn by more than ``TURN_TOL``;
+  ``None`` (stored as null) for a straight path. A path is drivable for radius r only when its min
+  turn radius is at least r / ``DRIVABLE_SLACK`` (2 % sampling slack, the referee's), or it is straight.
+- max curvature: the same rule: ``inf`` at a turning polyline vertex, the largest |dtheta| / ds on a
+  verified curve, 0 on a straight path. (Menger curvature over long segments is not a car's curvature.)
+- turns: turning stretches. A *turning sample* is a polyline vertex (or a segment of a verified
+  curve) whose heading changes by more than ``TURN_TOL``; consecutive turning samples that turn the
+  same way merge into one turn, so an arc sampled every 0.05 cell is one turn, not hundreds.
+  On a polyline two turning vertices merge only when the segment between them is shorter than
+  ``MERGE_STEP`` (0.25 cell): well above the 0.05-cell step of densely interpolated curves (OMPL,
+  B-spline, hybrid A*, rs-shortcut) and well below the shortest grid move (1 cell). So on a grid
+  polyline every turning vertex is still one turn, exactly the paper's "turn times" as before, and
+  the paper-reproduction tables keep their meaning. A cusp (the car stops and reverses) does not
+  change the heading and is not a turn.
+- heading change: total absolute heading change along the path in radians (the sum of |turn| over
+  turning samples); angle over length (AOL, Bench-MR): heading change / length, rad per cell.
 - convergence generation: the first iteration (1-based) whose best-so-far equals the run's final
-  best (within 1e-9), i.e. when the run stopped improving.
-- max curvature: largest Menger curvature (1 / circumradius) over consecutive waypoint triples; where a path
-  claims headings, triples at a cusp (the motion reverses along the heading) are skipped.
+  best (within 1e-9), i.e. when the run stopped improving. Iterations mean different things for
+  different planners (an ACO generation of 50 ants, one RRT* sample): compare convergence only
+  between planners of one family; across families compare best length against seconds.
 - min clearance: smallest distance from the polyline, sampled every 0.05 cell, to an obstacle square.
 - std dev: sample standard deviation (ddof = 1) of the runs' best lengths.
 - gap to optimum: 100 * (mean length - optimum) / optimum, in percent of the exact A* optimum.
@@ -20,9 +40,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from planbench.core.model import Path, Problem
-from planbench.referee import mean_headings
+from planbench.referee import CURVATURE_SLACK, wrap_angle
 
 TURN_TOL = 1e-3
+MERGE_STEP = 0.25  # cells: polyline turning vertices closer than this belong to one turn (see module doc)
+DRIVABLE_SLACK = CURVATURE_SLACK
 CONVERGENCE_TOL = 1e-9
 CLEARANCE_STEP = 0.05
 STD_DDOF = 1
@@ -37,36 +59,90 @@ def length(path: Path) -> float:
     return path.length
 
 
-def turns(path: Path, tol: float = TURN_TOL) -> int:
-    seg = _segments(path)
+@dataclass(frozen=True)
+class TurnProfile:
+    """Where a path turns and how sharply: one entry per turning sample, in path order."""
+
+    verified: bool  # a verified curve (headings + radius claimed) rather than a polyline
+    angle: np.ndarray  # signed heading change of each turning sample (rad)
+    radius: np.ndarray  # turning radius at each sample (0 at a polyline vertex)
+    merge: np.ndarray  # bool per sample after the first: continues the previous sample's turn
+
+
+def claims_curve(path: Path) -> bool:
+    """Whether the path claims headings and a positive turning radius (the referee checks both)."""
+    return (path.headings is not None and path.min_turn_radius is not None and path.min_turn_radius > 0
+            and len(path.headings) == len(path.points))
+
+
+def turn_profile(path: Path, tol: float = TURN_TOL) -> TurnProfile:
+    """The turning samples of a path, by the module's rule (verified curve or polyline)."""
+    if claims_curve(path):
+        seg = np.diff(path.points, axis=0)
+        ds = np.hypot(seg[:, 0], seg[:, 1])
+        dth = wrap_angle(np.diff(path.headings))
+        idx = np.flatnonzero(np.abs(dth) > tol)
+        ang = dth[idx]
+        rad = ds[idx] / np.abs(ang)
+        merge = (np.diff(idx) == 1) & (np.sign(ang[1:]) == np.sign(ang[:-1]))
+        return TurnProfile(True, ang, rad, merge)
+    pts = path.points
+    keep = np.ones(len(pts), dtype=bool)
+    keep[1:] = np.hypot(*np.diff(pts, axis=0).T) > 1e-12
+    pts = pts[keep]
+    seg = np.diff(pts, axis=0)
     if len(seg) < 2:
-        return 0
-    ang = np.arctan2(seg[:, 1], seg[:, 0])
-    d = np.abs((np.diff(ang) + np.pi) % (2 * np.pi) - np.pi)
-    return int((d > tol).sum())
+        return TurnProfile(False, np.zeros(0), np.zeros(0), np.zeros(0, dtype=bool))
+    heading = np.arctan2(seg[:, 1], seg[:, 0])
+    turn = wrap_angle(np.diff(heading))  # at vertex v = 1 .. n-2 (index v - 1)
+    idx = np.flatnonzero(np.abs(turn) > tol)
+    ang = turn[idx]
+    seglen = np.hypot(seg[:, 0], seg[:, 1])
+    # Vertices idx[k] + 1 and idx[k + 1] + 1 are adjacent when idx differs by 1; the segment between them is seglen[idx + 1].
+    adjacent = np.diff(idx) == 1
+    short = seglen[idx[:-1] + 1] < MERGE_STEP if len(idx) > 1 else np.zeros(0, dtype=bool)
+    merge = adjacent & short & (np.sign(ang[1:]) == np.sign(ang[:-1]))
+    return TurnProfile(False, ang, np.zeros(len(ang)), merge)
+
+
+def turns(path: Path, tol: float = TURN_TOL) -> int:
+    """Turning stretches: turning samples, minus those that continue the previous sample's turn."""
+    prof = turn_profile(path, tol)
+    return int(len(prof.angle) - np.count_nonzero(prof.merge))
+
+
+def min_turn_radius(path: Path) -> float | None:
+    """0 at a turning polyline vertex, the smallest arc radius of a verified curve, None when straight."""
+    prof = turn_profile(path)
+    if len(prof.angle) == 0:
+        return None
+    return float(prof.radius.min())
 
 
 def max_curvature(path: Path) -> float:
-    """Largest Menger curvature; on a path with headings, the cusps where it reverses are not curves."""
-    p = path.points
-    keep = np.ones(len(p), dtype=bool)
-    keep[1:] = np.hypot(*np.diff(p, axis=0).T) > 1e-12
-    p = p[keep]
-    if len(p) < 3:
+    """1 / min turn radius: inf at a turning polyline vertex, 0 on a straight path."""
+    r = min_turn_radius(path)
+    if r is None:
         return 0.0
-    a = p[1:-1] - p[:-2]
-    b = p[2:] - p[1:-1]
-    c = p[2:] - p[:-2]
-    cross = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
-    den = np.hypot(*a.T) * np.hypot(*b.T) * np.hypot(*c.T)
-    k = np.where(den > 1e-15, 2.0 * cross / np.maximum(den, 1e-300), np.inf)
-    if path.headings is not None and len(path.headings) == len(keep):
-        h = path.headings[keep]
-        seg = np.diff(p, axis=0)
-        mid = mean_headings(h)
-        forward = seg[:, 0] * np.cos(mid) + seg[:, 1] * np.sin(mid) >= 0
-        k = np.where(forward[:-1] != forward[1:], 0.0, k)  # a cusp: the car stops and reverses
-    return float(k.max())
+    return math.inf if r <= 0 else 1.0 / r
+
+
+def heading_change(path: Path) -> float:
+    """Total absolute heading change in radians."""
+    return float(np.abs(turn_profile(path).angle).sum())
+
+
+def angle_over_length(path: Path) -> float:
+    """Bench-MR's AOL: total absolute heading change per cell of length."""
+    L = path.length
+    return heading_change(path) / L if L > 0 else 0.0
+
+
+def drivable(min_radius: float | None, turning_radius: float) -> bool:
+    """A refereed path is drivable for ``turning_radius`` when straight or its min turn radius is at least it (2 % slack)."""
+    if min_radius is None or (isinstance(min_radius, float) and math.isnan(min_radius)):
+        return True
+    return min_radius * DRIVABLE_SLACK >= turning_radius
 
 
 def sample_polyline(points: np.ndarray, step: float) -> np.ndarray:

@@ -28,8 +28,12 @@ class Verdict:
         return self.valid
 
 
-def _wrap(a: np.ndarray | float):
+def wrap_angle(a: np.ndarray | float):
+    """Angle(s) wrapped to [-pi, pi)."""
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+_wrap = wrap_angle
 
 
 def mean_headings(headings: np.ndarray) -> np.ndarray:

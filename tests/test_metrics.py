@@ -28,9 +28,44 @@ def test_convergence_generation_first_reach_of_final_best():
 
 def test_max_curvature_of_a_sampled_circle():
     t = np.linspace(0, math.pi, 200)
-    p = Path(np.column_stack([5 + 2 * np.cos(t), 5 + 2 * np.sin(t)]))
+    pts = np.column_stack([5 + 2 * np.cos(t), 5 + 2 * np.sin(t)])
+    # A verified curve (headings and a radius claimed): the arc's own curvature.
+    p = Path(pts, headings=t + math.pi / 2, min_turn_radius=2.0)
     assert M.max_curvature(p) == pytest.approx(0.5, rel=1e-3)
+    assert M.min_turn_radius(p) == pytest.approx(2.0, rel=1e-3)
+    assert M.turns(p) == 1  # one turning stretch, not 198 samples
+    assert M.heading_change(p) == pytest.approx(math.pi)
+    assert M.angle_over_length(p) == pytest.approx(math.pi / p.length)
+    # The same samples without claims are a polyline: every vertex is a kink of radius 0.
+    assert M.max_curvature(Path(pts)) == math.inf and M.min_turn_radius(Path(pts)) == 0.0
+    assert M.turns(Path(pts)) == 1  # vertices 0.03 apart merge into one stretch
     assert M.max_curvature(Path.from_cells([(0, 0), (1, 0), (2, 0)])) == 0.0
+    assert M.min_turn_radius(Path.from_cells([(0, 0), (1, 0), (2, 0)])) is None
+
+
+def test_one_45_degree_kink_is_radius_zero_and_never_drivable():
+    p = Path(np.array([[0.5, 0.5], [5.5, 0.5], [9.5, 4.5]]))
+    assert M.min_turn_radius(p) == 0.0 and M.max_curvature(p) == math.inf
+    assert M.turns(p) == 1 and M.heading_change(p) == pytest.approx(math.pi / 4)
+    for r in (1e-3, 0.5, 1.5, 10.0):
+        assert not M.drivable(M.min_turn_radius(p), r)
+    assert M.drivable(None, 1.5)  # straight
+    assert M.drivable(1.48, 1.5) and not M.drivable(1.46, 1.5)  # 2 % slack
+
+
+def test_grid_polyline_turns_stay_one_per_turning_vertex():
+    # A zigzag of unit moves: every turning vertex is its own turn (the paper's turn times).
+    p = Path.from_cells([(0, 0), (1, 0), (2, 1), (3, 1), (4, 2), (5, 2)])
+    assert M.turns(p) == 4
+    # Left then right on a verified curve: two stretches.
+    t = np.linspace(0, 1, 21)
+    a = np.column_stack([np.sin(t), 1 - np.cos(t)])
+    end, h_end = a[-1], 1.0
+    c = end + np.array([-math.sin(h_end), math.cos(h_end)])  # centre of the right turn (screen: y down)
+    b = np.column_stack([c[0] + np.sin(h_end - t[1:]), c[1] - np.cos(h_end - t[1:])])
+    pts = np.vstack([a, b]) + 5
+    h = np.concatenate([t, h_end - t[1:]])
+    assert M.turns(Path(pts, headings=h, min_turn_radius=1.0)) == 2
 
 
 def test_min_clearance_exact():

@@ -109,15 +109,18 @@ def test_drivability_counts_runs_within_the_turning_radius():
     runs = pd.DataFrame({
         "label": ["grid", "grid", "car", "car"], "valid": [True, True, True, False], "smoother": ["bezier", "bezier", None, None],
         "smoothed_valid": [1, 1, None, None], "smoothed_length": [10.0, 12.0, None, None], "smoothed_max_curvature": [0.5, 3.0, None, None],
-        "length": [11.0, 13.0, 14.0, None], "max_curvature": [9.0, 9.0, 0.66, None], "path": ["[]"] * 4, "smoothed_path": ["[]"] * 4,
+        "smoothed_min_turn_radius": [2.0, 0.0, None, None], "smoothed_turns": [3, 4, None, None],
+        "length": [11.0, 13.0, 14.0, None], "max_curvature": [9.0, 9.0, 0.66, None], "min_turn_radius": [0.0, 0.0, 1.5, None],
+        "turns": [9, 9, 5, None], "path": ["[]"] * 4, "smoothed_path": ["[]"] * 4,
         "time_s": [0.001, 0.003, 1.0, 2.0], "history": ["[5.0, 4.0]", "[null, 6.0]", "[null, null, 3.0, 2.0]", "[null]"],
         "history_time": [None, None, "[0.1, 0.2, 0.4, 1.0]", None],
     })
     t = drivability(runs, 1.5).set_index("algorithm")
-    assert t.loc["grid", "drivable (r = 1.5)"] == 0.5  # curvature 0.5 <= 1.02/1.5, 3.0 is not
+    assert t.loc["grid", "drivable (r = 1.5)"] == 0.5  # radius 2.0 >= 1.5, 0 (a kink) is not
     assert t.loc["grid", "mean length"] == 11.0 and t.loc["grid", "final path"] == "smoothed"
     assert t.loc["car", "success"] == 0.5 and t.loc["car", "drivable (r = 1.5)"] == 0.5
-    assert t.loc["car", "median max curvature"] == 0.66 and t.loc["car", "median ms"] == 1500.0
+    assert t.loc["car", "median min turn radius"] == 1.5 and t.loc["grid", "mean turns"] == 3.5
+    assert t.loc["car", "median ms"] == 1500.0
     assert t.loc["car", "median first solution ms"] == pytest.approx(400.0)  # its clock at the first finite cost
     assert t.loc["grid", "median first solution ms"] == pytest.approx((0.0005 + 0.003) / 2 * 1e3)  # spread evenly
 

@@ -32,7 +32,8 @@ CREATE TABLE IF NOT EXISTS runs (
     convergence_generation REAL, iterations INTEGER, time_s REAL, wall_s REAL,
     smoothed_valid INTEGER, smoothed_length REAL, smoothed_max_curvature REAL, smoothed_min_clearance REAL,
     smoothed_reason TEXT, path TEXT, smoothed_path TEXT, history TEXT, history_time TEXT, info TEXT,
-    worker TEXT, finished REAL,
+    worker TEXT, finished REAL, min_turn_radius REAL, heading_change REAL, aol REAL,
+    smoothed_turns REAL, smoothed_min_turn_radius REAL, smoothed_heading_change REAL,
     PRIMARY KEY (campaign, experiment, key)
 );
 CREATE TABLE IF NOT EXISTS maps (
@@ -45,12 +46,16 @@ CREATE TABLE IF NOT EXISTS current (
 );
 """
 
+# Added with the kinematic metrics (planbench.metrics); older stores gain them on open.
+KINEMATIC_COLUMNS = ("min_turn_radius", "heading_change", "aol", "smoothed_turns", "smoothed_min_turn_radius",
+                     "smoothed_heading_change")
 COLUMNS = (
     "key", "campaign", "experiment", "map", "problem", "corner", "start_x", "start_y", "goal_x", "goal_y", "optimum",
     "planner", "planner_version", "label", "params", "smoother", "seed", "budget", "status", "valid", "reason",
     "length", "turns", "max_curvature", "min_clearance", "convergence_generation", "iterations", "time_s",
     "wall_s", "smoothed_valid", "smoothed_length", "smoothed_max_curvature", "smoothed_min_clearance",
     "smoothed_reason", "path", "smoothed_path", "history", "history_time", "info", "worker", "finished",
+    *KINEMATIC_COLUMNS,
 )
 
 
@@ -74,6 +79,10 @@ class Store:
             self.db.execute("PRAGMA journal_mode=WAL")
             self.db.execute("PRAGMA synchronous=NORMAL")
             self.db.executescript(SCHEMA)
+            have = {r[1] for r in self.db.execute("PRAGMA table_info(runs)")}
+            for col in KINEMATIC_COLUMNS:  # stores written before the kinematic metrics existed
+                if col not in have:
+                    self.db.execute(f"ALTER TABLE runs ADD COLUMN {col} REAL")
         except sqlite3.DatabaseError as exc:
             raise StoreError(f"{self.path}: not a planbench result store ({exc})") from None
 
@@ -137,7 +146,8 @@ class Store:
         row.update(
             status=out.status, valid=int(out.valid), reason=out.reason, length=_num(m.get("length")),
             turns=_num(m.get("turns")), max_curvature=_num(m.get("max_curvature")), min_clearance=_num(m.get("min_clearance")),
-            convergence_generation=_num(out.convergence_generation), iterations=out.iterations, time_s=_num(out.time_s),
+            min_turn_radius=_num(m.get("min_turn_radius")), heading_change=_num(m.get("heading_change")),
+            aol=_num(m.get("aol")), convergence_generation=_num(out.convergence_generation), iterations=out.iterations, time_s=_num(out.time_s),
             path=json.dumps(out.path) if out.path is not None else None,
             history=json.dumps([_num(v) for v in out.history]),
             history_time=json.dumps(out.history_time) if out.history_time is not None else None,
@@ -148,7 +158,8 @@ class Store:
             row.update(
                 smoothed_valid=int(bool(s.get("valid"))), smoothed_length=_num(s.get("length")),
                 smoothed_max_curvature=_num(s.get("max_curvature")), smoothed_min_clearance=_num(s.get("min_clearance")),
-                smoothed_reason=s.get("reason", ""), smoothed_path=json.dumps(s.get("path")) if s.get("path") else None,
+                smoothed_turns=_num(s.get("turns")), smoothed_min_turn_radius=_num(s.get("min_turn_radius")),
+                smoothed_heading_change=_num(s.get("heading_change")), smoothed_reason=s.get("reason", ""), smoothed_path=json.dumps(s.get("path")) if s.get("path") else None,
             )
         return row
 

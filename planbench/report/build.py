@@ -122,7 +122,8 @@ def _overview(campaign: str, camp: dict, runs: pd.DataFrame, intro: str) -> Sect
     s.text(f"{len(runs)} runs in campaign `{campaign}`: " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())) + ". "
            "Every path was re-checked by the referee (exact cell traversal, endpoints, grid moves); a rejected path "
            "counts as a failure, never as a result. Metrics are computed by the harness the same way for every planner: "
-           "length in cells, turns = heading changes between consecutive segments, convergence generation = first "
+           "length in cells, turns = turning stretches (a polyline vertex or a run of curve samples turning one way), min turn "
+           "radius = 0 at a polyline kink and the arc radius of a referee-verified curve, convergence generation = first "
            "iteration reaching the run's final best, std = sample standard deviation (ddof 1) of the runs' lengths, "
            "gap % = 100 (mean - A* optimum) / optimum.")
     return s
@@ -171,8 +172,9 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, out: FsPat
         if radius:
             s.table(f"{slug}-drivability", tables.drivability(r_m, float(radius)),
                     f"The path a car would drive (smoothed where a smoother ran, else the planner's own): its length, its "
-                    f"largest curvature, and the share of runs whose curvature stays within 1/{radius:g} (2 % slack), "
-                    f"i.e. drivable by the Ackermann car of turning radius {radius:g}.")
+                    f"min turn radius (0 at a polyline kink; the arc radius of a curve whose headings and radius the referee "
+                    f"verified), turning stretches, and the share of runs whose min turn radius is at least {radius:g} "
+                    f"(2 % slack), i.e. drivable by the Ackermann car of turning radius {radius:g}.")
             s.figure(figures.best_paths(tables.final_paths(r_m), grid, f"{m}: shortest final path of each algorithm",
                                         out / "figures" / f"{slug}-final-paths.png", "final_path", "final_length", "final_valid"),
                      "The shortest final (smoothed or kinematic) path of each algorithm.")

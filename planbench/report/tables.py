@@ -5,6 +5,7 @@ import numpy as np
 import pandas as pd
 
 from planbench.harness.results import median_first_solution_s
+from planbench.metrics import DRIVABLE_SLACK
 from planbench.report import paper_numbers as PN
 from planbench.report.stats import compare, median_ci
 
@@ -118,30 +119,34 @@ def final_paths(runs: pd.DataFrame) -> pd.DataFrame:
     """Per run, the path a robot would drive: the smoothed one where a smoother ran, else the planner's own."""
     r = runs.copy()
     smoothed = r["smoother"].fillna("").astype(bool)
+    col = lambda name, default=np.nan: r[name] if name in r else pd.Series(default, index=r.index)  # noqa: E731
     r["final_valid"] = np.where(smoothed, r["smoothed_valid"].fillna(0).astype(bool), r["valid"])
     r["final_length"] = np.where(smoothed, r["smoothed_length"], r["length"])
     r["final_curvature"] = np.where(smoothed, r["smoothed_max_curvature"], r["max_curvature"])
+    r["final_min_turn_radius"] = np.where(smoothed, col("smoothed_min_turn_radius"), col("min_turn_radius"))
+    r["final_turns"] = np.where(smoothed, col("smoothed_turns"), r["turns"])
     r["final_path"] = np.where(smoothed, r["smoothed_path"], r["path"])
     return r
 
 
-def drivability(runs: pd.DataFrame, turning_radius: float, slack: float = 1.02) -> pd.DataFrame:
-    """Head to head: success, final length and curvature, and the share of runs a car of this radius can drive."""
+def drivability(runs: pd.DataFrame, turning_radius: float, slack: float = DRIVABLE_SLACK) -> pd.DataFrame:
+    """Head to head: success, final length, min turn radius (0 at a kink), turns, and the share a car of this radius can drive."""
     r = final_paths(runs)
-    limit = slack / turning_radius
     rows = []
     for label in dict.fromkeys(r["label"]):
         g = r[r["label"] == label]
         ok = g[g["valid"] & g["final_valid"]]
-        k = ok["final_curvature"].to_numpy(dtype=float)
+        rad = ok["final_min_turn_radius"].to_numpy(dtype=float)  # NaN: a straight path
+        straight_or_wide = np.isnan(rad) | (rad * slack >= turning_radius)
         rows.append({
             "algorithm": label, "runs": len(g), "success": len(ok) / len(g) if len(g) else np.nan,
             "final path": "smoothed" if g["smoother"].fillna("").astype(bool).any() else "own",
             "mean length": ok["final_length"].mean() if len(ok) else np.nan,
             "best length": ok["final_length"].min() if len(ok) else np.nan,
-            "median max curvature": float(np.median(k)) if len(k) else np.nan,
-            "worst max curvature": float(k.max()) if len(k) else np.nan,
-            f"drivable (r = {turning_radius:g})": np.count_nonzero(k <= limit) / len(g) if len(g) else np.nan,
+            "median min turn radius": float(np.nanmedian(rad)) if np.isfinite(rad).any() else np.nan,
+            "worst min turn radius": float(np.nanmin(rad)) if np.isfinite(rad).any() else np.nan,
+            "mean turns": ok["final_turns"].mean() if len(ok) else np.nan,
+            f"drivable (r = {turning_radius:g})": np.count_nonzero(straight_or_wide) / len(g) if len(g) else np.nan,
             "median first solution ms": median_first_solution_s(ok) * 1e3,
             "median ms": g["time_s"].median() * 1e3,
         })
