@@ -19,7 +19,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal
 
-Space = Literal["reeds-shepp", "dubins", "se2"]
+Space = Literal["reeds-shepp", "dubins", "se2", "r2"]
 
 
 def _p(default, doc):
@@ -35,7 +35,8 @@ def ackermann_radius(wheelbase: float, max_steering_deg: float) -> float:
 class OmplParams:
     """What every OMPL planner takes: car model, space, headings, budget and collision checking."""
 
-    space: Space = _p("reeds-shepp", "state space: reeds-shepp (forward and reverse), dubins (forward only) or se2 (no kinematics)")
+    space: Space = _p("reeds-shepp", "state space: reeds-shepp (forward and reverse), dubins (forward only), se2 (no kinematics) or "
+                                   "r2 (RealVectorStateSpace(2): the plane, lengths comparable with grid and any-angle paths)")
     turning_radius: float | None = _p(None, "minimum turning radius in cells; None = wheelbase / tan(max_steering)")
     wheelbase: float = _p(1.0, "Ackermann wheelbase L in cells (paper Fig. 2)")
     max_steering_deg: float = _p(33.69, "Ackermann maximum steering angle in degrees (33.69 = atan(2/3): R = 1.5 L)")

@@ -94,7 +94,7 @@ class OmplPlanner(Planner):
         time_s = reply.get("time_s", wall)
         path = None
         if reply["status"] == "solved":
-            kinematic = self.params.space != "se2"
+            kinematic = self.params.space not in ("se2", "r2")
             path = Path(
                 np.asarray(reply["points"], dtype=float),
                 headings=np.asarray(reply["headings"]) if kinematic else None,

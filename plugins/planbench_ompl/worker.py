@@ -60,8 +60,10 @@ class DiscChecker:
 
     def __call__(self, state) -> bool:
         self.calls += 1
-        x = state.getX()
-        y = state.getY()
+        return self.free(state.getX(), state.getY())
+
+    def free(self, x: float, y: float) -> bool:
+        """The check itself, on a position."""
         cx = math.floor(x)
         cy = math.floor(y)
         if cx < 0 or cy < 0 or cx >= self.w or cy >= self.h:
@@ -83,12 +85,22 @@ class DiscChecker:
         return True
 
 
+class DiscCheckerR2(DiscChecker):
+    """The same disc robot on RealVectorStateSpace(2) states, whose coordinates are indexed."""
+
+    def __call__(self, state) -> bool:
+        self.calls += 1
+        return self.free(state[0], state[1])
+
+
 def _space(ob, req):
     kind = req["space"]
     if kind == "reeds-shepp":
         space = ob.ReedsSheppStateSpace(req["turning_radius"])
     elif kind == "dubins":
         space = ob.DubinsStateSpace(req["turning_radius"])
+    elif kind == "r2":
+        space = ob.RealVectorStateSpace(2)
     else:
         space = ob.SE2StateSpace()
     b = ob.RealVectorBounds(2)
@@ -102,6 +114,10 @@ def _space(ob, req):
 
 def _state(space, x: float, y: float, yaw: float):
     s = space.allocState()
+    if not hasattr(s, "setX"):  # R2: no heading
+        s[0] = x
+        s[1] = y
+        return s
     s.setX(x)
     s.setY(y)
     s.setYaw(wrap(yaw))
@@ -109,6 +125,8 @@ def _state(space, x: float, y: float, yaw: float):
 
 
 def _read(s) -> tuple[float, float, float]:
+    if not hasattr(s, "getX"):  # R2
+        return (s[0], s[1], 0.0)
     return (s.getX(), s.getY(), s.getYaw())
 
 
@@ -125,7 +143,7 @@ def _densify(space, a, b, step: float, turning_radius: float | None) -> list[tup
     so a chord much shorter than its arc hides a cusp: it is located (golden-section search for the
     farthest point along the direction of travel) and inserted, and both halves are checked again.
     """
-    if turning_radius is None:  # SE2 motions are straight segments: the endpoints say it all
+    if turning_radius is None:  # SE2 and R2 motions are straight segments: the endpoints say it all
         return [_read(a), _read(b)]
     d = space.distance(a, b)
     n = max(1, math.ceil(d / step))
@@ -183,7 +201,7 @@ def solve(req: dict) -> dict:
     ou.setLogLevel(ou.LOG_NONE)
     ou.RNG.setSeed(int(req["seed"]))
     space = _space(ob, req)
-    checker = DiscChecker(req["occupied"], req["width"], req["height"], req["robot_radius"])
+    checker = (DiscCheckerR2 if req["space"] == "r2" else DiscChecker)(req["occupied"], req["width"], req["height"], req["robot_radius"])
     ss = og.SimpleSetup(space)
     ss.setStateValidityChecker(checker)
     si = ss.getSpaceInformation()
@@ -192,7 +210,7 @@ def solve(req: dict) -> dict:
     ss.setStartState(_state(space, sx, sy, syaw))
     gx, gy = req["goal"]
     goal = ob.GoalStates(si)
-    for yaw in req["goal_yaws"]:
+    for yaw in req["goal_yaws"][:1] if req["space"] == "r2" else req["goal_yaws"]:
         goal.addState(_state(space, gx, gy, yaw))
     ss.setGoal(goal)
     ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
@@ -244,7 +262,7 @@ def solve(req: dict) -> dict:
             history[-1] = min(cost, history[-1]) if math.isfinite(history[-1]) else cost
     else:
         history, stamps = [cost], [elapsed]
-    kinematic = req["space"] != "se2"
+    kinematic = req["space"] not in ("se2", "r2")
     states = [path.getState(i) for i in range(path.getStateCount())]
     pts: list[tuple[float, float, float]] = [_read(states[0])]
     radius = req["turning_radius"] if kinematic else None
