@@ -8,7 +8,7 @@ import pytest
 
 from planbench import GridMap, Path, Problem, check_path, read_map
 from planbench.metrics import max_curvature
-from planbench_smooth.bspline import clamped_bspline
+from planbench_smooth.bspline import clamped_bspline, curve_path
 
 MAPS = __import__("pathlib").Path(__file__).resolve().parents[1] / "maps"
 
@@ -16,9 +16,13 @@ MAPS = __import__("pathlib").Path(__file__).resolve().parents[1] / "maps"
 @pytest.mark.parametrize("L", [2.0, 10.0])
 def test_corner_curvature_matches_the_closed_form(L):
     # Three control points make a quadratic Bezier; at its middle the curvature is 2 sin(45)/(L cos^2(45)) = sqrt(2)/L.
-    pts, span = clamped_bspline(np.array([[0.0, 0.0], [L, 0.0], [L, L]]), 801)
+    pts, span, heads = clamped_bspline(np.array([[0.0, 0.0], [L, 0.0], [L, L]]), 801, with_headings=True)
     assert np.allclose(pts[0], [0, 0]) and np.allclose(pts[-1], [L, L])
-    assert max_curvature(Path(pts)) == pytest.approx(math.sqrt(2) / L, rel=1e-4)
+    # As a curve claiming its tangent headings (the referee checks them), not as a polyline with kinks.
+    curve = curve_path(pts + 0.5, heads)
+    assert check_path(curve, Problem(GridMap(np.zeros((int(L) + 3, int(L) + 3), bool)), (0, 0), (int(L), int(L))))
+    assert max_curvature(curve) == pytest.approx(math.sqrt(2) / L, rel=1e-3)
+    assert max_curvature(Path(pts)) == math.inf
     # With more legs the curve is cubic, C2, and still starts and ends on the path.
     ctrl = np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 3.0], [6.0, 3.0], [6.0, 6.0]])
     pts, span = clamped_bspline(ctrl, 50)

@@ -40,8 +40,9 @@ class BsplineParams:
             raise ValueError("clearance must lie in [0, 0.5)")
 
 
-def clamped_bspline(ctrl: np.ndarray, samples: int) -> tuple[np.ndarray, np.ndarray]:
-    """Points of the clamped uniform B-spline over ``ctrl`` and, per point, the span it lies on."""
+def clamped_bspline(ctrl: np.ndarray, samples: int, with_headings: bool = False):
+    """Points of the clamped uniform B-spline over ``ctrl`` and, per point, the span it lies on (and, when
+    asked, the tangent heading at each point)."""
     n = len(ctrl)
     k = min(DEGREE, n - 1)
     spans = n - k
@@ -51,7 +52,22 @@ def clamped_bspline(ctrl: np.ndarray, samples: int) -> tuple[np.ndarray, np.ndar
     span = np.minimum(t.astype(np.int64), spans - 1)
     pts = curve(t)
     pts[0], pts[-1] = ctrl[0], ctrl[-1]  # exact ends (the clamped curve meets them up to rounding)
-    return pts, span
+    if not with_headings:
+        return pts, span
+    d = curve.derivative()(np.clip(t, 0.0, float(spans)))
+    return pts, span, np.arctan2(d[:, 1], d[:, 0])
+
+
+def curve_path(pts: np.ndarray, headings: np.ndarray) -> Path:
+    """The sampled spline as a curve that claims its tangent headings and the smallest radius its samples turn
+    with (the referee verifies both), so drivability is judged on the curve, not on 0-radius polyline vertices."""
+    seg = np.diff(pts, axis=0)
+    ds = np.hypot(seg[:, 0], seg[:, 1])
+    dth = np.abs((np.diff(headings) + np.pi) % (2 * np.pi) - np.pi)
+    turning = (dth > 1e-12) & (ds > 1e-12)
+    if not np.all(np.isfinite(headings)) or not turning.any():
+        return Path(pts)
+    return Path(pts, headings=headings, min_turn_radius=float((ds[turning] / dth[turning]).min()))
 
 
 class BsplineSmoother(Smoother):
@@ -66,10 +82,10 @@ class BsplineSmoother(Smoother):
         if len(ctrl) < 3:
             return Path(ctrl.copy())
         while True:
-            pts, span = clamped_bspline(ctrl, self.params.samples)
+            pts, span, heads = clamped_bspline(ctrl, self.params.samples, with_headings=True)
             bad = self._colliding_spans(pts, span, m)
             if not bad:
-                return Path(pts)
+                return curve_path(pts, heads)
             k = min(DEGREE, len(ctrl) - 1)
             legs = sorted({i for s in bad for i in range(s, s + k)})  # span s rests on control points s .. s + k
             lengths = np.hypot(*(ctrl[np.array(legs) + 1] - ctrl[np.array(legs)]).T)
