@@ -18,7 +18,7 @@ MAP_KEYS = {"file": str, "scen": str, "name": str, "corner": str, "start": list,
 PLANNER_KEYS = {"name": str, "label": str, "params": dict, "smoother": str, "smoother_params": dict, "runs": int}
 TOP_KEYS = {"campaign": dict, "maps": list, "planners": list, "experiments": list}
 EXPERIMENT_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "maps": list, "planners": list,
-                   "description": str, "paper_table": str, "turning_radius": (int, float)}
+                   "description": str, "paper_table": str, "turning_radius": (int, float), "summary": bool}
 DEFAULT_TIME_LIMIT = 300.0
 
 

@@ -158,11 +158,14 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, out: FsPat
                     "algorithm (successful runs), Holm-corrected per metric; A12 < 0.5 means NMS-EACO's values are lower.")
         s.figure(figures.best_paths(r_m, grid, f"{m}: best path of each algorithm", out / "figures" / f"{slug}-paths.png"),
                  "Best path of each algorithm (the paper's Figs. 5a-8a).")
+        clocked = tables._clocked(r_m)
+        if len(set(clocked.values())) > 1:  # OMPL iterations are not ACO generations: per-iteration curves of one family
+            h_m = h_m[h_m["label"].isin([l for l, c in clocked.items() if not c])]
         if not h_m.empty:
             s.figure(figures.convergence(h_m, f"{m}: convergence (median, IQR band)", out / "figures" / f"{slug}-convergence.png"),
                      "Best length so far per iteration: median over runs with the interquartile band (Figs. 5b-8b).")
         if r_m["history_time"].notna().any():
-            s.figure(figures.convergence_time(h_m, f"{m}: best length against time (median, IQR band)",
+            s.figure(figures.convergence_time(hist[hist["map"] == m], f"{m}: best length against time (median, IQR band)",
                                               out / "figures" / f"{slug}-convergence-time.png"),
                      "Best length so far against wall-clock seconds, so planners with different iteration counts "
                      "compare on one axis (ACO generations spread evenly over each run's time).")
@@ -185,6 +188,11 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, out: FsPat
                                            out / "figures" / f"{slug}-bezier.png"),
                      "The paper's Fig. 9: the cubic Bezier smoothing of NMS-EACO's best path, coloured by curvature.")
         sections.append(s)
+    if meta.get("summary"):
+        s = Section(f"{ex}: who wins on what", level=3)
+        radius = meta.get("turning_radius")
+        s.items(tables.summary_sentences(runs, float(radius) if radius else None))
+        sections.insert(1, s)
     if paper_table == "6-8" and ref is not None and agg["map"].nunique() > 1:
         s = Section(f"{ex}: Table 9 and the paper's orderings", level=3)
         s.table(f"{_slug(ex)}-table9", tables.table9(agg, ref), "Mean over the maps of (other - NMS-EACO); positive = "

@@ -73,8 +73,11 @@ def comparisons(runs: pd.DataFrame, ref: str) -> pd.DataFrame:
     x = ok[ok["label"] == ref]
     others = [l for l in dict.fromkeys(runs["label"]) if l != ref]
     rows = []
+    clocked = _clocked(runs)
     for col in ("length", "turns", "convergence_generation"):
-        for c in compare(x[col].to_numpy(), {l: ok.loc[ok["label"] == l, col].to_numpy() for l in others}, col):
+        # Convergence generations compare only within a family whose iterations mean the same (OMPL vs ACO: no).
+        against = [l for l in others if col != "convergence_generation" or clocked.get(l) == clocked.get(ref)]
+        for c in compare(x[col].to_numpy(), {l: ok.loc[ok["label"] == l, col].to_numpy() for l in against}, col):
             rows.append({"metric": col.replace("_", " "), "against": c.other, "n": f"{c.n_x} vs {c.n_y}", "U": c.u,
                          "p": c.p, "p (Holm)": c.p_holm, "A12": c.a12, "verdict": f"{ref}: {c.verdict}"})
     return pd.DataFrame(rows)
@@ -151,3 +154,50 @@ def drivability(runs: pd.DataFrame, turning_radius: float, slack: float = DRIVAB
             "median ms": g["time_s"].median() * 1e3,
         })
     return pd.DataFrame(rows)
+
+
+def _clocked(runs: pd.DataFrame) -> dict[str, bool]:
+    """Per label: whether its runs record a clock per iteration (OMPL), i.e. iterations that are not ACO generations."""
+    return {label: bool(g["history_time"].notna().any()) if "history_time" in g else False
+            for label, g in runs.groupby("label", sort=False)}
+
+
+def summary_sentences(runs: pd.DataFrame, turning_radius: float | None = None) -> list[str]:
+    """One sentence per map: who wins on final length, time and time to a first path (and drivability)."""
+    out = []
+    for m in dict.fromkeys(runs["map"]):
+        r = final_paths(runs[runs["map"] == m])
+        ok = r[r["valid"] & r["final_valid"]]
+        if ok.empty:
+            out.append(f"{m}: no planner returned an accepted path.")
+            continue
+        parts = []
+        if turning_radius:
+            rad = ok["final_min_turn_radius"].to_numpy(dtype=float)
+            ok = ok.assign(drivable=np.isnan(rad) | (rad * DRIVABLE_SLACK >= turning_radius))
+            share = ok.groupby("label", sort=False)["drivable"].sum() / r.groupby("label", sort=False).size()
+            best = share.max()
+            leaders = [l for l, v in share.items() if v == best]
+            parts.append(f"drivable in the most runs: {', '.join(leaders)} ({best:.0%})")
+            d = ok[ok["drivable"]]
+            if not d.empty:
+                mean = d.groupby("label", sort=False)["final_length"].mean()
+                parts.append(f"shortest drivable mean length: {mean.idxmin()} ({mean.min():.2f})")
+            else:
+                parts.append("no drivable path at all")
+        else:
+            mean = ok.groupby("label", sort=False)["final_length"].mean()
+            parts.append(f"shortest mean length: {mean.idxmin()} ({mean.min():.2f}; longest {mean.idxmax()} {mean.max():.2f})")
+        succ = (r["valid"] & r["final_valid"].astype(bool)).groupby(r["label"], sort=False).mean()
+        if succ.min() < 1:
+            parts.append(f"lowest success: {succ.idxmin()} ({succ.min():.0%})")
+        t = r.groupby("label", sort=False)["time_s"].median() * 1e3
+        parts.append(f"fastest: {t.idxmin()} ({t.min():.1f} ms median; slowest {t.idxmax()} {t.max():.0f} ms)")
+        first = {l: median_first_solution_s(g) * 1e3 for l, g in ok.groupby("label", sort=False)}
+        clocked = _clocked(r)
+        anytime = {l: v for l, v in first.items() if clocked.get(l) and np.isfinite(v)}
+        if anytime:
+            l = min(anytime, key=anytime.get)
+            parts.append(f"first path soonest among the OMPL planners: {l} ({anytime[l]:.0f} ms median)")
+        out.append(f"{m}: " + "; ".join(parts) + ".")
+    return out

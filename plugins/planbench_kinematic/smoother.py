@@ -27,12 +27,13 @@ class RsShortcutParams:
     headings: int = _p(16, "evenly spaced headings tried at a waypoint when the path's own heading gives no curve")
     robot_radius: float = _p(0.1, "disc robot radius in cells, in (0, 0.5) (the OMPL plugin's default)")
     sample_step: float = _p(0.05, "collision-check and output spacing along curves, cells (<= robot_radius)")
+    max_joins: int = _p(400, "attempted joins, backtracking included, before the smoother gives up")
 
     def __post_init__(self) -> None:
         checks = [
             (self.turning_radius > 0, "turning_radius must be > 0"),
             (self.max_stretch >= 1, "max_stretch must be >= 1"),
-            (self.headings >= 1, "headings must be >= 1"),
+            (self.headings >= 1 and self.max_joins >= 1, "headings and max_joins must be >= 1"),
             (0 < self.robot_radius < 0.5, "robot_radius must lie in (0, 0.5)"),
             (0 < self.sample_step <= self.robot_radius, "sample_step must lie in (0, robot_radius]"),
         ]
@@ -42,67 +43,72 @@ class RsShortcutParams:
 
 
 @nb.njit(cache=True)
-def _greedy(occ, rr, sample, pts, heads, goal_fixed, r, reverse, max_stretch, n_alt):
-    """From each reached waypoint join the farthest later one that a collision-free curve reaches.
+def _first_join(occ, rr, sample, pts, along, heads, goal_fixed, x, y, th, i, jmax, r, reverse, max_stretch, n_alt,
+                kinds, lens, nseg, total, fk, fl):
+    """The farthest waypoint j in (i, jmax] that a collision-free curve from pose (x, y, th) at waypoint i reaches.
 
     Pass 0 arrives with the path's own heading and a curve at most ``max_stretch`` times the path it
-    replaces; pass 1 (only when pass 0 finds nothing) also tries ``n_alt`` headings and allows one
-    extra loop (2 pi r). Returns (samples, count, failed waypoint or -1).
+    replaces; pass 1 (only when pass 0 finds nothing) also tries ``n_alt`` headings and allows one extra
+    loop (2 pi r). Returns (j, arrival heading, segments of the word in fk/fl), j = -1 when none.
     """
     n = len(pts)
-    along = np.zeros(n)
-    for i in range(1, n):
-        along[i] = along[i - 1] + math.hypot(pts[i, 0] - pts[i - 1, 0], pts[i, 1] - pts[i - 1, 1])
+    for pas in range(2):
+        for j in range(jmax, i, -1):
+            cap = max_stretch * (along[j] - along[i]) + 1e-9
+            if pas == 1:
+                cap += 2.0 * math.pi * r
+            fixed = j == n - 1 and goal_fixed
+            tries = 1 if (pas == 0 or fixed) else n_alt + 1
+            for a in range(tries):
+                hj = heads[j] if a == 0 else heads[j] + 2.0 * math.pi * a / n_alt
+                c = words(x, y, th, pts[j, 0], pts[j, 1], hj, r, reverse, kinds, lens, nseg, total)
+                for q in range(c):
+                    if total[q] > cap:
+                        break
+                    if word_free(occ, rr, sample, x, y, th, kinds[q], lens[q], nseg[q], r):
+                        fk[:] = kinds[q]
+                        fl[:] = lens[q]
+                        return j, hj, nseg[q]
+    return -1, 0.0, 0
+
+
+@nb.njit(cache=True)
+def _sample_word(x, y, th, fk, fl, n, r, sample):
+    out = np.zeros((word_count(fl, n, r, sample), 3))
+    word_samples(x, y, th, fk, fl, n, r, sample, out, 0)
+    return out
+
+
+def _shortcut(occ, p: "RsShortcutParams", pts: np.ndarray, heads: np.ndarray, goal_fixed: bool) -> tuple[np.ndarray | None, int]:
+    """Depth-first greedy: join the farthest reachable waypoint; when a reached pose is a dead end, go back and
+    join a nearer waypoint instead (at most ``max_joins`` attempts). Returns (samples, -1) or (None, stuck waypoint)."""
+    along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
     kinds, lens = np.zeros((80, MAX_SEG), np.int64), np.zeros((80, MAX_SEG))
     nseg, total = np.zeros(80, np.int64), np.zeros(80)
-    cap_out = 1024
-    out = np.zeros((cap_out, 3))
-    out[0, 0], out[0, 1], out[0, 2] = pts[0, 0], pts[0, 1], heads[0]
-    m = 1
-    i = 0
-    x, y, th = pts[0, 0], pts[0, 1], heads[0]
-    while i < n - 1:
-        found = -1
-        fh = 0.0
-        fk = np.zeros(MAX_SEG, np.int64)
-        fl = np.zeros(MAX_SEG)
-        fn = 0
-        for pas in range(2):
-            j = n - 1
-            while j > i and found < 0:
-                cap = max_stretch * (along[j] - along[i]) + 1e-9
-                if pas == 1:
-                    cap += 2.0 * math.pi * r
-                fixed = j == n - 1 and goal_fixed
-                tries = 1 if (pas == 0 or fixed) else n_alt + 1
-                for a in range(tries):
-                    hj = heads[j] if a == 0 else heads[j] + 2.0 * math.pi * a / n_alt
-                    c = words(x, y, th, pts[j, 0], pts[j, 1], hj, r, reverse, kinds, lens, nseg, total)
-                    for q in range(c):
-                        if total[q] > cap:
-                            break
-                        if word_free(occ, rr, sample, x, y, th, kinds[q], lens[q], nseg[q], r):
-                            found, fh, fn = j, hj, nseg[q]
-                            fk[:] = kinds[q]
-                            fl[:] = lens[q]
-                            break
-                    if found >= 0:
-                        break
-                j -= 1
-            if found >= 0:
-                break
-        if found < 0:
-            return out, m, i
-        need = m + word_count(fl, fn, r, sample) + 1
-        if need > len(out):
-            bigger = np.zeros((max(need, 2 * len(out)), 3))
-            bigger[:m] = out[:m]
-            out = bigger
-        m = word_samples(x, y, th, fk, fl, fn, r, sample, out, m)
-        out[m - 1, 0], out[m - 1, 1] = pts[found, 0], pts[found, 1]  # exact waypoint (the word ends within 1e-6 r)
-        i = found
-        x, y, th = pts[i, 0], pts[i, 1], out[m - 1, 2]
-    return out, m, -1
+    fk, fl = np.zeros(MAX_SEG, np.int64), np.zeros(MAX_SEG)
+    r, reverse, last = float(p.turning_radius), p.space == "reeds-shepp", len(pts) - 1
+    stack: list[list] = [[0, (float(pts[0, 0]), float(pts[0, 1]), float(heads[0])), last]]  # waypoint, pose, farthest target left
+    pieces: list[np.ndarray] = []
+    worst = 0
+    for _ in range(p.max_joins):
+        i, pose, jmax = stack[-1]
+        if i == last:
+            return np.vstack([np.array([stack[0][1]]), *pieces]), -1
+        j, hj, nw = _first_join(occ, p.robot_radius, p.sample_step, pts, along, heads, goal_fixed, *pose, i, jmax, r, reverse,
+                                p.max_stretch, p.headings, kinds, lens, nseg, total, fk, fl)
+        if j < 0:
+            worst = max(worst, i)
+            stack.pop()
+            if not stack:
+                return None, worst
+            pieces.pop()
+            continue
+        stack[-1][2] = j - 1
+        piece = _sample_word(*pose, fk, fl, nw, r, p.sample_step)
+        piece[-1, :2] = pts[j]  # exact waypoint (the word ends within 1e-6 r)
+        pieces.append(piece)
+        stack.append([j, (float(pts[j, 0]), float(pts[j, 1]), float(piece[-1, 2])), last])
+    return None, worst
 
 
 def path_headings(points: np.ndarray, start: float | None, goal: float | None) -> np.ndarray:
@@ -124,8 +130,8 @@ def path_headings(points: np.ndarray, start: float | None, goal: float | None) -
 
 
 class RsShortcut(Smoother):
-    """Greedy farthest-reachable shortcutting with Reeds-Shepp (or Dubins) curves of the turning radius:
-    drivable by construction, collision-checked every sample_step for the disc robot; fails honestly."""
+    """Farthest-reachable shortcutting with Reeds-Shepp (or Dubins) curves of the turning radius, backtracking
+    from dead ends: drivable by construction, collision-checked every sample_step for the disc robot; fails honestly."""
 
     name = "rs-shortcut"
     Params = RsShortcutParams
@@ -141,13 +147,11 @@ class RsShortcut(Smoother):
             return Path(pts)
         heads = path_headings(pts, problem.start_heading, problem.goal_heading)
         occ = np.ascontiguousarray(problem.map.occupied)
-        out, m, failed = _greedy(occ, p.robot_radius, p.sample_step, pts, heads, problem.goal_heading is not None,
-                                 float(p.turning_radius), p.space == "reeds-shepp", p.max_stretch, p.headings)
-        if failed >= 0:
+        out, failed = _shortcut(occ, p, pts, heads, problem.goal_heading is not None)
+        if out is None:
             x, y = pts[failed] - 0.5
             raise PluginError(
-                f"rs-shortcut: no collision-free {p.space} curve of radius {p.turning_radius:g} leaves waypoint {failed} "
-                f"({x:.2f},{y:.2f}) towards any later waypoint: the path has no drivable shortcut here"
+                f"rs-shortcut: no collision-free {p.space} curve of radius {p.turning_radius:g} continues from waypoint "
+                f"{failed} ({x:.2f},{y:.2f}) towards the goal (after backtracking): the path has no drivable shortcut here"
             )
-        s = out[:m]
-        return Path(s[:, :2], headings=s[:, 2], min_turn_radius=float(p.turning_radius))
+        return Path(out[:, :2], headings=out[:, 2], min_turn_radius=float(p.turning_radius))
