@@ -121,7 +121,7 @@ def smooth_and_measure(smoother: Smoother, path: Path, problem: Problem, metrics
         "valid": valid,
         "reason": reason,
         "length": _num(values.get("length")),
-        "max_curvature": _num(values.get("max_curvature")),
+        "max_curvature": math.inf if values.get("max_curvature") == math.inf else _num(values.get("max_curvature")),
         "min_clearance": _num(values.get("min_clearance")),
         "turns": _num(values.get("turns")),
         "min_turn_radius": _num(values.get("min_turn_radius")),

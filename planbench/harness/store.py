@@ -66,6 +66,11 @@ def _num(v) -> float | None:
     return v if math.isfinite(v) else None
 
 
+def _curvature(v) -> float | None:
+    """Like _num, but an unbounded curvature (a polyline kink) is stored as +inf, not as missing."""
+    return math.inf if v is not None and float(v) == math.inf else _num(v)
+
+
 class Store:
     """A campaign result store in one SQLite file."""
 
@@ -145,7 +150,7 @@ class Store:
         m = out.metrics
         row.update(
             status=out.status, valid=int(out.valid), reason=out.reason, length=_num(m.get("length")),
-            turns=_num(m.get("turns")), max_curvature=_num(m.get("max_curvature")), min_clearance=_num(m.get("min_clearance")),
+            turns=_num(m.get("turns")), max_curvature=_curvature(m.get("max_curvature")), min_clearance=_num(m.get("min_clearance")),
             min_turn_radius=_num(m.get("min_turn_radius")), heading_change=_num(m.get("heading_change")),
             aol=_num(m.get("aol")), convergence_generation=_num(out.convergence_generation), iterations=out.iterations, time_s=_num(out.time_s),
             path=json.dumps(out.path) if out.path is not None else None,
@@ -157,7 +162,7 @@ class Store:
         if s is not None:
             row.update(
                 smoothed_valid=int(bool(s.get("valid"))), smoothed_length=_num(s.get("length")),
-                smoothed_max_curvature=_num(s.get("max_curvature")), smoothed_min_clearance=_num(s.get("min_clearance")),
+                smoothed_max_curvature=_curvature(s.get("max_curvature")), smoothed_min_clearance=_num(s.get("min_clearance")),
                 smoothed_turns=_num(s.get("turns")), smoothed_min_turn_radius=_num(s.get("min_turn_radius")),
                 smoothed_heading_change=_num(s.get("heading_change")), smoothed_reason=s.get("reason", ""), smoothed_path=json.dumps(s.get("path")) if s.get("path") else None,
             )

@@ -47,6 +47,8 @@ def _fmt(v) -> str:
     if v is None:
         return "-"
     if isinstance(v, (float, np.floating)):
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
         if not math.isfinite(v):
             return "-"
         if abs(v) < 5e-5:
