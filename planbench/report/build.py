@@ -148,7 +148,9 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, out: FsPat
         slug = _slug(f"{ex}-{m}")
         main = tables.main_table(a_m)
         s.table(f"{slug}-metrics", main, "Five metrics of the paper plus success rate, gap to the optimum, median time and, "
-                "where a smoother ran, the smoothed path's mean length and largest curvature.")
+                "where a smoother ran, the smoothed path's mean length and largest curvature (inf: it has kinks). The "
+                "convergence generation counts each planner's own iterations (an ACO generation, an OMPL iteration): "
+                "compare it only within one family.")
         side = tables.beside_paper(a_m, m, paper_table)
         if side is not None:
             which = "Table 3" if paper_table == "3" else tables.PN.TABLE_OF_MAP.get(m, "")
@@ -174,12 +176,18 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, out: FsPat
         s.figure(figures.distributions(r_m, f"{m}: distributions over runs", out / "figures" / f"{slug}-distributions.png"),
                  "Length, turns and convergence generation per algorithm.")
         radius = meta.get("turning_radius")
+        if not radius and meta.get("summary"):
+            s.table(f"{slug}-final", tables.drivability(r_m, None),
+                    "The final path of each algorithm (smoothed where a smoother ran, else the planner's own): length, "
+                    "min turn radius (0 at a polyline kink), turning stretches, total heading change and angle over length "
+                    "(Bench-MR's AOL), time to a first path and median time (the planner's; smoothing not included).")
         if radius:
             s.table(f"{slug}-drivability", tables.drivability(r_m, float(radius)),
                     f"The path a car would drive (smoothed where a smoother ran, else the planner's own): its length, its "
                     f"min turn radius (0 at a polyline kink; the arc radius of a curve whose headings and radius the referee "
                     f"verified), turning stretches, and the share of runs whose min turn radius is at least {radius:g} "
-                    f"(2 % slack), i.e. drivable by the Ackermann car of turning radius {radius:g}.")
+                    f"(2 % slack), i.e. drivable by the Ackermann car of turning radius {radius:g}. Times are the planner's; "
+                    f"smoothing is not included.")
             s.figure(figures.best_paths(tables.final_paths(r_m), grid, f"{m}: shortest final path of each algorithm",
                                         out / "figures" / f"{slug}-final-paths.png", "final_path", "final_length", "final_valid"),
                      "The shortest final (smoothed or kinematic) path of each algorithm.")

@@ -128,20 +128,23 @@ def final_paths(runs: pd.DataFrame) -> pd.DataFrame:
     r["final_curvature"] = np.where(smoothed, r["smoothed_max_curvature"], r["max_curvature"])
     r["final_min_turn_radius"] = np.where(smoothed, col("smoothed_min_turn_radius"), col("min_turn_radius"))
     r["final_turns"] = np.where(smoothed, col("smoothed_turns"), r["turns"])
+    r["final_heading_change"] = np.where(smoothed, col("smoothed_heading_change"), col("heading_change"))
     r["final_path"] = np.where(smoothed, r["smoothed_path"], r["path"])
     return r
 
 
-def drivability(runs: pd.DataFrame, turning_radius: float, slack: float = DRIVABLE_SLACK) -> pd.DataFrame:
-    """Head to head: success, final length, min turn radius (0 at a kink), turns, and the share a car of this radius can drive."""
+def drivability(runs: pd.DataFrame, turning_radius: float | None, slack: float = DRIVABLE_SLACK) -> pd.DataFrame:
+    """Head to head: success, final length, min turn radius (0 at a kink), turns, heading change, AOL and, for a
+    turning radius, the share a car of this radius can drive."""
     r = final_paths(runs)
     rows = []
     for label in dict.fromkeys(r["label"]):
         g = r[r["label"] == label]
         ok = g[g["valid"] & g["final_valid"]]
         rad = ok["final_min_turn_radius"].to_numpy(dtype=float)  # NaN: a straight path
-        straight_or_wide = np.isnan(rad) | (rad * slack >= turning_radius)
-        rows.append({
+        straight_or_wide = np.isnan(rad) | (rad * slack >= (turning_radius or 0.0))
+        hc = ok["final_heading_change"].to_numpy(dtype=float)
+        row = {
             "algorithm": label, "runs": len(g), "success": len(ok) / len(g) if len(g) else np.nan,
             "final path": "smoothed" if g["smoother"].fillna("").astype(bool).any() else "own",
             "mean length": ok["final_length"].mean() if len(ok) else np.nan,
@@ -149,10 +152,17 @@ def drivability(runs: pd.DataFrame, turning_radius: float, slack: float = DRIVAB
             "median min turn radius": float(np.nanmedian(rad)) if np.isfinite(rad).any() else np.nan,
             "worst min turn radius": float(np.nanmin(rad)) if np.isfinite(rad).any() else np.nan,
             "mean turns": ok["final_turns"].mean() if len(ok) else np.nan,
-            f"drivable (r = {turning_radius:g})": np.count_nonzero(straight_or_wide) / len(g) if len(g) else np.nan,
+            "mean heading change (rad)": float(np.nanmean(hc)) if np.isfinite(hc).any() else np.nan,
+            "mean AOL (rad/cell)": float(np.nanmean(hc / ok["final_length"].to_numpy(dtype=float))) if np.isfinite(hc).any() else np.nan,
+            "drivable": np.count_nonzero(straight_or_wide) / len(g) if len(g) else np.nan,
             "median first solution ms": median_first_solution_s(ok) * 1e3,
             "median ms": g["time_s"].median() * 1e3,
-        })
+        }
+        if turning_radius:
+            row[f"drivable (r = {turning_radius:g})"] = row.pop("drivable")
+        else:
+            del row["drivable"]
+        rows.append(row)
     return pd.DataFrame(rows)
 
 
