@@ -165,3 +165,21 @@ def test_head_to_head_spec_has_three_experiments_with_equal_budgets(reg):
     assert {"hybrid-astar", "ompl-rrtstar", "ompl-bitstar"} <= {p["name"] for p in kin["planners"]}
     geo = next(e for e in doc["experiments"] if e["name"] == "geometric")
     assert all(p.get("params", {}).get("space") == "r2" for p in geo["planners"] if p["name"].startswith("ompl-"))
+
+
+def test_a_store_from_before_the_kinematic_metrics_gains_their_columns(tmp_path):
+    import sqlite3
+
+    from planbench.harness.store import KINEMATIC_COLUMNS, SCHEMA, Store
+
+    old = SCHEMA
+    for col in KINEMATIC_COLUMNS:
+        old = old.replace(f" {col} REAL,", "")
+    path = tmp_path / "old.sqlite"
+    db = sqlite3.connect(path)
+    db.executescript(old)
+    db.close()
+    assert not {c[1] for c in sqlite3.connect(path).execute("PRAGMA table_info(runs)")} & set(KINEMATIC_COLUMNS)
+    with Store(path):
+        pass
+    assert set(KINEMATIC_COLUMNS) <= {c[1] for c in sqlite3.connect(path).execute("PRAGMA table_info(runs)")}
