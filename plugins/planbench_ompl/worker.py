@@ -37,8 +37,9 @@ class DiscChecker:
     are listed once, on first use, so a check costs a few float comparisons.
     """
 
-    def __init__(self, occupied: bytes, width: int, height: int, radius: float) -> None:
+    def __init__(self, occupied: bytes, width: int, height: int, radius: float, indexed: bool = False) -> None:
         self.w, self.h, self.r = width, height, radius
+        self.indexed = indexed
         self.r2 = radius * radius
         self.occ = occupied
         self.k = max(1, math.ceil(radius)) if radius > 0 else 0
@@ -60,10 +61,12 @@ class DiscChecker:
 
     def __call__(self, state) -> bool:
         self.calls += 1
-        return self.free(state.getX(), state.getY())
-
-    def free(self, x: float, y: float) -> bool:
-        """The check itself, on a position."""
+        if self.indexed:  # RealVectorStateSpace(2): coordinates by index (inline: this runs millions of times)
+            x = state[0]
+            y = state[1]
+        else:
+            x = state.getX()
+            y = state.getY()
         cx = math.floor(x)
         cy = math.floor(y)
         if cx < 0 or cy < 0 or cx >= self.w or cy >= self.h:
@@ -83,14 +86,6 @@ class DiscChecker:
             if dx * dx + dy * dy < r2:
                 return False
         return True
-
-
-class DiscCheckerR2(DiscChecker):
-    """The same disc robot on RealVectorStateSpace(2) states, whose coordinates are indexed."""
-
-    def __call__(self, state) -> bool:
-        self.calls += 1
-        return self.free(state[0], state[1])
 
 
 def _space(ob, req):
@@ -201,7 +196,7 @@ def solve(req: dict) -> dict:
     ou.setLogLevel(ou.LOG_NONE)
     ou.RNG.setSeed(int(req["seed"]))
     space = _space(ob, req)
-    checker = (DiscCheckerR2 if req["space"] == "r2" else DiscChecker)(req["occupied"], req["width"], req["height"], req["robot_radius"])
+    checker = DiscChecker(req["occupied"], req["width"], req["height"], req["robot_radius"], indexed=req["space"] == "r2")
     ss = og.SimpleSetup(space)
     ss.setStateValidityChecker(checker)
     si = ss.getSpaceInformation()
