@@ -183,3 +183,17 @@ def test_a_store_from_before_the_kinematic_metrics_gains_their_columns(tmp_path)
     with Store(path):
         pass
     assert set(KINEMATIC_COLUMNS) <= {c[1] for c in sqlite3.connect(path).execute("PRAGMA table_info(runs)")}
+
+
+def test_the_harness_rates_a_kinked_any_angle_path_undrivable(reg):
+    from planbench import run_once
+
+    prob = _problem(reg, "Map-1")
+    out = run_once(reg.planner("thetastar")(), prob, reg.metrics)
+    m = out.metrics
+    assert out.valid and m["min_turn_radius"] == 0.0 and m["max_curvature"] == math.inf
+    assert not M.drivable(m["min_turn_radius"], R)
+    assert m["turns"] == M.turns(out.to_path()) and m["heading_change"] > 0
+    assert m["aol"] == pytest.approx(m["heading_change"] / m["length"])
+    kin = run_once(reg.planner("hybrid-astar")(), prob, reg.metrics)
+    assert kin.valid and kin.metrics["min_turn_radius"] >= R / 1.02 and kin.metrics["max_curvature"] <= 1.02 / R
