@@ -36,6 +36,11 @@ def load_runs(path: str | FsPath, campaign: str | None = None) -> pd.DataFrame:
     if df.empty:
         raise StoreError(f"{path}: no runs for campaign {campaign!r}" if campaign else
                          f"{path}: the store holds no runs yet (run a campaign into it: planbench run SPEC --store {path})")
+    from planbench.harness.store import KINEMATIC_COLUMNS
+
+    for col in KINEMATIC_COLUMNS:  # a store from before these metrics, opened read-only (so not migrated)
+        if col not in df:
+            df[col] = np.nan
     df["valid"] = df["valid"].fillna(0).astype(bool)
     return df
 

@@ -21,7 +21,7 @@ PLANNER_KEYS = {"name": str, "label": str, "params": dict, "smoother": str, "smo
 TOP_KEYS = {"campaign": dict, "maps": list, "planners": list, "experiments": list}
 EXPERIMENT_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "maps": list, "planners": list,
                    "description": str, "paper_table": str, "turning_radius": (int, float), "tuned": str,
-                   "tuning_budget": str}
+                   "tuning_budget": str, "summary": bool}
 DEFAULT_TIME_LIMIT = 300.0
 INT64_MAX = 2**63 - 1
 MAX_RUNS = 1_000_000

@@ -134,7 +134,8 @@ def _overview(campaign: str, camp: dict, runs: pd.DataFrame, intro: str) -> Sect
     s.text(f"{len(runs)} runs in campaign `{campaign}`: " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())) + ". "
            "Every path was re-checked by the referee (exact cell traversal, endpoints, grid moves); a rejected path "
            "counts as a failure, never as a result. Metrics are computed by the harness the same way for every planner: "
-           "length in cells, turns = heading changes between consecutive segments, convergence generation = first "
+           "length in cells, turns = turning stretches (a polyline vertex or a run of curve samples turning one way), min turn "
+           "radius = 0 at a polyline kink and the arc radius of a referee-verified curve, convergence generation = first "
            "iteration reaching the run's final best, std = sample standard deviation (ddof 1) of the runs' lengths, "
            "gap % = 100 (mean - A* optimum) / optimum.")
     return s
@@ -157,8 +158,10 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
         slug = _slug(f"{ex}-{m}")
         main = tables.main_table(a_m)
         s.table(f"{slug}-metrics", main, "Five metrics of the paper plus success rate, gap to the optimum, median time, "
-                "where a smoother ran the smoothed path's mean length and largest curvature, and for ACO planners the "
-                "deadlock rate (share of launched ants that got stuck, over all runs).")
+                "where a smoother ran the smoothed path's mean length and largest curvature (inf: it has kinks), and for "
+                "ACO planners the deadlock rate (share of launched ants that got stuck, over all runs). The convergence "
+                "generation counts each planner's own iterations (an ACO generation, an OMPL iteration): compare it only "
+                "within one family.")
         side = tables.beside_paper(a_m, m, paper_table)
         if side is not None:
             which = "Table 3" if paper_table == "3" else tables.PN.TABLE_OF_MAP.get(m, "")
@@ -170,22 +173,32 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                     "algorithm (successful runs), Holm-corrected per metric; A12 < 0.5 means NMS-EACO's values are lower.")
         s.figure(figures.best_paths(r_m, grid, f"{m}: best path of each algorithm", **fig(f"{slug}-paths")),
                  "Best path of each algorithm (the paper's Figs. 5a-8a).")
+        clocked = tables._clocked(r_m)
+        if len(set(clocked.values())) > 1:  # OMPL iterations are not ACO generations: per-iteration curves of one family
+            h_m = h_m[h_m["label"].isin([l for l, c in clocked.items() if not c])]
         if not h_m.empty:
             s.figure(figures.convergence(h_m, f"{m}: convergence (median, IQR band)", **fig(f"{slug}-convergence")),
                      "Best length so far per iteration: median over runs with the interquartile band (Figs. 5b-8b).")
         if r_m["history_time"].notna().any():
-            s.figure(figures.convergence_time(h_m, f"{m}: best length against time (median, IQR band)",
+            s.figure(figures.convergence_time(hist[hist["map"] == m], f"{m}: best length against time (median, IQR band)",
                                               **fig(f"{slug}-convergence-time")),
                      "Best length so far against wall-clock seconds, so planners with different iteration counts "
                      "compare on one axis (ACO generations spread evenly over each run's time).")
         s.figure(figures.distributions(r_m, f"{m}: distributions over runs", **fig(f"{slug}-distributions")),
                  "Length, turns and convergence generation per algorithm.")
         radius = meta.get("turning_radius")
+        if not radius and meta.get("summary"):
+            s.table(f"{slug}-final", tables.drivability(r_m, None),
+                    "The final path of each algorithm (smoothed where a smoother ran, else the planner's own): length, "
+                    "min turn radius (0 at a polyline kink), turning stretches, total heading change and angle over length "
+                    "(Bench-MR's AOL), time to a first path and median time (the planner's; smoothing not included).")
         if radius:
             s.table(f"{slug}-drivability", tables.drivability(r_m, float(radius)),
                     f"The path a car would drive (smoothed where a smoother ran, else the planner's own): its length, its "
-                    f"largest curvature, and the share of runs whose curvature stays within 1/{radius:g} (2 % slack), "
-                    f"i.e. drivable by the Ackermann car of turning radius {radius:g}.")
+                    f"min turn radius (0 at a polyline kink; the arc radius of a curve whose headings and radius the referee "
+                    f"verified), turning stretches, and the share of runs whose min turn radius is at least {radius:g} "
+                    f"(2 % slack), i.e. drivable by the Ackermann car of turning radius {radius:g}. Times are the planner's; "
+                    f"smoothing is not included.")
             s.figure(figures.best_paths(tables.final_paths(r_m), grid, f"{m}: shortest final path of each algorithm",
                                         path_col="final_path", length_col="final_length", valid_col="final_valid",
                                         **fig(f"{slug}-final-paths")),
@@ -201,6 +214,11 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
         s = Section(f"{ex}: does NMS-EACO still lead?", level=3)
         s.items(tables.tuned_leads(agg, ref, meta.get("tuning_budget", "")))
         sections.append(s)
+    if meta.get("summary"):
+        s = Section(f"{ex}: who wins on what", level=3)
+        radius = meta.get("turning_radius")
+        s.items(tables.summary_sentences(runs, float(radius) if radius else None))
+        sections.insert(1, s)
     if paper_table == "6-8" and ref is not None and agg["map"].nunique() > 1:
         s = Section(f"{ex}: Table 9 and the paper's orderings", level=3)
         s.table(f"{_slug(ex)}-table9", tables.table9(agg, ref), "Mean over the maps of (other - NMS-EACO); positive = "

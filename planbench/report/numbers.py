@@ -43,6 +43,8 @@ def fmt_value(v: Any, column: str = "", decimals: int = 2) -> str:
         return str(int(v))
     if isinstance(v, (float, np.floating)):
         v = float(v)
+        if math.isinf(v) and not is_p_column(column):
+            return "inf" if v > 0 else "-inf"  # an unbounded curvature (a polyline kink) is a value, not missing
         if not math.isfinite(v):
             return "-"
         if is_p_column(column):

@@ -5,6 +5,7 @@ import numpy as np
 import pandas as pd
 
 from planbench.harness.results import median_first_solution_s
+from planbench.metrics import DRIVABLE_SLACK
 from planbench.report import paper_numbers as PN
 from planbench.report.stats import compare, median_ci
 
@@ -76,8 +77,11 @@ def comparisons(runs: pd.DataFrame, ref: str) -> pd.DataFrame:
     x = ok[ok["label"] == ref]
     others = [l for l in dict.fromkeys(runs["label"]) if l != ref]
     rows = []
+    clocked = _clocked(runs)
     for col in ("length", "turns", "convergence_generation"):
-        for c in compare(x[col].to_numpy(), {l: ok.loc[ok["label"] == l, col].to_numpy() for l in others}, col):
+        # Convergence generations compare only within a family whose iterations mean the same (OMPL vs ACO: no).
+        against = [l for l in others if col != "convergence_generation" or clocked.get(l) == clocked.get(ref)]
+        for c in compare(x[col].to_numpy(), {l: ok.loc[ok["label"] == l, col].to_numpy() for l in against}, col):
             rows.append({"metric": col.replace("_", " "), "against": c.other, "n": f"{c.n_x} vs {c.n_y}", "U": c.u,
                          "p": c.p, "p (Holm)": c.p_holm, "A12": c.a12, "verdict": f"{ref}: {c.verdict}"})
     return pd.DataFrame(rows)
@@ -122,33 +126,47 @@ def final_paths(runs: pd.DataFrame) -> pd.DataFrame:
     """Per run, the path a robot would drive: the smoothed one where a smoother ran, else the planner's own."""
     r = runs.copy()
     smoothed = r["smoother"].fillna("").astype(bool)
+    col = lambda name, default=np.nan: r[name] if name in r else pd.Series(default, index=r.index)  # noqa: E731
     r["final_valid"] = np.where(smoothed, r["smoothed_valid"].fillna(0).astype(bool), r["valid"])
     r["final_length"] = np.where(smoothed, r["smoothed_length"], r["length"])
     r["final_curvature"] = np.where(smoothed, r["smoothed_max_curvature"], r["max_curvature"])
+    r["final_min_turn_radius"] = np.where(smoothed, col("smoothed_min_turn_radius"), col("min_turn_radius"))
+    r["final_turns"] = np.where(smoothed, col("smoothed_turns"), r["turns"])
+    r["final_heading_change"] = np.where(smoothed, col("smoothed_heading_change"), col("heading_change"))
     r["final_path"] = np.where(smoothed, r["smoothed_path"], r["path"])
     return r
 
 
-def drivability(runs: pd.DataFrame, turning_radius: float, slack: float = 1.02) -> pd.DataFrame:
-    """Head to head: success, final length and curvature, and the share of runs a car of this radius can drive."""
+def drivability(runs: pd.DataFrame, turning_radius: float | None, slack: float = DRIVABLE_SLACK) -> pd.DataFrame:
+    """Head to head: success, final length, min turn radius (0 at a kink), turns, heading change, AOL and, for a
+    turning radius, the share a car of this radius can drive."""
     r = final_paths(runs)
-    limit = slack / turning_radius
     rows = []
     for label in dict.fromkeys(r["label"]):
         g = r[r["label"] == label]
         ok = g[g["valid"] & g["final_valid"]]
-        k = ok["final_curvature"].to_numpy(dtype=float)
-        rows.append({
+        rad = ok["final_min_turn_radius"].to_numpy(dtype=float)  # NaN: a straight path
+        straight_or_wide = np.isnan(rad) | (rad * slack >= (turning_radius or 0.0))
+        hc = ok["final_heading_change"].to_numpy(dtype=float)
+        row = {
             "algorithm": label, "runs": len(g), "success": len(ok) / len(g) if len(g) else np.nan,
             "final path": "smoothed" if g["smoother"].fillna("").astype(bool).any() else "own",
             "mean length": ok["final_length"].mean() if len(ok) else np.nan,
             "best length": ok["final_length"].min() if len(ok) else np.nan,
-            "median max curvature": float(np.median(k)) if len(k) else np.nan,
-            "worst max curvature": float(k.max()) if len(k) else np.nan,
-            f"drivable (r = {turning_radius:g})": np.count_nonzero(k <= limit) / len(g) if len(g) else np.nan,
+            "median min turn radius": float(np.nanmedian(rad)) if np.isfinite(rad).any() else np.nan,
+            "worst min turn radius": float(np.nanmin(rad)) if np.isfinite(rad).any() else np.nan,
+            "mean turns": ok["final_turns"].mean() if len(ok) else np.nan,
+            "mean heading change (rad)": float(np.nanmean(hc)) if np.isfinite(hc).any() else np.nan,
+            "mean AOL (rad/cell)": float(np.nanmean(hc / ok["final_length"].to_numpy(dtype=float))) if np.isfinite(hc).any() else np.nan,
+            "drivable": np.count_nonzero(straight_or_wide) / len(g) if len(g) else np.nan,
             "median first solution ms": median_first_solution_s(ok) * 1e3,
             "median ms": g["time_s"].median() * 1e3,
-        })
+        }
+        if turning_radius:
+            row[f"drivable (r = {turning_radius:g})"] = row.pop("drivable")
+        else:
+            del row["drivable"]
+        rows.append(row)
     return pd.DataFrame(rows)
 
 
@@ -175,4 +193,51 @@ def tuned_leads(agg: pd.DataFrame, ref: str, budget: str = "", tol: float = 1e-6
         else:
             out.append(f"{m}: {how}, NMS-EACO does not lead in mean length: {best['label']} is shorter "
                        f"({theirs:.2f} against {ours:.2f}).")
+    return out
+
+
+def _clocked(runs: pd.DataFrame) -> dict[str, bool]:
+    """Per label: whether its runs record a clock per iteration (OMPL), i.e. iterations that are not ACO generations."""
+    return {label: bool(g["history_time"].notna().any()) if "history_time" in g else False
+            for label, g in runs.groupby("label", sort=False)}
+
+
+def summary_sentences(runs: pd.DataFrame, turning_radius: float | None = None) -> list[str]:
+    """One sentence per map: who wins on final length, time and time to a first path (and drivability)."""
+    out = []
+    for m in dict.fromkeys(runs["map"]):
+        r = final_paths(runs[runs["map"] == m])
+        ok = r[r["valid"] & r["final_valid"]]
+        if ok.empty:
+            out.append(f"{m}: no planner returned an accepted path.")
+            continue
+        parts = []
+        if turning_radius:
+            rad = ok["final_min_turn_radius"].to_numpy(dtype=float)
+            ok = ok.assign(drivable=np.isnan(rad) | (rad * DRIVABLE_SLACK >= turning_radius))
+            share = ok.groupby("label", sort=False)["drivable"].sum() / r.groupby("label", sort=False).size()
+            best = share.max()
+            leaders = [l for l, v in share.items() if v == best]
+            parts.append(f"drivable in the most runs: {', '.join(leaders)} ({best:.0%})")
+            d = ok[ok["drivable"]]
+            if not d.empty:
+                mean = d.groupby("label", sort=False)["final_length"].mean()
+                parts.append(f"shortest drivable mean length: {mean.idxmin()} ({mean.min():.2f})")
+            else:
+                parts.append("no drivable path at all")
+        else:
+            mean = ok.groupby("label", sort=False)["final_length"].mean()
+            parts.append(f"shortest mean length: {mean.idxmin()} ({mean.min():.2f}; longest {mean.idxmax()} {mean.max():.2f})")
+        succ = (r["valid"] & r["final_valid"].astype(bool)).groupby(r["label"], sort=False).mean()
+        if succ.min() < 1:
+            parts.append(f"lowest success: {succ.idxmin()} ({succ.min():.0%})")
+        t = r.groupby("label", sort=False)["time_s"].median() * 1e3
+        parts.append(f"fastest: {t.idxmin()} ({t.min():.1f} ms median; slowest {t.idxmax()} {t.max():.0f} ms)")
+        first = {l: median_first_solution_s(g) * 1e3 for l, g in ok.groupby("label", sort=False)}
+        clocked = _clocked(r)
+        anytime = {l: v for l, v in first.items() if clocked.get(l) and np.isfinite(v)}
+        if anytime:
+            l = min(anytime, key=anytime.get)
+            parts.append(f"first path soonest among the OMPL planners: {l} ({anytime[l]:.0f} ms median)")
+        out.append(f"{m}: " + "; ".join(parts) + ".")
     return out

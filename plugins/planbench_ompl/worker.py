@@ -37,8 +37,9 @@ class DiscChecker:
     are listed once, on first use, so a check costs a few float comparisons.
     """
 
-    def __init__(self, occupied: bytes, width: int, height: int, radius: float) -> None:
+    def __init__(self, occupied: bytes, width: int, height: int, radius: float, indexed: bool = False) -> None:
         self.w, self.h, self.r = width, height, radius
+        self.indexed = indexed
         self.r2 = radius * radius
         self.occ = occupied
         self.k = max(1, math.ceil(radius)) if radius > 0 else 0
@@ -60,8 +61,12 @@ class DiscChecker:
 
     def __call__(self, state) -> bool:
         self.calls += 1
-        x = state.getX()
-        y = state.getY()
+        if self.indexed:  # RealVectorStateSpace(2): coordinates by index (inline: this runs millions of times)
+            x = state[0]
+            y = state[1]
+        else:
+            x = state.getX()
+            y = state.getY()
         cx = math.floor(x)
         cy = math.floor(y)
         if cx < 0 or cy < 0 or cx >= self.w or cy >= self.h:
@@ -89,6 +94,8 @@ def _space(ob, req):
         space = ob.ReedsSheppStateSpace(req["turning_radius"])
     elif kind == "dubins":
         space = ob.DubinsStateSpace(req["turning_radius"])
+    elif kind == "r2":
+        space = ob.RealVectorStateSpace(2)
     else:
         space = ob.SE2StateSpace()
     b = ob.RealVectorBounds(2)
@@ -102,6 +109,10 @@ def _space(ob, req):
 
 def _state(space, x: float, y: float, yaw: float):
     s = space.allocState()
+    if not hasattr(s, "setX"):  # R2: no heading
+        s[0] = x
+        s[1] = y
+        return s
     s.setX(x)
     s.setY(y)
     s.setYaw(wrap(yaw))
@@ -109,6 +120,8 @@ def _state(space, x: float, y: float, yaw: float):
 
 
 def _read(s) -> tuple[float, float, float]:
+    if not hasattr(s, "getX"):  # R2
+        return (s[0], s[1], 0.0)
     return (s.getX(), s.getY(), s.getYaw())
 
 
@@ -125,7 +138,7 @@ def _densify(space, a, b, step: float, turning_radius: float | None) -> list[tup
     so a chord much shorter than its arc hides a cusp: it is located (golden-section search for the
     farthest point along the direction of travel) and inserted, and both halves are checked again.
     """
-    if turning_radius is None:  # SE2 motions are straight segments: the endpoints say it all
+    if turning_radius is None:  # SE2 and R2 motions are straight segments: the endpoints say it all
         return [_read(a), _read(b)]
     d = space.distance(a, b)
     n = max(1, math.ceil(d / step))
@@ -183,7 +196,7 @@ def solve(req: dict) -> dict:
     ou.setLogLevel(ou.LOG_NONE)
     ou.RNG.setSeed(int(req["seed"]))
     space = _space(ob, req)
-    checker = DiscChecker(req["occupied"], req["width"], req["height"], req["robot_radius"])
+    checker = DiscChecker(req["occupied"], req["width"], req["height"], req["robot_radius"], indexed=req["space"] == "r2")
     ss = og.SimpleSetup(space)
     ss.setStateValidityChecker(checker)
     si = ss.getSpaceInformation()
@@ -192,7 +205,7 @@ def solve(req: dict) -> dict:
     ss.setStartState(_state(space, sx, sy, syaw))
     gx, gy = req["goal"]
     goal = ob.GoalStates(si)
-    for yaw in req["goal_yaws"]:
+    for yaw in req["goal_yaws"][:1] if req["space"] == "r2" else req["goal_yaws"]:
         goal.addState(_state(space, gx, gy, yaw))
     ss.setGoal(goal)
     ss.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
@@ -248,7 +261,7 @@ def solve(req: dict) -> dict:
             history[-1] = min(cost, history[-1]) if math.isfinite(history[-1]) else cost
     else:
         history, stamps = [cost], [elapsed]
-    kinematic = req["space"] != "se2"
+    kinematic = req["space"] not in ("se2", "r2")
     states = [path.getState(i) for i in range(path.getStateCount())]
     pts: list[tuple[float, float, float]] = [_read(states[0])]
     radius = req["turning_radius"] if kinematic else None
