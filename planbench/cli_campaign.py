@@ -48,9 +48,9 @@ def _cmd_results(args) -> int:
         table.to_csv(sys.stdout, index=False, float_format="%.6g")
         return 0
     cols = ["experiment", "map", "label", "planner", "runs", "success_rate", "best_length", "mean_length", "std_length", "mean_turns",
-            "mean_convergence_generation", "gap_to_optimum", "median_time_ms", "deadlock_rate"]
-    head = ["experiment", "map", "label", "planner", "runs", "success", "best", "mean", "std", "turns", "conv", "gap %", "median ms",
-            "deadlocks"]
+            "mean_convergence_generation", "gap_to_optimum", "deadlock_rate", "median_time_ms"]
+    head = ["experiment", "map", "label", "planner", "runs", "success", "best", "mean", "std", "turns", "conv", "gap %", "deadlocks",
+            "median ms"]
     rows = [[_fmt(r[c]) for c in cols] for _, r in table.iterrows()]
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
     print("  ".join(h.ljust(w) for h, w in zip(head, widths)))

@@ -152,7 +152,7 @@ def test_check_problems_are_solvable_and_the_unreachable_one_is_not():
 
 
 GRID_PLANNERS = ["aco", "aco1", "aco2", "aco3", "aco4", "nms-eaco", "nf-aco", "acs", "mmas", "iaaco", "maaco", "iqaco",
-                 "astar", "dijkstra", "thetastar"]
+                 "astar", "dijkstra", "thetastar", "hybrid-astar"]
 # OMPL planners stop on time, not on a count, unless max_iterations caps them: the same-seed check needs a cap
 # (KPIECE1 and RRTConnect count state validity checks, so theirs is larger).
 OMPL_PARAMS = {"ompl-rrtstar": 500, "ompl-informed-rrtstar": 500, "ompl-sorrtstar": 500, "ompl-bitstar": 500,

@@ -159,6 +159,9 @@ def tune_spec(spec: CampaignSpec, store_path: str | FsPath, executor, registry, 
     store_path = FsPath(store_path).resolve()
     store_path.parent.mkdir(parents=True, exist_ok=True)
     targets = _targets(spec, registry)
+    from planbench.harness.store import Store
+
+    Store(store_path).close()  # our tables first: the file is then a planbench store that also holds the studies
     url = f"sqlite:///{store_path}"
     try:
         storage = optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 60}})
