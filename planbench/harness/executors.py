@@ -71,8 +71,9 @@ class PoolExecutor:
             try:
                 try:
                     box.start()
-                except HarnessError as exc:
-                    done.put(exc)
+                except Exception as exc:  # HarnessError, or the child could not even be spawned (OSError)
+                    done.put(exc if isinstance(exc, HarnessError) else
+                             HarnessError(f"a worker process could not be started: {type(exc).__name__}: {exc}"))
                     stop.set()
                 ready.wait()  # no task runs until every worker has loaded the same plugins
                 while not stop.is_set():

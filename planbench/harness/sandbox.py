@@ -121,7 +121,6 @@ class Sandbox:
         self.started = 0
         self.expect = expect
         self.hello: dict[str, Any] = {}
-        self.last_run_from = 0
         self.last_output = ""
 
     def start(self) -> None:
@@ -189,7 +188,7 @@ class Sandbox:
         limit = task.time_limit if time_limit is None else time_limit
         self.start()
         self.errlog.seek(0, os.SEEK_END)
-        since = self.last_run_from = self.errlog.tell()
+        since = self.errlog.tell()
         t0 = time.monotonic()
         try:
             write_frame(self.proc.stdin, task)
