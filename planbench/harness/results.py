@@ -15,7 +15,10 @@ from planbench.metrics import STD_DDOF
 AGG_COLUMNS = ["experiment", "map", "planner", "label", "runs", "success_rate", "best_length", "mean_length", "mean_turns",
                "mean_convergence_generation", "std_length", "gap_to_optimum", "median_time_s", "optimum",
                "smoothed_mean_length", "smoothed_max_curvature", "smoothed_valid_rate", "median_first_solution_s",
-               "deadlock_rate"]
+               "deadlock_rate", "problems"]
+
+# What makes two runs the same problem within a map entry (the map content is the entry's own).
+PROBLEM_KEY = ["corner", "start_x", "start_y", "goal_x", "goal_y"]
 
 
 def load_runs(path: str | FsPath, campaign: str | None = None) -> pd.DataFrame:
@@ -98,14 +101,29 @@ def deadlock_rate(runs: pd.DataFrame) -> float:
     return float(np.mean(rates)) if rates else float("nan")
 
 
+def run_gaps(runs: pd.DataFrame) -> pd.Series:
+    """Each run's gap %, 100 * (length / its own problem's optimum - 1): NaN without a valid path or an optimum."""
+    opt = runs["optimum"].astype(float)
+    usable = runs["valid"] & np.isfinite(opt) & (opt > 0)
+    return (100.0 * (runs["length"].astype(float) / opt.where(usable) - 1.0)).where(usable)
+
+
 def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
-    """The paper's five metrics plus success rate, gap to optimum, median time and time to a first path, per map and label."""
+    """The paper's five metrics plus success rate, gap to optimum, median time and time to a first path, per map and label.
+
+    The gap is normalised per problem first (the mean of the runs' own gaps), so a map entry holding many
+    problems (a .scen selection) never measures one problem's path against another's optimum; such an
+    entry has no single ``optimum`` (NaN) and ``problems`` says how many it holds. For one problem per
+    entry the figures are the paper's, as before."""
     out = []
+    gaps = run_gaps(runs)
     for (ex, m, label), g in runs.groupby(["experiment", "map", "label"], sort=False):
         ok = g[g["valid"]]
         n = len(ok)
-        opt = g["optimum"].iloc[0]
+        problems = len(g.drop_duplicates(PROBLEM_KEY)) if set(PROBLEM_KEY) <= set(g.columns) else 1
+        opt = g["optimum"].iloc[0] if problems == 1 else np.nan
         mean = ok["length"].mean() if n else np.nan
+        gap = gaps.loc[ok.index].mean() if n else np.nan
         sm = ok[ok["smoothed_valid"] == 1] if "smoothed_valid" in ok else ok.iloc[0:0]
         out.append({
             "experiment": ex, "map": m, "planner": g["planner"].iloc[0], "label": label, "runs": len(g),
@@ -113,12 +131,12 @@ def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
             "mean_turns": ok["turns"].mean() if n else np.nan,
             "mean_convergence_generation": ok["convergence_generation"].mean() if n else np.nan,
             "std_length": ok["length"].std(ddof=STD_DDOF) if n > 1 else (0.0 if n else np.nan),
-            "gap_to_optimum": 100.0 * (mean - opt) / opt if n and opt and np.isfinite(opt) else np.nan,
+            "gap_to_optimum": gap,
             "median_time_s": g["time_s"].median(), "optimum": opt,
             "median_first_solution_s": median_first_solution_s(ok),
             "smoothed_mean_length": sm["smoothed_length"].mean() if len(sm) else np.nan,
             "smoothed_max_curvature": sm["smoothed_max_curvature"].max() if len(sm) else np.nan,
             "smoothed_valid_rate": len(sm) / n if n and g["smoother"].notna().any() else np.nan,
-            "deadlock_rate": deadlock_rate(g),
+            "deadlock_rate": deadlock_rate(g), "problems": problems,
         })
     return pd.DataFrame(out, columns=AGG_COLUMNS)

@@ -21,7 +21,7 @@ PLANNER_KEYS = {"name": str, "label": str, "params": dict, "smoother": str, "smo
 TOP_KEYS = {"campaign": dict, "maps": list, "planners": list, "experiments": list}
 EXPERIMENT_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "maps": list, "planners": list,
                    "description": str, "paper_table": str, "turning_radius": (int, float), "tuned": str,
-                   "tuning_budget": str, "summary": bool}
+                   "tuning_budget": str, "summary": bool, "reference": str}
 DEFAULT_TIME_LIMIT = 300.0
 INT64_MAX = 2**63 - 1
 MAX_RUNS = 1_000_000
@@ -258,6 +258,9 @@ def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults
         path = tuned if isinstance(tuned, FsPath) else (file.parent / tuned).resolve()
         planners = _apply_tuned(file, where, planners, path, registry)
     labels = [p.label for p in planners]
+    if "reference" in t and t["reference"] not in labels:
+        raise SpecError(f"{file}: {where}: reference {t['reference']!r} is not a planner label of this experiment; "
+                        f"labels: {', '.join(labels)}")
     dup = {x for x in labels if labels.count(x) > 1}
     if dup:
         raise SpecError(f"{file}: {where}: planner label {sorted(dup)[0]!r} is used twice; labels name the rows of the report")

@@ -141,13 +141,22 @@ def _overview(campaign: str, camp: dict, runs: pd.DataFrame, intro: str) -> Sect
     return s
 
 
+def _reference(meta: dict, runs) -> str | None:
+    """The label the pairwise tests compare against: the experiment's ``reference``, else its first planner listed."""
+    labels = list(dict.fromkeys(runs["label"]))
+    if meta.get("reference") in labels:
+        return meta["reference"]
+    listed = [p.get("label", p.get("name")) for p in meta.get("planners", []) if isinstance(p, dict)]
+    return next((l for l in listed if l in labels), labels[0] if labels else None)
+
+
 def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _FigureSink) -> list[Section]:
     paper_table = meta.get("paper_table", "")
     head = Section(f"Experiment: {ex}")
     if meta.get("description"):
         head.text(meta["description"] + ".")
     sections = [head]
-    ref = tables.reference_label(runs)
+    ref = _reference(meta, runs)
     for m in dict.fromkeys(runs["map"]):
         r_m, h_m, a_m = runs[runs["map"] == m], hist[hist["map"] == m], agg[agg["map"] == m]
         s = Section(f"{ex}: {m}", level=3)
@@ -169,8 +178,8 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                     "orderings and gaps, not absolute lengths).")
         s.table(f"{slug}-medians", tables.medians(r_m), "Medians with percentile-bootstrap 95% confidence intervals.")
         if ref is not None and len(set(r_m["label"])) > 1:
-            s.table(f"{slug}-tests", tables.comparisons(r_m, ref), "Two-sided Mann-Whitney U of NMS-EACO against each "
-                    "algorithm (successful runs), Holm-corrected per metric; A12 < 0.5 means NMS-EACO's values are lower.")
+            s.table(f"{slug}-tests", tables.comparisons(r_m, ref), f"Two-sided Mann-Whitney U of {ref} against each "
+                    f"algorithm (successful runs), Holm-corrected per metric; A12 < 0.5 means {ref}'s values are lower.")
         s.figure(figures.best_paths(r_m, grid, f"{m}: best path of each algorithm", **fig(f"{slug}-paths")),
                  "Best path of each algorithm (the paper's Figs. 5a-8a).")
         clocked = tables._clocked(r_m)

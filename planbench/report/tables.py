@@ -66,11 +66,6 @@ def medians(runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def reference_label(runs: pd.DataFrame, planner: str = "nms-eaco") -> str | None:
-    labels = runs.loc[runs["planner"] == planner, "label"]
-    return labels.iloc[0] if len(labels) else None
-
-
 def comparisons(runs: pd.DataFrame, ref: str) -> pd.DataFrame:
     """NMS-EACO against every other algorithm: Mann-Whitney U (Holm per metric), A12 and a verdict."""
     ok = runs[runs["valid"]]

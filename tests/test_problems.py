@@ -1,0 +1,55 @@
+"""Problem identity in aggregates (a first part of issue 11): gaps per problem, a problems count, a chosen reference."""
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from planbench import registry
+from planbench.harness import SerialExecutor, aggregate_table, load_runs, load_spec, run_campaign
+from planbench.report.build import _reference
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _scen_campaign(tmp_path: Path, extra: str = "") -> Path:
+    for f in ("map3.map", "map3.scen"):
+        shutil.copy(ROOT / "maps" / "movingai" / f, tmp_path / f)
+    spec = tmp_path / "suite.toml"
+    spec.write_text(f'[campaign]\nname = "suite"\n[[experiments]]\nname = "scen"\n{extra}'
+                    '[[experiments.maps]]\nscen = "map3.scen"\nname = "map3"\n'
+                    '[[experiments.planners]]\nname = "astar"\n[[experiments.planners]]\nname = "dijkstra"\n'
+                    '[[experiments.planners]]\nname = "thetastar"\n')
+    return spec
+
+
+def test_many_problems_per_entry_are_normalised_per_problem(tmp_path):
+    reg = registry()
+    spec = load_spec(_scen_campaign(tmp_path), reg)
+    run_campaign(spec, tmp_path / "s.sqlite", SerialExecutor(), reg, quiet=True)
+    runs = load_runs(tmp_path / "s.sqlite")
+    lines = len((tmp_path / "map3.scen").read_text().splitlines()) - 1
+    agg = aggregate_table(runs).set_index("label")
+    assert (agg["problems"] == lines).all() and (agg["runs"] == lines).all()
+    assert agg["optimum"].isna().all()  # no single line's optimum stands for the entry
+    assert abs(agg.loc["astar", "gap_to_optimum"]) < 1e-6 and abs(agg.loc["dijkstra", "gap_to_optimum"]) < 1e-6
+    assert agg.loc["thetastar", "gap_to_optimum"] <= 1e-9  # any-angle paths are never longer than the grid optimum
+    # The old pooled formula, (mean length - first line's optimum) / first line's optimum, was far from 0 here.
+    pooled = 100 * (runs[runs["label"] == "astar"]["length"].mean() / runs["optimum"].iloc[0] - 1)
+    assert abs(pooled) > 1.0
+
+
+def test_reference_is_checked_and_defaults_to_the_first_planner(tmp_path, capsys):
+    from planbench.cli import main
+
+    bad = _scen_campaign(tmp_path, 'reference = "nobody"\n')
+    assert main(["run", str(bad), "--serial", "--quiet"]) == 2
+    assert "reference 'nobody' is not a planner label" in capsys.readouterr().err
+    import pandas as pd
+
+    runs = pd.DataFrame({"label": ["astar", "thetastar", "dijkstra"]})
+    meta = {"planners": [{"name": "thetastar"}, {"name": "astar"}]}
+    assert _reference(meta, runs) == "thetastar"
+    assert _reference({**meta, "reference": "dijkstra"}, runs) == "dijkstra"
+    assert _reference({}, runs) == "astar"
