@@ -41,16 +41,23 @@ def _fmt(v) -> str:
 
 def _cmd_results(args) -> int:
     from planbench.harness import aggregate_table, load_runs
+    from planbench.harness.results import suite_table
 
-    table = aggregate_table(load_runs(args.store, args.campaign))
+    runs = load_runs(args.store, args.campaign)
+    table = suite_table(runs) if args.suite else aggregate_table(runs)
     table["median_time_ms"] = table["median_time_s"] * 1e3  # one unit for planning time everywhere: ms
     if args.csv:
         table.to_csv(sys.stdout, index=False, float_format="%.6g")
         return 0
-    cols = ["experiment", "map", "label", "planner", "runs", "success_rate", "best_length", "mean_length", "std_length", "mean_turns",
-            "mean_convergence_generation", "gap_to_optimum", "deadlock_rate", "median_time_ms"]
-    head = ["experiment", "map", "label", "planner", "runs", "success", "best", "mean", "std", "turns", "conv", "gap %", "deadlocks",
-            "median ms"]
+    if args.suite:
+        cols = ["experiment", "label", "problems", "runs", "success_rate", "mean_gap_pct", "median_gap_pct", "mean_rank",
+                "median_time_ms"]
+        head = ["experiment", "label", "problems", "runs", "success", "mean gap %", "median gap %", "mean rank", "median ms"]
+    else:
+        cols = ["experiment", "map", "label", "planner", "runs", "problems", "success_rate", "best_length", "mean_length",
+                "std_length", "mean_turns", "mean_convergence_generation", "gap_to_optimum", "deadlock_rate", "median_time_ms"]
+        head = ["experiment", "map", "label", "planner", "runs", "problems", "success", "best", "mean", "std", "turns", "conv",
+                "gap %", "deadlocks", "median ms"]
     rows = [[_fmt(r[c]) for c in cols] for _, r in table.iterrows()]
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
     print("  ".join(h.ljust(w) for h, w in zip(head, widths)))
@@ -123,6 +130,8 @@ def add_commands(sub) -> None:
     s.add_argument("store")
     s.add_argument("--campaign")
     s.add_argument("--csv", action="store_true", help="CSV on stdout")
+    s.add_argument("--suite", action="store_true",
+                   help="one row per experiment and planner over all its problems: gaps per problem, mean rank")
     s.set_defaults(func=_cmd_results)
 
     s = sub.add_parser("report", help="write report.md, index.html, figures and tables from a store")

@@ -53,3 +53,29 @@ def test_reference_is_checked_and_defaults_to_the_first_planner(tmp_path, capsys
     assert _reference(meta, runs) == "thetastar"
     assert _reference({**meta, "reference": "dijkstra"}, runs) == "dijkstra"
     assert _reference({}, runs) == "astar"
+
+
+def test_suite_table_ranks_and_gaps_per_problem(tmp_path, capsys):
+    import io
+
+    import pandas as pd
+
+    from planbench.cli import main
+    from planbench.harness.results import suite_table
+
+    reg = registry()
+    spec = load_spec(_scen_campaign(tmp_path), reg)
+    run_campaign(spec, tmp_path / "s.sqlite", SerialExecutor(), reg, quiet=True)
+    lines = len((tmp_path / "map3.scen").read_text().splitlines()) - 1
+    t = suite_table(load_runs(tmp_path / "s.sqlite")).set_index("label")
+    assert (t["problems"] == lines).all() and (t["success_rate"] == 1.0).all()
+    assert abs(t.loc["astar", "mean_gap_pct"]) < 1e-6 and abs(t.loc["dijkstra", "median_gap_pct"]) < 1e-6
+    assert t.loc["thetastar", "mean_gap_pct"] <= 1e-9
+    assert t["mean_rank"].sum() == pytest.approx(6.0)  # ranks 1..3 per problem, ties averaged
+    assert t.loc["astar", "mean_rank"] == pytest.approx(t.loc["dijkstra", "mean_rank"])  # equal lengths tie
+    assert main(["results", str(tmp_path / "s.sqlite"), "--suite", "--csv"]) == 0
+    csv = pd.read_csv(io.StringIO(capsys.readouterr().out))
+    assert list(csv.columns[:9]) == ["experiment", "label", "problems", "runs", "success_rate", "mean_gap_pct", "median_gap_pct",
+                                    "mean_rank", "median_time_s"]
+    assert main(["results", str(tmp_path / "s.sqlite")]) == 0
+    assert "problems" in capsys.readouterr().out.splitlines()[0]

@@ -140,3 +140,36 @@ def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
             "deadlock_rate": deadlock_rate(g), "problems": problems,
         })
     return pd.DataFrame(out, columns=AGG_COLUMNS)
+
+
+SUITE_COLUMNS = ["experiment", "label", "problems", "runs", "success_rate", "mean_gap_pct", "median_gap_pct", "mean_rank",
+                 "median_time_s"]
+
+
+def problem_ids(runs: pd.DataFrame) -> pd.Series:
+    """A run's problem across the entries of an experiment: map entry, corner rule, start and goal."""
+    return runs[["map", *PROBLEM_KEY]].astype(str).agg("|".join, axis=1)
+
+
+def suite_table(runs: pd.DataFrame) -> pd.DataFrame:
+    """One row per (experiment, label) over all its problems: per-problem gaps summarised across problems, and the
+    mean rank per problem by mean length (a planner that never solved a problem ranks last; ties share the average)."""
+    out = []
+    runs = runs.assign(_gap=run_gaps(runs), _pid=problem_ids(runs), _len=runs["length"].where(runs["valid"]))
+    for ex, g in runs.groupby("experiment", sort=False):
+        labels = list(dict.fromkeys(g["label"]))
+        mean_len = g.pivot_table(index="_pid", columns="label", values="_len", aggfunc="mean", dropna=False)
+        mean_len = mean_len.reindex(index=list(dict.fromkeys(g["_pid"])), columns=labels)
+        # Lengths equal up to float noise (two optimal paths summed in another order) are ties.
+        ranks = mean_len.round(9).fillna(np.inf).rank(axis=1, method="average")
+        per_gap = g.groupby(["label", "_pid"], sort=False)["_gap"].mean()
+        for label in labels:
+            r = g[g["label"] == label]
+            gaps = per_gap.loc[label].dropna() if label in per_gap.index.get_level_values(0) else pd.Series(dtype=float)
+            out.append({
+                "experiment": ex, "label": label, "problems": r["_pid"].nunique(), "runs": len(r),
+                "success_rate": float(r["valid"].mean()), "mean_gap_pct": float(gaps.mean()) if len(gaps) else np.nan,
+                "median_gap_pct": float(gaps.median()) if len(gaps) else np.nan, "mean_rank": float(ranks[label].mean()),
+                "median_time_s": float(r["time_s"].median()),
+            })
+    return pd.DataFrame(out, columns=SUITE_COLUMNS)
