@@ -79,3 +79,33 @@ def test_suite_table_ranks_and_gaps_per_problem(tmp_path, capsys):
                                     "mean_rank", "median_time_s"]
     assert main(["results", str(tmp_path / "s.sqlite")]) == 0
     assert "problems" in capsys.readouterr().out.splitlines()[0]
+
+
+def test_friedman_and_critical_difference_across_problems(tmp_path):
+    import numpy as np
+    import pandas as pd
+    from scipy import stats
+
+    from planbench.report import build_report
+    from planbench.report.suite_stats import friedman, length_matrix
+
+    spec_path = _scen_campaign(tmp_path)
+    spec_path.write_text(spec_path.read_text() + '[[experiments.planners]]\nname = "aco"\nparams = { iterations = 3, ants = 5 }\n')
+    reg = registry()
+    spec = load_spec(spec_path, reg)
+    run_campaign(spec, tmp_path / "s.sqlite", SerialExecutor(), reg, quiet=True)
+    runs = load_runs(tmp_path / "s.sqlite")
+    m = length_matrix(runs)
+    assert m.shape == (12, 4) and list(m.columns) == ["astar", "dijkstra", "thetastar", "aco"]
+    res = friedman(m)
+    finite = m.replace(np.inf, 10 * np.nanmax(m.replace(np.inf, np.nan).to_numpy()) + 1)
+    ref = stats.friedmanchisquare(*[finite[c] for c in finite.columns])
+    assert res.statistic == pytest.approx(ref.statistic) and res.p_value == pytest.approx(ref.pvalue)
+    assert res.mean_ranks.sum() == pytest.approx(10.0) and res.mean_ranks.idxmin() == "thetastar"
+    assert res.mean_ranks["aco"] == res.mean_ranks.max()  # a few ants for 3 iterations: the longest on every problem
+    out = build_report(tmp_path / "s.sqlite", tmp_path / "rep")
+    assert (out / "figures" / "scen-critical-difference.png").stat().st_size > 5000
+    suite = pd.read_csv(out / "tables" / "scen-suite.csv")
+    assert list(suite["label"]) == ["astar", "dijkstra", "thetastar", "aco"] and (suite["problems"] == 12).all()
+    text = (out / "report.md").read_text()
+    assert "Friedman test finds the planners differ" in text and "thetastar has the best mean rank" in text

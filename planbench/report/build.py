@@ -11,10 +11,11 @@ from pathlib import Path as FsPath
 import pandas as pd
 
 from planbench.errors import StoreError
-from planbench.harness.results import aggregate_table, load_histories, load_runs
+from planbench.harness.results import aggregate_table, load_histories, load_runs, suite_table
 from planbench.harness.store import Store
 from planbench.report import figures, tables
 from planbench.report.latex import latex_table
+from planbench.report import suite_stats
 from planbench.report.numbers import fmt_value
 from planbench.report.output import ReportFolder, ReportOptions
 
@@ -218,6 +219,18 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
             s.figure(figures.smoothed_path(best, grid, f"{m}: NMS-EACO best path, Bezier-smoothed (Eq. 15)",
                                            **fig(f"{slug}-bezier")),
                      "The paper's Fig. 9: the cubic Bezier smoothing of NMS-EACO's best path, coloured by curvature.")
+        sections.append(s)
+    matrix = suite_stats.length_matrix(runs)
+    if len(matrix) >= suite_stats.MIN_PROBLEMS and matrix.shape[1] >= 3:
+        s = Section(f"{ex}: across {len(matrix)} problems", level=3)
+        result = suite_stats.friedman(matrix)
+        s.items(suite_stats.suite_sentences(ex, result, ref))
+        slug = _slug(ex)
+        s.table(f"{slug}-suite", suite_table(runs[runs["experiment"] == ex]).drop(columns=["experiment"]),
+                "Per planner over all problems: gaps normalised per problem, mean rank per problem by mean length.")
+        s.figure(suite_stats.critical_difference(result, f"{ex}: critical differences (Nemenyi, alpha 0.05)",
+                                                 **fig(f"{slug}-critical-difference")),
+                 "Mean rank per problem (1 = shortest); a bar joins planners the Nemenyi test cannot tell apart.")
         sections.append(s)
     if meta.get("tuned") and ref is not None:
         s = Section(f"{ex}: does NMS-EACO still lead?", level=3)
