@@ -187,7 +187,12 @@ def planner_checks(planner_cls: type, *, params: dict[str, Any] | None = None, b
             planner_cls.configure({})
         except Exception as exc:
             raise _Failed(f"configure({{}}) with every default raised {type(exc).__name__}: {exc}") from None
-        configure().warm_up()
+        try:
+            configure().warm_up()
+        except _Failed:
+            raise
+        except Exception as exc:
+            raise _Failed(f"warm_up() raised {type(exc).__name__}: {exc}") from None
 
     def unknown_parameter(notes: list[str]) -> None:
         try:
@@ -290,8 +295,8 @@ def check_planner(planner_cls: type, *, params: dict[str, Any] | None = None, bu
     for name, check in planner_checks(planner_cls, params=params, budget=budget, budget_slack=budget_slack, seed=seed):
         try:
             check(report.notes)
-        except _Failed as exc:
-            report.failures[name] = str(exc)
+        except Exception as exc:  # _Failed carries its reason; anything else is a surprise worth naming
+            report.failures[name] = str(exc) if isinstance(exc, _Failed) else f"{type(exc).__name__}: {exc}"
             if name == "interface":  # nothing else can run on a class that is not a planner
                 break
         else:
