@@ -151,17 +151,23 @@ def problem_ids(runs: pd.DataFrame) -> pd.Series:
     return runs[["map", *PROBLEM_KEY]].astype(str).agg("|".join, axis=1)
 
 
+def mean_length_matrix(runs: pd.DataFrame) -> pd.DataFrame:
+    """Problems (rows) x labels (columns), both in spec order: mean valid length, NaN where a planner never solved it.
+
+    Lengths are rounded to 1e-9 so that two optimal paths summed in another order tie."""
+    r = runs.assign(_pid=problem_ids(runs), _len=runs["length"].where(runs["valid"]))
+    m = r.pivot_table(index="_pid", columns="label", values="_len", aggfunc="mean", dropna=False)
+    return m.reindex(index=list(dict.fromkeys(r["_pid"])), columns=list(dict.fromkeys(r["label"]))).round(9)
+
+
 def suite_table(runs: pd.DataFrame) -> pd.DataFrame:
     """One row per (experiment, label) over all its problems: per-problem gaps summarised across problems, and the
     mean rank per problem by mean length (a planner that never solved a problem ranks last; ties share the average)."""
     out = []
-    runs = runs.assign(_gap=run_gaps(runs), _pid=problem_ids(runs), _len=runs["length"].where(runs["valid"]))
+    runs = runs.assign(_gap=run_gaps(runs), _pid=problem_ids(runs))
     for ex, g in runs.groupby("experiment", sort=False):
         labels = list(dict.fromkeys(g["label"]))
-        mean_len = g.pivot_table(index="_pid", columns="label", values="_len", aggfunc="mean", dropna=False)
-        mean_len = mean_len.reindex(index=list(dict.fromkeys(g["_pid"])), columns=labels)
-        # Lengths equal up to float noise (two optimal paths summed in another order) are ties.
-        ranks = mean_len.round(9).fillna(np.inf).rank(axis=1, method="average")
+        ranks = mean_length_matrix(g).fillna(np.inf).rank(axis=1, method="average")
         per_gap = g.groupby(["label", "_pid"], sort=False)["_gap"].mean()
         for label in labels:
             r = g[g["label"] == label]

@@ -13,18 +13,14 @@ from pathlib import Path as FsPath
 import numpy as np
 import pandas as pd
 
-from planbench.harness.results import problem_ids
+from planbench.harness.results import mean_length_matrix
 
 MIN_PROBLEMS = 5
 
 
 def length_matrix(runs: pd.DataFrame) -> pd.DataFrame:
-    """Problems (rows, in spec order) x labels (columns, in spec order): mean valid length, inf when unsolved."""
-    r = runs.assign(_pid=problem_ids(runs), _len=runs["length"].where(runs["valid"]))
-    labels = list(dict.fromkeys(r["label"]))
-    m = r.pivot_table(index="_pid", columns="label", values="_len", aggfunc="mean", dropna=False)
-    m = m.reindex(index=list(dict.fromkeys(r["_pid"])), columns=labels)
-    return m.round(9).fillna(np.inf)  # lengths equal up to float noise tie
+    """Problems x labels: mean valid length (see mean_length_matrix), inf where a planner never solved the problem."""
+    return mean_length_matrix(runs).fillna(np.inf)
 
 
 @dataclass(frozen=True)
