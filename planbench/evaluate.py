@@ -115,6 +115,17 @@ def evaluate_result(result: PlanResult, problem: Problem, metrics, smoother: Smo
     return out
 
 
+SMOOTHED_METRICS = ("length", "max_curvature", "min_clearance", "turns", "min_turn_radius", "heading_change")
+
+
+def smoothed_values(values: dict[str, float]) -> dict[str, Any]:
+    """The measured keys of a smoothed-path record (None where unmeasured; an unbounded curvature stays inf)."""
+    out = {k: _num(values.get(k)) for k in SMOOTHED_METRICS}
+    if values.get("max_curvature") == math.inf:
+        out["max_curvature"] = math.inf
+    return out
+
+
 def smooth_and_measure(smoother: Smoother, path: Path, problem: Problem, metrics) -> dict[str, Any]:
     """Run a smoother and referee its output; a smoother that raises is reported, not fatal."""
     t0 = time.perf_counter()
@@ -127,16 +138,12 @@ def smooth_and_measure(smoother: Smoother, path: Path, problem: Problem, metrics
         "smoother": smoother.name,
         "valid": valid,
         "reason": reason,
-        "length": _num(values.get("length")),
-        "max_curvature": math.inf if values.get("max_curvature") == math.inf else _num(values.get("max_curvature")),
-        "min_clearance": _num(values.get("min_clearance")),
-        "turns": _num(values.get("turns")),
-        "min_turn_radius": _num(values.get("min_turn_radius")),
-        "heading_change": _num(values.get("heading_change")),
+        **smoothed_values(values),
         "time_s": time.perf_counter() - t0,
         "path": sp.as_cell_coords(),
+        # The smoother's claims, kept apart from the measured min_turn_radius so the harness can re-check them.
         "headings": None if sp.headings is None else [float(v) for v in sp.headings],
-        "min_turn_radius": sp.min_turn_radius,
+        "claimed_radius": sp.min_turn_radius,
     }
 
 

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-SEED_MAX = 2**63 - 1
+INT64_MAX = 2**63 - 1  # SQLite's integers: every count and seed the harness stores fits
+SEED_MAX = INT64_MAX
 
 
 def generator_seed(seed: int, size: int = 2**32) -> int:

@@ -504,3 +504,23 @@ def test_unreachable_goal_in_a_spec_is_refused(capsys, tmp_path):
     spec = tmp_path / "cut.toml"
     spec.write_text(f'[[maps]]\nfile = "{m.name}"\nstart = [0, 0]\ngoal = [0, 2]\n[[planners]]\nname = "astar"\n')
     assert "unreachable" in _in_process(capsys, "run", spec, "--serial")
+
+
+def test_smoothed_metrics_are_measured_by_the_parent_not_taken_from_claims(tmp_path):
+    """The smoothed record once stored the smoother's claimed radius (None for Bezier) as its measured min turn radius."""
+    from planbench import Path as PbPath, Problem, read_map, registry
+    from planbench.metrics import path_metrics
+
+    m = _map(tmp_path, "\n".join(["0" * 12] * 12) + "\n")
+    spec = tmp_path / "s.toml"
+    spec.write_text(f'[[maps]]\nfile = "{m.name}"\ncorner = "cut"\nstart = [0, 0]\ngoal = [11, 5]\n'
+                    '[[planners]]\nname = "astar"\nsmoother = "bezier"\n')
+    assert _cli("run", spec, "--quiet", "--serial").returncode == 0
+    with sqlite3.connect(tmp_path / "s.sqlite") as db:
+        sp, radius, turns, valid = db.execute(
+            "SELECT smoothed_path, smoothed_min_turn_radius, smoothed_turns, smoothed_valid FROM runs").fetchone()
+    reg = registry()
+    problem = Problem(read_map(m, reg.formats, "cut"), (0, 0), (11, 5))
+    want = path_metrics(PbPath(np.asarray(json.loads(sp), dtype=float) + 0.5), problem, reg.metrics)
+    assert valid == 1 and radius is not None and radius == pytest.approx(want["min_turn_radius"])
+    assert turns == pytest.approx(want["turns"])

@@ -9,6 +9,7 @@ from typing import Any, ClassVar, Literal, get_args, get_origin
 
 from planbench.core.model import Path, PlanResult, Problem
 from planbench.errors import ParameterError
+from planbench.seeds import INT64_MAX
 
 
 @dataclasses.dataclass(frozen=True)
@@ -58,7 +59,7 @@ def _coerce(owner: str, name: str, tp: Any, value: Any) -> Any:
             v = int(value)
         except ValueError:
             raise bad from None
-        if not -(2**63) <= v < 2**63:
+        if not -INT64_MAX - 1 <= v <= INT64_MAX:
             raise ParameterError(f"{owner}: parameter {name!r} = {v} does not fit a 64-bit integer")
         return v
     if tp is float:

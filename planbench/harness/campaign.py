@@ -10,7 +10,9 @@ from typing import Any
 import numpy as np
 
 from planbench.core.model import Path
+from planbench.evaluate import smoothed_values
 from planbench.metrics import convergence_generation, path_metrics
+from planbench.seeds import INT64_MAX
 
 from planbench.harness.progress import Progress
 from planbench.harness.spec import CampaignSpec
@@ -20,7 +22,6 @@ from planbench.referee import check_path
 
 
 RETRY_STATUSES = ("error", "timeout", "crashed", "invalid", "memory")
-INT64_MAX = 2**63 - 1
 
 
 @dataclass
@@ -150,18 +151,16 @@ def _remeasure_smoothed(out, problem, metrics) -> None:
     if not out.valid:
         out.smoothed = None
         return
-    sp = _rebuilt(s.get("path"), s.get("headings"), s.get("min_turn_radius")) if s.get("path") else None
+    sp = _rebuilt(s.get("path"), s.get("headings"), s.get("claimed_radius")) if s.get("path") else None
     if sp is None:
-        s.update(valid=False, length=None, max_curvature=None, min_clearance=None,
+        s.update(valid=False, **smoothed_values({}),
                  reason=s.get("reason") if not s.get("valid") else "harness: smoother returned no usable path")
         return
     v = check_path(sp, problem)
     if not v.valid:
-        s.update(valid=False, reason=f"harness referee: {v.reason}", length=None, max_curvature=None, min_clearance=None)
+        s.update(valid=False, reason=f"harness referee: {v.reason}", **smoothed_values({}))
         return
-    m = path_metrics(sp, problem, metrics)
-    s.update(valid=True, reason="", length=m.get("length"), max_curvature=m.get("max_curvature"),
-             min_clearance=m.get("min_clearance"))
+    s.update(valid=True, reason="", **smoothed_values(path_metrics(sp, problem, metrics)))
 
 
 def is_failure(record: dict[str, Any]) -> bool:

@@ -157,14 +157,9 @@ class Sandbox:
                 self._discard()
                 raise HarnessError(diff)
 
-    def _stderr_tail(self, since: int, limit: int = 300) -> str:
+    def _stderr_tail(self, since: int) -> str:
         """The last line the child wrote to stderr after byte ``since`` (this run's output only)."""
-        if self.errlog is None:
-            return ""
-        self.errlog.seek(0, os.SEEK_END)
-        size = self.errlog.tell()
-        self.errlog.seek(max(since, size - limit))
-        text = self.errlog.read().decode("utf-8", "replace").strip().splitlines()
+        text = self._output_since(since, 300).strip().splitlines() if self.errlog is not None else []
         return text[-1][:200] if text else ""
 
     def _discard(self) -> None:

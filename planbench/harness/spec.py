@@ -12,6 +12,7 @@ from typing import Any
 
 from planbench.core.gridmap import CORNER_RULES
 from planbench.errors import PlanbenchError, SpecError
+from planbench.seeds import INT64_MAX
 
 CAMPAIGN_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "time_limit": (int, float), "description": str,
                  "memory_limit": (int, float), "tuned": str}
@@ -23,7 +24,6 @@ EXPERIMENT_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float)
                    "description": str, "paper_table": str, "turning_radius": (int, float), "tuned": str,
                    "tuning_budget": str, "summary": bool, "reference": str}
 DEFAULT_TIME_LIMIT = 300.0
-INT64_MAX = 2**63 - 1
 MAX_RUNS = 1_000_000
 
 

@@ -17,6 +17,7 @@ from pathlib import Path as FsPath
 from typing import Any, Iterable
 
 from planbench.errors import StoreError
+from planbench.seeds import INT64_MAX
 from planbench.harness.tasks import Task
 
 SCHEMA = """
@@ -197,7 +198,7 @@ class Store:
             turns=_num(m.get("turns")), max_curvature=_curvature(m.get("max_curvature")), min_clearance=_num(m.get("min_clearance")),
             min_turn_radius=_num(m.get("min_turn_radius")), heading_change=_num(m.get("heading_change")),
             aol=_num(m.get("aol")), convergence_generation=_num(out.convergence_generation),
-            iterations=out.iterations if isinstance(out.iterations, int) and 0 <= out.iterations < 2**63 else None, time_s=_num(out.time_s),
+            iterations=out.iterations if isinstance(out.iterations, int) and 0 <= out.iterations <= INT64_MAX else None, time_s=_num(out.time_s),
             path=json.dumps(out.path) if out.path is not None else None,
             history=json.dumps([_num(v) for v in out.history]),
             history_time=json.dumps(out.history_time) if out.history_time is not None else None,
