@@ -227,7 +227,9 @@ def test_dask_address_that_is_not_a_scheduler(tmp_path):
         spec = _spec(tmp_path, [("astar", {})])
         r = _cli("run", spec, "--dask", f"tcp://127.0.0.1:{port}", timeout=60)
         assert "not a Dask scheduler" in _one_line_error(r)
-        assert not (tmp_path / "spec.sqlite").exists() or _rows(tmp_path / "spec.sqlite") == []
+        assert not (tmp_path / "spec.sqlite").exists()
+        r = _cli("run", spec, "--dask", "tcp://127.0.0.1:1", timeout=60)  # refused at once, nothing written either
+        assert "Connection refused" in _one_line_error(r) and not (tmp_path / "spec.sqlite").exists()
     finally:
         stop.set()
         th.join()
@@ -285,7 +287,7 @@ def test_plugin_failing_in_worker_stops_campaign_before_any_run(toy_site, tmp_pa
     r = _cli("run", spec, "--quiet", "--workers", "2", env=env)
     line = _one_line_error(r)
     assert "toy-fragile" in line and "fails to import in a worker" in line and "native library" in line
-    assert _rows(tmp_path / "spec.sqlite") == []
+    assert not (tmp_path / "spec.sqlite").exists()  # refused before the store was created
 
 
 def test_worker_ignores_a_planbench_folder_in_the_current_directory(tmp_path):

@@ -185,6 +185,8 @@ def run_campaign(spec: CampaignSpec, store_path: str | FsPath, executor, registr
     from planbench.oracle import optimum
 
     tasks = expand(spec, registry, optimum)
+    if hasattr(executor, "prepare"):
+        executor.prepare()  # a worker that cannot load the plugins, or no scheduler: refused before the store is touched
     with Store(store_path) as store:
         store.save_spec(spec.name, spec.source, str(spec.path or ""))
         store.set_current(spec.name, [(t.experiment, t.key) for t in tasks])

@@ -52,6 +52,13 @@ class PoolExecutor:
 
     def __init__(self, workers: int | None = None) -> None:
         self.workers = _check_workers(workers)
+        self._ready: list[Sandbox] = []
+
+    def prepare(self) -> None:
+        """Before the store is touched: start one worker and check its plugins (it then serves the first thread)."""
+        box = Sandbox(_expected_plugins())
+        box.start()
+        self._ready.append(box)
 
     def map(self, tasks: Iterable[Task]) -> Iterator[tuple[Task, dict]]:
         todo: queue.Queue = queue.Queue()
@@ -61,13 +68,15 @@ class PoolExecutor:
             todo.put(t)
             n += 1
         if n == 0:
+            while self._ready:
+                self._ready.pop().close()
             return
         stop = threading.Event()
         expect = _expected_plugins()
         ready = threading.Barrier(min(self.workers, n))
 
         def work() -> None:
-            box = Sandbox(expect)
+            box = self._ready.pop() if self._ready else Sandbox(expect)
             try:
                 try:
                     box.start()
@@ -184,6 +193,11 @@ class DaskExecutor:
     def __init__(self, address: str, workers: int | None = None) -> None:
         self.address = check_dask_address(address)
         self.workers = _check_workers(workers)
+
+    def prepare(self) -> None:
+        """Before the store is touched: a remote address must answer like a Dask scheduler."""
+        if self.address != "local":
+            probe_scheduler(self.address, DASK_CONNECT_TIMEOUT)
 
     def map(self, tasks: Iterable[Task]) -> Iterator[tuple[Task, dict]]:
         try:
