@@ -244,9 +244,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--goal")
     s.set_defaults(func=_cmd_check_map)
 
-    from planbench import cli_campaign, cli_tune
+    from planbench import cli_campaign, cli_generate, cli_tune
 
     cli_campaign.add_commands(sub)
+    cli_generate.add_command(sub)
     cli_tune.add_commands(sub)
     return p
 

@@ -55,9 +55,10 @@ def _cmd_results(args) -> int:
         head = ["experiment", "label", "problems", "runs", "success", "mean gap %", "median gap %", "mean rank", "median ms"]
     else:
         cols = ["experiment", "map", "label", "planner", "runs", "problems", "success_rate", "best_length", "mean_length",
-                "std_length", "mean_turns", "mean_convergence_generation", "gap_to_optimum", "deadlock_rate", "median_time_ms"]
+                "std_length", "mean_turns", "mean_convergence_generation", "gap_to_optimum", "best_gap_pct", "std_gap_pct",
+                "deadlock_rate", "median_time_ms"]
         head = ["experiment", "map", "label", "planner", "runs", "problems", "success", "best", "mean", "std", "turns", "conv",
-                "gap %", "deadlocks", "median ms"]
+                "gap %", "best gap %", "gap std", "deadlocks", "median ms"]
     rows = [[_fmt(r[c]) for c in cols] for _, r in table.iterrows()]
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
     print("  ".join(h.ljust(w) for h, w in zip(head, widths)))
@@ -149,7 +150,7 @@ def add_commands(sub) -> None:
     s.set_defaults(func=_cmd_export)
 
     s = sub.add_parser("reproduce", help="run a bundled spec (reports/NAME.toml) and write its report")
-    s.add_argument("which", nargs="?", default="paper", choices=("paper", "head-to-head"))
+    s.add_argument("which", nargs="?", default="paper", choices=("paper", "head-to-head", "suite", "suite-movingai"))
     s.add_argument("--spec", help="another spec file instead of reports/NAME.toml")
     s.add_argument("--store", help="SQLite store (default: next to the spec)")
     s.add_argument("-o", "--output", help="output folder (default: reports/NAME/)")

@@ -190,8 +190,8 @@ def run_campaign(spec: CampaignSpec, store_path: str | FsPath, executor, registr
     with Store(store_path) as store:
         store.save_spec(spec.name, spec.source, str(spec.path or ""))
         store.set_current(spec.name, [(t.experiment, t.key) for t in tasks])
-        for t in {t.map_name: t for t in tasks}.values():
-            store.save_map(spec.name, t.map_name, t.shape, t.diagonal, t.occupied)
+        for t in {t.grid: t for t in tasks}.values():
+            store.save_map(spec.name, t.grid, t.shape, t.diagonal, t.occupied)
         done = store.done(spec.name)
         retry = store.failed(spec.name, RETRY_STATUSES) if retry_failed else set()
         todo = []

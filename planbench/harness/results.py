@@ -15,10 +15,11 @@ from planbench.metrics import STD_DDOF
 AGG_COLUMNS = ["experiment", "map", "planner", "label", "runs", "success_rate", "best_length", "mean_length", "mean_turns",
                "mean_convergence_generation", "std_length", "gap_to_optimum", "median_time_s", "optimum",
                "smoothed_mean_length", "smoothed_max_curvature", "smoothed_valid_rate", "median_first_solution_s",
-               "deadlock_rate", "problems"]
+               "deadlock_rate", "problems", "best_gap_pct", "std_gap_pct"]
 
-# What makes two runs the same problem within a map entry (the map content is the entry's own).
-PROBLEM_KEY = ["corner", "start_x", "start_y", "goal_x", "goal_y"]
+# What makes two runs the same problem within a map entry: the stored map (one per entry, or map i of a generated
+# family), the corner rule, start and goal.
+PROBLEM_KEY = ["grid", "corner", "start_x", "start_y", "goal_x", "goal_y"]
 
 
 def load_runs(path: str | FsPath, campaign: str | None = None) -> pd.DataFrame:
@@ -44,6 +45,7 @@ def load_runs(path: str | FsPath, campaign: str | None = None) -> pd.DataFrame:
     for col in KINEMATIC_COLUMNS:  # a store from before these metrics, opened read-only (so not migrated)
         if col not in df:
             df[col] = np.nan
+    df["grid"] = df["grid"].fillna(df["map"]) if "grid" in df else df["map"]  # before families: the entry's own map
     df["valid"] = df["valid"].fillna(0).astype(bool)
     return df
 
@@ -108,36 +110,46 @@ def run_gaps(runs: pd.DataFrame) -> pd.Series:
     return (100.0 * (runs["length"].astype(float) / opt.where(usable) - 1.0)).where(usable)
 
 
+def _per_problem_gaps(ok: pd.DataFrame, gaps: pd.Series) -> tuple[float, float]:
+    """Mean over problems of the best run's gap and of the runs' gap standard deviation (ddof 1; NaN with one run)."""
+    per = gaps.loc[ok.index].groupby([ok[c] for c in PROBLEM_KEY], sort=False)
+    best, spread = per.min(), per.std(ddof=STD_DDOF)
+    return (float(best.mean()) if best.notna().any() else np.nan,
+            float(spread.mean()) if spread.notna().any() else np.nan)
+
+
 def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
     """The paper's five metrics plus success rate, gap to optimum, median time and time to a first path, per map and label.
 
     The gap is normalised per problem first (the mean of the runs' own gaps), so a map entry holding many
-    problems (a .scen selection) never measures one problem's path against another's optimum; such an
-    entry has no single ``optimum`` (NaN) and ``problems`` says how many it holds. For one problem per
-    entry the figures are the paper's, as before."""
+    problems (a .scen selection, a generated family) never measures one problem's path against another's
+    optimum. Such an entry has no single ``optimum``, and no best, mean or std length (they would pool
+    different problems): NaN there, with ``problems`` saying how many it holds and ``best_gap_pct`` /
+    ``std_gap_pct`` (per problem, then averaged) in their place. For one problem per entry the figures are
+    the paper's, as before."""
     out = []
     gaps = run_gaps(runs)
     for (ex, m, label), g in runs.groupby(["experiment", "map", "label"], sort=False):
         ok = g[g["valid"]]
         n = len(ok)
-        problems = len(g.drop_duplicates(PROBLEM_KEY)) if set(PROBLEM_KEY) <= set(g.columns) else 1
-        opt = g["optimum"].iloc[0] if problems == 1 else np.nan
-        mean = ok["length"].mean() if n else np.nan
-        gap = gaps.loc[ok.index].mean() if n else np.nan
+        problems = len(g.drop_duplicates(PROBLEM_KEY))
+        single = problems == 1
+        best_gap, std_gap = _per_problem_gaps(ok, gaps) if n else (np.nan, np.nan)
         sm = ok[ok["smoothed_valid"] == 1] if "smoothed_valid" in ok else ok.iloc[0:0]
         out.append({
             "experiment": ex, "map": m, "planner": g["planner"].iloc[0], "label": label, "runs": len(g),
-            "success_rate": n / len(g), "best_length": ok["length"].min() if n else np.nan, "mean_length": mean,
+            "success_rate": n / len(g), "best_length": ok["length"].min() if n and single else np.nan,
+            "mean_length": ok["length"].mean() if n and single else np.nan,
             "mean_turns": ok["turns"].mean() if n else np.nan,
             "mean_convergence_generation": ok["convergence_generation"].mean() if n else np.nan,
-            "std_length": ok["length"].std(ddof=STD_DDOF) if n > 1 else (0.0 if n else np.nan),
-            "gap_to_optimum": gap,
-            "median_time_s": g["time_s"].median(), "optimum": opt,
+            "std_length": (ok["length"].std(ddof=STD_DDOF) if n > 1 else (0.0 if n else np.nan)) if single else np.nan,
+            "gap_to_optimum": gaps.loc[ok.index].mean() if n else np.nan,
+            "median_time_s": g["time_s"].median(), "optimum": g["optimum"].iloc[0] if single else np.nan,
             "median_first_solution_s": median_first_solution_s(ok),
             "smoothed_mean_length": sm["smoothed_length"].mean() if len(sm) else np.nan,
             "smoothed_max_curvature": sm["smoothed_max_curvature"].max() if len(sm) else np.nan,
             "smoothed_valid_rate": len(sm) / n if n and g["smoother"].notna().any() else np.nan,
-            "deadlock_rate": deadlock_rate(g), "problems": problems,
+            "deadlock_rate": deadlock_rate(g), "problems": problems, "best_gap_pct": best_gap, "std_gap_pct": std_gap,
         })
     return pd.DataFrame(out, columns=AGG_COLUMNS)
 

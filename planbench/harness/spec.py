@@ -12,26 +12,33 @@ from typing import Any
 
 from planbench.core.gridmap import CORNER_RULES
 from planbench.errors import PlanbenchError, SpecError
+from planbench.generate.family import KINDS, Family
 from planbench.seeds import INT64_MAX
 
 CAMPAIGN_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "time_limit": (int, float), "description": str,
                  "memory_limit": (int, float), "tuned": str}
 MAP_KEYS = {"file": str, "scen": str, "name": str, "corner": str, "start": list, "goal": list, "buckets": list,
-            "every": int, "lines": list, "limit": int, "start_heading": (int, float), "goal_heading": (int, float)}
+            "every": int, "lines": list, "limit": int, "start_heading": (int, float), "goal_heading": (int, float),
+            "generate": str, "size": list, "density": (int, float), "corridor": int, "room": int, "count": int,
+            "problems": int, "seed": int}
+# Keys of a generated family (planbench.generate); the others select problems from files.
+FAMILY_KEYS = {"generate", "name", "size", "density", "corridor", "room", "count", "problems", "seed", "corner",
+               "start_heading", "goal_heading"}
 PLANNER_KEYS = {"name": str, "label": str, "params": dict, "smoother": str, "smoother_params": dict, "runs": int, "tune": dict}
 TOP_KEYS = {"campaign": dict, "maps": list, "planners": list, "experiments": list}
 EXPERIMENT_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "maps": list, "planners": list,
                    "description": str, "paper_table": str, "turning_radius": (int, float), "tuned": str,
-                   "tuning_budget": str, "summary": bool, "reference": str}
+                   "tuning_budget": str, "summary": bool, "reference": str, "rivals": list}
 DEFAULT_TIME_LIMIT = 300.0
 MAX_RUNS = 1_000_000
 
 
 @dataclass(frozen=True)
 class MapEntry:
-    """One map of a campaign: a map file with start/goal, or a .scen file with a line selection."""
+    """One map entry of a campaign: a map file with start/goal, a .scen file with a line selection, or a generated
+    family (``family``; ``path`` is None) whose maps and problems are drawn from its keys."""
 
-    path: FsPath
+    path: FsPath | None
     name: str
     corner: str | None
     start: tuple[int, int] | None = None
@@ -43,6 +50,7 @@ class MapEntry:
     limit: int | None = None
     start_heading: float | None = None
     goal_heading: float | None = None
+    family: Family | None = None
 
 
 @dataclass(frozen=True)
@@ -137,11 +145,52 @@ def _int_list(file: FsPath, where: str, key: str, value) -> tuple[int, ...]:
     return tuple(value)
 
 
+def _family_entry(file: FsPath, where: str, t: dict) -> MapEntry:
+    """A ``generate = KIND`` entry: its keys checked here, its maps drawn when the campaign expands."""
+    kind = t["generate"]
+    if kind not in KINDS:
+        raise SpecError(f"{file}: {where}: generate must be one of {', '.join(KINDS)}, got {kind!r}")
+    wrong = sorted(set(t) - FAMILY_KEYS)
+    if wrong:
+        raise SpecError(f"{file}: {where}: {wrong[0]!r} does not apply to a generated family; its keys are "
+                        f"{', '.join(sorted(FAMILY_KEYS))}")
+    shape_key, _, _, default = KINDS[kind]
+    others = sorted({k for k, *_ in KINDS.values()} - {shape_key} & set(t))
+    if others:
+        raise SpecError(f"{file}: {where}: {others[0]!r} shapes another family; {kind} maps take {shape_key!r}")
+    if "name" not in t:
+        raise SpecError(f"{file}: {where}: a generated family needs a 'name' (it names the report's rows and the maps NAME-0, NAME-1, ...)")
+    size = t.get("size")
+    if not (isinstance(size, list) and len(size) == 2 and all(isinstance(v, int) and not isinstance(v, bool) for v in size)):
+        raise SpecError(f"{file}: {where}: size must be [width, height] in cells, got {size!r}")
+    corner = t.get("corner", "no-cut")
+    if corner not in CORNER_RULES:
+        raise SpecError(f"{file}: {where}: corner must be one of {', '.join(CORNER_RULES)}, got {corner!r}")
+    try:
+        fam = Family(kind, t["name"], size[0], size[1], t.get(shape_key, default), t.get("count", 1), t.get("problems", 1),
+                     t.get("seed", 0), corner)
+    except SpecError as exc:
+        raise SpecError(f"{file}: {where}: {exc}") from None
+    if fam.seed < 0:
+        raise SpecError(f"{file}: {where}: seed must be >= 0, got {fam.seed}")
+    return MapEntry(path=None, name=fam.name, corner=corner, family=fam,
+                    start_heading=float(t["start_heading"]) if "start_heading" in t else None,
+                    goal_heading=float(t["goal_heading"]) if "goal_heading" in t else None)
+
+
 def _map_entry(file: FsPath, i: int, t: dict, within: str = "") -> MapEntry:
     where = _where("maps", i, within)
     _check_keys(file, where, t, MAP_KEYS)
+    if "generate" in t:
+        if "file" in t or "scen" in t:
+            raise SpecError(f"{file}: {where}: give one of 'file', 'scen' or 'generate', not several")
+        return _family_entry(file, where, t)
+    stray = sorted((FAMILY_KEYS - {"name", "corner", "start_heading", "goal_heading"}) & set(t))
+    if stray:
+        raise SpecError(f"{file}: {where}: {stray[0]} belongs to a generated family; add generate = \"{'|'.join(KINDS)}\"")
     if ("file" in t) == ("scen" in t):
-        raise SpecError(f"{file}: {where}: give exactly one of 'file' (a map) or 'scen' (a Moving AI scenario)")
+        raise SpecError(f"{file}: {where}: give exactly one of 'file' (a map), 'scen' (a Moving AI scenario) "
+                        "or 'generate' (a map family)")
     rel = t.get("file") or t["scen"]
     path = (file.parent / rel).resolve()
     if not path.is_file():
@@ -261,6 +310,11 @@ def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults
     if "reference" in t and t["reference"] not in labels:
         raise SpecError(f"{file}: {where}: reference {t['reference']!r} is not a planner label of this experiment; "
                         f"labels: {', '.join(labels)}")
+    rivals = t.get("rivals", [])
+    if not all(isinstance(r, str) for r in rivals) or any(r not in labels for r in rivals):
+        bad = next((r for r in rivals if not isinstance(r, str) or r not in labels), None)
+        raise SpecError(f"{file}: {where}: rivals must list planner labels of this experiment; {bad!r} is not one "
+                        f"(labels: {', '.join(labels)})")
     dup = {x for x in labels if labels.count(x) > 1}
     if dup:
         raise SpecError(f"{file}: {where}: planner label {sorted(dup)[0]!r} is used twice; labels name the rows of the report")

@@ -34,7 +34,7 @@ CREATE TABLE IF NOT EXISTS runs (
     smoothed_valid INTEGER, smoothed_length REAL, smoothed_max_curvature REAL, smoothed_min_clearance REAL,
     smoothed_reason TEXT, path TEXT, smoothed_path TEXT, history TEXT, history_time TEXT, info TEXT,
     worker TEXT, finished REAL, min_turn_radius REAL, heading_change REAL, aol REAL,
-    smoothed_turns REAL, smoothed_min_turn_radius REAL, smoothed_heading_change REAL,
+    smoothed_turns REAL, smoothed_min_turn_radius REAL, smoothed_heading_change REAL, grid TEXT,
     PRIMARY KEY (campaign, experiment, key)
 );
 CREATE TABLE IF NOT EXISTS maps (
@@ -50,13 +50,16 @@ CREATE TABLE IF NOT EXISTS current (
 # Added with the kinematic metrics (planbench.metrics); older stores gain them on open.
 KINEMATIC_COLUMNS = ("min_turn_radius", "heading_change", "aol", "smoothed_turns", "smoothed_min_turn_radius",
                      "smoothed_heading_change")
+# Added with generated map families: the stored map a run was on (a family entry holds several); older stores gain
+# it on open, and readers take the entry's name where it is missing (one map per entry then).
+ADDED_COLUMNS = {**{c: "REAL" for c in KINEMATIC_COLUMNS}, "grid": "TEXT"}
 COLUMNS = (
     "key", "campaign", "experiment", "map", "problem", "corner", "start_x", "start_y", "goal_x", "goal_y", "optimum",
     "planner", "planner_version", "label", "params", "smoother", "seed", "budget", "status", "valid", "reason",
     "length", "turns", "max_curvature", "min_clearance", "convergence_generation", "iterations", "time_s",
     "wall_s", "smoothed_valid", "smoothed_length", "smoothed_max_curvature", "smoothed_min_clearance",
     "smoothed_reason", "path", "smoothed_path", "history", "history_time", "info", "worker", "finished",
-    *KINEMATIC_COLUMNS,
+    *KINEMATIC_COLUMNS, "grid",
 )
 
 
@@ -104,9 +107,9 @@ class Store:
                 self.db.execute("PRAGMA synchronous=NORMAL")
                 self.db.executescript(SCHEMA)
                 have = {r[1] for r in self.db.execute("PRAGMA table_info(runs)")}
-                for col in KINEMATIC_COLUMNS:  # stores written before the kinematic metrics existed
+                for col, kind in ADDED_COLUMNS.items():  # stores written before these columns existed
                     if col not in have:
-                        self.db.execute(f"ALTER TABLE runs ADD COLUMN {col} REAL")
+                        self.db.execute(f"ALTER TABLE runs ADD COLUMN {col} {kind}")
         except sqlite3.DatabaseError as exc:
             raise StoreError(f"{self.path}: not a planbench result store ({exc})") from None
         except OSError as exc:
@@ -186,7 +189,7 @@ class Store:
             "goal_y": task.goal[1], "optimum": _num(task.optimum), "planner": task.planner,
             "planner_version": task.planner_version, "label": task.label, "params": json.dumps(task.params, sort_keys=True),
             "smoother": task.smoother, "seed": task.seed, "budget": task.budget, "wall_s": _num(record.get("wall_s")),
-            "worker": record.get("worker"), "finished": time.time(),
+            "worker": record.get("worker"), "finished": time.time(), "grid": task.grid,
         }
         out = record.get("outcome")
         if out is None:

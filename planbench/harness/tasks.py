@@ -50,12 +50,17 @@ class Task:
     goal_heading: float | None = None
     meta: dict[str, Any] = field(default_factory=dict)
     memory_limit: float | None = None
+    grid_name: str = ""  # the stored map's name: the entry's own, or NAME-i for map i of a generated family
+
+    @property
+    def grid(self) -> str:
+        return self.grid_name or self.map_name
 
     def problem(self) -> Problem:
         """Rebuild the Problem from the packed map."""
         h, w = self.shape
         occ = np.unpackbits(np.frombuffer(self.occupied, dtype=np.uint8), count=h * w).reshape(h, w).astype(bool)
-        grid = GridMap(occ, name=self.map_name, diagonal=self.diagonal)
+        grid = GridMap(occ, name=self.grid, diagonal=self.diagonal)
         return Problem(grid, self.start, self.goal, self.start_heading, self.goal_heading, name=self.problem_name,
                        optimum=self.optimum)
 
@@ -74,7 +79,13 @@ def run_key(payload: dict) -> str:
 
 
 def problems_of(entry: MapEntry, registry) -> list[tuple[GridMap, str, tuple, tuple]]:
-    """The (map, problem name, start, goal) of one spec map entry; .scen lines filtered by the selection."""
+    """The (map, problem name, start, goal) of one spec map entry: its one problem, its .scen lines filtered by the
+    selection, or every problem of its generated family (map i is NAME-i, its problem j NAME-i#j)."""
+    if entry.family is not None:
+        from planbench.generate import generate_family
+
+        return [(gm.grid, f"{gm.grid.name}#{j}", start, goal)
+                for gm in generate_family(entry.family) for j, (start, goal) in enumerate(gm.problems)]
     grid = read_map(entry.path, registry.formats, diagonal=entry.corner)
     grid = GridMap(grid.occupied, name=entry.name, diagonal=grid.diagonal, resolution=grid.resolution, origin=grid.origin)
     if not entry.scen:
@@ -97,6 +108,7 @@ def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
     """
     tasks: list[Task] = []
     optima: dict[tuple, float] = {}
+    stored: dict[str, tuple[str, str]] = {}  # stored map name -> (content hash, experiment that named it first)
     for ex in spec.experiments:
         for entry in ex.maps:
             for grid, pname, start, goal in problems_of(entry, registry):
@@ -106,6 +118,10 @@ def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
                     raise SpecError(f"{spec.path}: experiment {ex.name!r}, map {entry.name!r}: {exc}") from None
                 packed = pack(grid)
                 map_hash = hashlib.sha256(packed + str(grid.occupied.shape).encode()).hexdigest()[:16]
+                first = stored.setdefault(grid.name, (map_hash, ex.name))
+                if first[0] != map_hash:
+                    raise SpecError(f"{spec.path}: map name {grid.name!r} names two different maps (experiments {first[1]!r} "
+                                    f"and {ex.name!r}); the store keeps maps by name, so give one of them another name")
                 where = (map_hash, grid.diagonal, problem.start, problem.goal)
                 if where not in optima:
                     optima[where] = float(optimum_of(problem))
@@ -114,11 +130,13 @@ def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
                                         f"unreachable from start {problem.start} under the {grid.diagonal} corner rule; "
                                         "pick other cells or the other corner rule")
                 for pe in ex.planners:
-                    tasks.extend(_planner_tasks(spec, ex, registry, pe, grid, pname, problem, optima[where], packed, map_hash))
+                    tasks.extend(_planner_tasks(spec, ex, registry, pe, entry.name, grid, pname, problem, optima[where],
+                                                packed, map_hash))
     return tasks
 
 
-def _planner_tasks(spec: CampaignSpec, ex: Experiment, registry, pe: PlannerEntry, grid, pname, problem, best, packed, map_hash):
+def _planner_tasks(spec: CampaignSpec, ex: Experiment, registry, pe: PlannerEntry, entry_name: str, grid, pname, problem, best,
+                   packed, map_hash):
     cls = registry.planner(pe.name)
     planner = cls.configure(pe.params)
     smoother = pe.smoother if pe.smoother is not None else planner.default_smoother()
@@ -135,10 +153,10 @@ def _planner_tasks(spec: CampaignSpec, ex: Experiment, registry, pe: PlannerEntr
             "params": params, "smoother": [smoother, sm_version, sm_params], "seed": seed, "budget": ex.budget,
         }
         yield Task(
-            key=run_key(payload), campaign=spec.name, experiment=ex.name, map_name=grid.name, problem_name=pname,
+            key=run_key(payload), campaign=spec.name, experiment=ex.name, map_name=entry_name, problem_name=pname,
             shape=grid.occupied.shape, occupied=packed, diagonal=grid.diagonal, start=problem.start, goal=problem.goal,
             planner=pe.name, label=pe.label, params=dict(pe.params), smoother=smoother, smoother_params=dict(pe.smoother_params),
             seed=seed, budget=ex.budget, time_limit=spec.time_limit, optimum=best if math.isfinite(best) else math.inf,
             planner_version=cls.version, start_heading=problem.start_heading, goal_heading=problem.goal_heading,
-            memory_limit=spec.memory_limit,
+            memory_limit=spec.memory_limit, grid_name=grid.name,
         )

@@ -8,10 +8,11 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 
+import numpy as np
 import pandas as pd
 
 from planbench.errors import StoreError
-from planbench.harness.results import aggregate_table, load_histories, load_runs, suite_table
+from planbench.harness.results import aggregate_table, load_histories, load_runs, run_gaps, suite_table
 from planbench.harness.store import Store
 from planbench.report import figures, tables
 from planbench.report.latex import latex_table
@@ -89,7 +90,7 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
             raise StoreError(f"{store_path}: no campaign {campaign!r}; it holds {', '.join(names) or 'none'}")
         spec_text = store.spec_of(campaign)
         runs = load_runs(store_path, campaign)
-        grids = {m: store.load_map(campaign, m) for m in dict.fromkeys(runs["map"])}
+        grids = {m: store.load_map(campaign, m) for m in dict.fromkeys(runs["grid"])}
     folder = ReportFolder.open(out_dir, force=options.force)
     try:
         meta = _experiments_meta(spec_text)
@@ -151,6 +152,22 @@ def _reference(meta: dict, runs) -> str | None:
     return next((l for l in listed if l in labels), labels[0] if labels else None)
 
 
+def _showcase(runs, hist, grids, s: Section):
+    """An entry of several problems: describe them, and keep the runs and histories of its longest problem, whose
+    figures stand for the entry (one problem's start and goal under its own paths only)."""
+    maps = [grids[g] for g in dict.fromkeys(runs["grid"])]
+    opt = runs.drop_duplicates("problem")["optimum"]
+    sizes = sorted({f"{g.width}x{g.height}" for g in maps})
+    rules = ", ".join(f"`{r}`" for r in dict.fromkeys(runs["corner"]))
+    longest = runs.loc[runs["optimum"].idxmax(), "problem"]
+    s.text(f"{runs['problem'].nunique()} problems on {len(maps)} map{'s' if len(maps) > 1 else ''} ({', '.join(sizes)}, "
+           f"{np.mean([g.obstacle_ratio for g in maps]):.1%} obstacles on average), corner rule {rules}; exact A* optima "
+           f"from {opt.min():.3f} to {opt.max():.3f}. Gaps are per problem; the figures show the longest problem, "
+           f"{longest} (optimum {opt.max():.3f}).")
+    shown = runs[runs["problem"] == longest]
+    return shown, hist[hist["key"].isin(shown["key"])], grids[shown["grid"].iloc[0]], longest
+
+
 def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _FigureSink) -> list[Section]:
     paper_table = meta.get("paper_table", "")
     head = Section(f"Experiment: {ex}")
@@ -158,43 +175,65 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
         head.text(meta["description"] + ".")
     sections = [head]
     ref = _reference(meta, runs)
+    matrix = suite_stats.length_matrix(runs)
+    suite = len(matrix) >= suite_stats.MIN_PROBLEMS and matrix.shape[1] >= 3
     for m in dict.fromkeys(runs["map"]):
         r_m, h_m, a_m = runs[runs["map"] == m], hist[hist["map"] == m], agg[agg["map"] == m]
         s = Section(f"{ex}: {m}", level=3)
-        opt = a_m["optimum"].iloc[0]
-        grid = grids[m]
-        s.text(f"{grid.width}x{grid.height}, {grid.obstacle_ratio:.1%} obstacles, corner rule `{grid.diagonal}`, "
-               f"exact A* optimum {opt:.3f}.")
         slug = _slug(f"{ex}-{m}")
         main = tables.main_table(a_m)
-        s.table(f"{slug}-metrics", main, "Five metrics of the paper plus success rate, gap to the optimum, median time, "
-                "where a smoother ran the smoothed path's mean length and largest curvature (inf: it has kinks), and for "
+        several = int(a_m["problems"].max()) > 1
+        if several:  # figures of one problem (the longest); tables per-problem normalised
+            r_m, h_m, grid, shown = _showcase(r_m, h_m, grids, s)
+        else:
+            grid = grids[r_m["grid"].iloc[0]]
+            s.text(f"{grid.width}x{grid.height}, {grid.obstacle_ratio:.1%} obstacles, corner rule `{grid.diagonal}`, "
+                   f"exact A* optimum {a_m['optimum'].iloc[0]:.3f}.")
+        s.table(f"{slug}-metrics", main, ("Per problem first, then averaged over the entry's problems: best gap % (each "
+                "problem's best run), gap % (mean of the runs' own gaps), gap std (spread of a problem's runs), success rate, "
+                "turns, convergence generation, median time; lengths of different problems are never pooled; and "
+                if several else "Five metrics of the paper plus success rate, gap to the optimum, median time, ")
+                + "where a smoother ran the smoothed path's mean length and largest curvature (inf: it has kinks), and for "
                 "ACO planners the deadlock rate (share of launched ants that got stuck, over all runs). The convergence "
                 "generation counts each planner's own iterations (an ACO generation, an OMPL iteration): compare it only "
                 "within one family.")
-        side = tables.beside_paper(a_m, m, paper_table)
+        side = tables.beside_paper(a_m, m, paper_table) if not several else None
         if side is not None:
             which = "Table 3" if paper_table == "3" else tables.PN.TABLE_OF_MAP.get(m, "")
             s.table(f"{slug}-vs-paper", side, f"Ours beside the paper's {which} (the paper's maps are not ours: compare "
                     "orderings and gaps, not absolute lengths).")
-        s.table(f"{slug}-medians", tables.medians(r_m), "Medians with percentile-bootstrap 95% confidence intervals.")
-        if ref is not None and len(set(r_m["label"])) > 1:
-            s.table(f"{slug}-tests", tables.comparisons(r_m, ref), f"Two-sided Mann-Whitney U of {ref} against each "
-                    f"algorithm (successful runs), Holm-corrected per metric; A12 < 0.5 means {ref}'s values are lower.")
-        s.figure(figures.best_paths(r_m, grid, f"{m}: best path of each algorithm", **fig(f"{slug}-paths")),
+        all_m = runs[runs["map"] == m]
+        if several:
+            gapped = all_m.assign(gap_pct=run_gaps(all_m))
+            s.table(f"{slug}-medians", tables.medians(gapped, ("gap_pct", "gap %")),
+                    "Medians over all runs of the entry, gap % per run to its own problem's optimum, with percentile-bootstrap "
+                    "95% confidence intervals.")
+            if ref is not None and len(set(all_m["label"])) > 1:
+                s.table(f"{slug}-tests", tables.comparisons(gapped, ref, "gap_pct"), f"Two-sided Mann-Whitney U of {ref} "
+                        f"against each algorithm over the runs' gaps (each to its own problem's optimum), Holm-corrected per "
+                        f"metric; A12 < 0.5 means {ref}'s values are lower."
+                        + (" Paired tests over problems are in the across-problems section." if suite else ""))
+        else:
+            s.table(f"{slug}-medians", tables.medians(r_m), "Medians with percentile-bootstrap 95% confidence intervals.")
+            if ref is not None and len(set(r_m["label"])) > 1:
+                s.table(f"{slug}-tests", tables.comparisons(r_m, ref), f"Two-sided Mann-Whitney U of {ref} against each "
+                        f"algorithm (successful runs), Holm-corrected per metric; A12 < 0.5 means {ref}'s values are lower.")
+        title = f"{m}, problem {shown}" if several else m
+        h_all = h_m
+        s.figure(figures.best_paths(r_m, grid, f"{title}: best path of each algorithm", **fig(f"{slug}-paths")),
                  "Best path of each algorithm (the paper's Figs. 5a-8a).")
         clocked = tables._clocked(r_m)
         if len(set(clocked.values())) > 1:  # OMPL iterations are not ACO generations: per-iteration curves of one family
             h_m = h_m[h_m["label"].isin([l for l, c in clocked.items() if not c])]
         if not h_m.empty:
-            s.figure(figures.convergence(h_m, f"{m}: convergence (median, IQR band)", **fig(f"{slug}-convergence")),
+            s.figure(figures.convergence(h_m, f"{title}: convergence (median, IQR band)", **fig(f"{slug}-convergence")),
                      "Best length so far per iteration: median over runs with the interquartile band (Figs. 5b-8b).")
         if r_m["history_time"].notna().any():
-            s.figure(figures.convergence_time(hist[hist["map"] == m], f"{m}: best length against time (median, IQR band)",
+            s.figure(figures.convergence_time(h_all, f"{title}: best length against time (median, IQR band)",
                                               **fig(f"{slug}-convergence-time")),
                      "Best length so far against wall-clock seconds, so planners with different iteration counts "
                      "compare on one axis (ACO generations spread evenly over each run's time).")
-        s.figure(figures.distributions(r_m, f"{m}: distributions over runs", **fig(f"{slug}-distributions")),
+        s.figure(figures.distributions(r_m, f"{title}: distributions over runs", **fig(f"{slug}-distributions")),
                  "Length, turns and convergence generation per algorithm.")
         radius = meta.get("turning_radius")
         if not radius and meta.get("summary"):
@@ -209,19 +248,18 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                     f"verified), turning stretches, and the share of runs whose min turn radius is at least {radius:g} "
                     f"(2 % slack), i.e. drivable by the Ackermann car of turning radius {radius:g}. Times are the planner's; "
                     f"smoothing is not included.")
-            s.figure(figures.best_paths(tables.final_paths(r_m), grid, f"{m}: shortest final path of each algorithm",
+            s.figure(figures.best_paths(tables.final_paths(r_m), grid, f"{title}: shortest final path of each algorithm",
                                         path_col="final_path", length_col="final_length", valid_col="final_valid",
                                         **fig(f"{slug}-final-paths")),
                      "The shortest final (smoothed or kinematic) path of each algorithm.")
         sm = r_m[(r_m["planner"] == "nms-eaco") & (r_m["smoother"] == "bezier") & r_m["valid"] & (r_m["smoothed_valid"] == 1)]
         if not sm.empty:
             best = sm.loc[sm["length"].idxmin()]
-            s.figure(figures.smoothed_path(best, grid, f"{m}: NMS-EACO best path, Bezier-smoothed (Eq. 15)",
+            s.figure(figures.smoothed_path(best, grid, f"{title}: NMS-EACO best path, Bezier-smoothed (Eq. 15)",
                                            **fig(f"{slug}-bezier")),
                      "The paper's Fig. 9: the cubic Bezier smoothing of NMS-EACO's best path, coloured by curvature.")
         sections.append(s)
-    matrix = suite_stats.length_matrix(runs)
-    if len(matrix) >= suite_stats.MIN_PROBLEMS and matrix.shape[1] >= 3:
+    if suite:
         s = Section(f"{ex}: across {len(matrix)} problems", level=3)
         result = suite_stats.friedman(matrix)
         s.items(suite_stats.suite_sentences(ex, result, ref))

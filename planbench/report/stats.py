@@ -82,7 +82,7 @@ class Comparison:
     def verdict(self) -> str:
         if not np.isfinite(self.p_holm):
             return "not comparable (too few successful runs)"
-        words = {"length": ("shorter", "longer"), "turns": ("fewer turns", "more turns"),
+        words = {"length": ("shorter", "longer"), "gap_pct": ("shorter", "longer"), "turns": ("fewer turns", "more turns"),
                  "convergence_generation": ("converges earlier", "converges later")}
         better, worse = words.get(self.metric, ("lower", "higher"))
         if self.a12 == 0.5:

@@ -17,12 +17,23 @@ MAIN_COLUMNS = {
 }
 
 
+# A map entry holding several problems: lengths of different problems are not pooled, gaps per problem are.
+SUITE_MAIN_COLUMNS = {
+    "label": "algorithm", "problems": "problems", "runs": "runs", "success_rate": "success", "best_gap_pct": "best gap %",
+    "gap_to_optimum": "gap %", "std_gap_pct": "gap std", "mean_turns": "turns", "mean_convergence_generation": "conv. gen.",
+    "median_time_ms": "median ms", "smoothed_mean_length": "smoothed length", "smoothed_max_curvature": "max curvature",
+    "deadlock_rate": "deadlock rate",
+}
+
+
 def main_table(agg: pd.DataFrame) -> pd.DataFrame:
     """The paper's five metrics plus success rate, gap to the A* optimum, median time, the smoothed path and the
-    deadlock rate (share of launched ants lost: a colony that loses half its ants pays for it here)."""
+    deadlock rate (share of launched ants lost: a colony that loses half its ants pays for it here). An entry of
+    several problems shows per-problem gaps (best, mean, std) in place of lengths pooled over problems."""
     t = agg.copy()
     t["median_time_ms"] = t["median_time_s"] * 1e3
-    t = t[list(MAIN_COLUMNS)].rename(columns=MAIN_COLUMNS)
+    columns = SUITE_MAIN_COLUMNS if (t["problems"] > 1).any() else MAIN_COLUMNS
+    t = t[list(columns)].rename(columns=columns)
     if t["smoothed length"].isna().all():
         t = t.drop(columns=["smoothed length", "max curvature"])
     if t["deadlock rate"].isna().all():  # no ACO planner in this table
@@ -52,13 +63,13 @@ def beside_paper(agg: pd.DataFrame, map_name: str, paper_table: str) -> pd.DataF
     return pd.DataFrame(rows) if rows else None
 
 
-def medians(runs: pd.DataFrame) -> pd.DataFrame:
-    """Median and bootstrap 95% CI of length, turns and convergence generation per algorithm."""
+def medians(runs: pd.DataFrame, first: tuple[str, str] = ("length", "length")) -> pd.DataFrame:
+    """Median and bootstrap 95% CI of length (or ``first``: column, name), turns and convergence generation per algorithm."""
     rows = []
     for label in dict.fromkeys(runs["label"]):
         ok = runs[(runs["label"] == label) & runs["valid"]]
         row = {"algorithm": label}
-        for col, name in (("length", "length"), ("turns", "turns"), ("convergence_generation", "conv. gen.")):
+        for col, name in (first, ("turns", "turns"), ("convergence_generation", "conv. gen.")):
             m, lo, hi = median_ci(ok[col].to_numpy())
             row[f"{name} median"] = m
             row[f"{name} 95% CI"] = f"[{lo:.2f}, {hi:.2f}]" if np.isfinite(lo) else "-"
@@ -66,18 +77,19 @@ def medians(runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def comparisons(runs: pd.DataFrame, ref: str) -> pd.DataFrame:
-    """NMS-EACO against every other algorithm: Mann-Whitney U (Holm per metric), A12 and a verdict."""
+def comparisons(runs: pd.DataFrame, ref: str, first: str = "length") -> pd.DataFrame:
+    """NMS-EACO against every other algorithm: Mann-Whitney U (Holm per metric), A12 and a verdict; ``first`` is the
+    length column (``gap_pct`` for an entry of several problems, whose lengths are not comparable)."""
     ok = runs[runs["valid"]]
     x = ok[ok["label"] == ref]
     others = [l for l in dict.fromkeys(runs["label"]) if l != ref]
     rows = []
     clocked = _clocked(runs)
-    for col in ("length", "turns", "convergence_generation"):
+    for col in (first, "turns", "convergence_generation"):
         # Convergence generations compare only within a family whose iterations mean the same (OMPL vs ACO: no).
         against = [l for l in others if col != "convergence_generation" or clocked.get(l) == clocked.get(ref)]
         for c in compare(x[col].to_numpy(), {l: ok.loc[ok["label"] == l, col].to_numpy() for l in against}, col):
-            rows.append({"metric": col.replace("_", " "), "against": c.other, "n": f"{c.n_x} vs {c.n_y}", "U": c.u,
+            rows.append({"metric": col.replace("_pct", " %").replace("_", " "), "against": c.other, "n": f"{c.n_x} vs {c.n_y}", "U": c.u,
                          "p": c.p, "p (Holm)": c.p_holm, "A12": c.a12, "verdict": f"{ref}: {c.verdict}"})
     return pd.DataFrame(rows)
 

@@ -1,0 +1,57 @@
+"""Write a family as Moving AI files: NAME-i.map and NAME-i.scen (optimal lengths from the oracle), and its keys."""
+from __future__ import annotations
+
+from pathlib import Path as FsPath
+
+from planbench.core.model import Problem
+from planbench.errors import SpecError
+from planbench.generate.family import Family, generate_family
+from planbench.generate.problems import bucket_of
+
+
+def scen_lines(map_file: str, gm, optimum_of) -> list[str]:
+    """Moving AI scenario lines (bucket, map, width, height, start, goal, optimum) for one generated map."""
+    lines = ["version 1"]
+    for start, goal in gm.problems:
+        best = float(optimum_of(Problem(gm.grid, start, goal)))
+        lines.append("\t".join(map(str, (bucket_of(best), map_file, gm.grid.width, gm.grid.height, *start, *goal,
+                                         f"{best:.8f}"))))
+    return lines
+
+
+def write_family(f: Family, out_dir: str | FsPath, force: bool = False) -> list[FsPath]:
+    """Write every map of the family and its scenarios into ``out_dir``; returns the files written.
+
+    The .scen optima are under the family's corner rule (Moving AI's own are no-cut): NAME.family.toml
+    records the keys, a ready [[experiments.maps]] entry per map included, so the files say how they were made.
+    Existing files are never overwritten unless ``force``."""
+    from planbench.oracle import optimum
+    from planbench.registry import registry
+
+    writer = registry().formats["movingai"]
+    out = FsPath(out_dir)
+    if out.exists() and not out.is_dir():
+        raise SpecError(f"{out}: is a file; give a folder for the generated maps")
+    maps = generate_family(f)
+    targets = [out / f"{gm.grid.name}{ext}" for gm in maps for ext in (".map", ".scen")] + [out / f"{f.name}.family.toml"]
+    clash = [t for t in targets if t.exists()]
+    if clash and not force:
+        raise SpecError(f"{clash[0]}: already exists ({len(clash)} of the {len(targets)} files would be replaced); "
+                        "choose another folder or name, or pass --force")
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    entries = []
+    for gm in maps:
+        mp, sc = out / f"{gm.grid.name}.map", out / f"{gm.grid.name}.scen"
+        writer.write(gm.grid, mp)
+        sc.write_text("\n".join(scen_lines(mp.name, gm, optimum)) + "\n", encoding="utf-8")
+        written += [mp, sc]
+        entries.append(f'[[experiments.maps]]\nscen = "{sc.name}"\nname = "{gm.grid.name}"\ncorner = "{f.corner}"\n')
+    key = {"random": "density", "maze": "corridor", "rooms": "room"}[f.kind]
+    keys = (f"# planbench generate {f.kind}: these keys regenerate the files bit for bit.\n"
+            f'generate = "{f.kind}"\nname = "{f.name}"\nsize = [{f.width}, {f.height}]\n{key} = {f.shape:g}\n'
+            f'count = {f.count}\nproblems = {f.problems}\nseed = {f.seed}\ncorner = "{f.corner}"\n\n'
+            "# The same problems from the files, for a spec beside them:\n" + "\n".join("# " + ln for e in entries for ln in e.splitlines()))
+    meta = out / f"{f.name}.family.toml"
+    meta.write_text(keys + "\n", encoding="utf-8")
+    return written + [meta]
