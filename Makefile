@@ -23,6 +23,7 @@ test-all: $(STAMP)
 report: $(STAMP)
 	$(BIN)/planbench reproduce paper
 	$(BIN)/planbench reproduce head-to-head
+	$(BIN)/planbench reproduce suite
 
 # Every ACO variant tuned with the same budget on the training maps (reports/tune.toml); writes reports/tuned.toml,
 # which reports/paper.toml's `tuned` experiment applies. Resumable (studies in reports/tune.sqlite); not part of `make report`.

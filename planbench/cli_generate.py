@@ -1,8 +1,6 @@
 """`planbench generate KIND -o DIR`: write a generated map family as Moving AI .map + .scen files to share it."""
 from __future__ import annotations
 
-import argparse
-
 from planbench.generate.family import KINDS
 
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import socket
 import sqlite3
 import subprocess
 import sys
@@ -72,49 +71,6 @@ def _by_key(store: Path) -> dict:
     cols = ["status", "valid", "length", "turns", "convergence_generation", "path", "history", "smoothed_length"]
     clean = lambda v: None if isinstance(v, float) and v != v else v  # noqa: E731  (NaN != NaN)
     return {r["key"]: tuple(clean(r[c]) for c in cols) for _, r in df.iterrows()}
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@pytest.fixture
-def dask_cluster():
-    """A real `dask scheduler` and two `dask worker` processes on loopback, stopped afterwards."""
-    port = _free_port()
-    addr = f"tcp://127.0.0.1:{port}"
-    procs = [subprocess.Popen([str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
-    try:
-        from dask.distributed import Client
-
-        deadline = time.time() + 60
-        while True:
-            try:
-                client = Client(addr, timeout=2)
-                break
-            except OSError:
-                if time.time() > deadline:
-                    raise
-                time.sleep(0.5)
-        for _ in range(2):
-            procs.append(subprocess.Popen(
-                [str(BIN / "dask"), "worker", addr, "--nthreads", "1", "--nworkers", "1", "--no-dashboard", "--host", "127.0.0.1"],
-                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-        client.wait_for_workers(2, timeout=90)
-        assert len(client.scheduler_info()["workers"]) == 2
-        client.close()
-        yield addr
-    finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                p.kill()
 
 
 def test_same_metrics_serial_pool_and_dask(tmp_path, dask_cluster):

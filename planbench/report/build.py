@@ -19,6 +19,7 @@ from planbench.report.latex import latex_table
 from planbench.report import suite_stats
 from planbench.report.numbers import fmt_value
 from planbench.report.output import ReportFolder, ReportOptions
+from planbench.report.verdict import lead_sentences
 
 
 @dataclass
@@ -262,7 +263,8 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
     if suite:
         s = Section(f"{ex}: across {len(matrix)} problems", level=3)
         result = suite_stats.friedman(matrix)
-        s.items(suite_stats.suite_sentences(ex, result, ref))
+        s.items(suite_stats.suite_sentences(ex, result, ref)
+                + (lead_sentences(result, runs, ref, meta.get("rivals")) if ref is not None else []))
         slug = _slug(ex)
         s.table(f"{slug}-suite", suite_table(runs[runs["experiment"] == ex]).drop(columns=["experiment"]),
                 "Per planner over all problems: gaps normalised per problem, mean rank per problem by mean length.")

@@ -1,0 +1,49 @@
+"""The suite's answer in plain sentences: does the reference planner's lead over its rivals hold across problems?
+
+A lead holds when the reference has the best mean rank among itself and its rivals (the spec's
+``rivals``, default every other planner) and the Nemenyi test separates it from each of them; it holds
+only in part when some rival is within the critical difference; it does not hold when a rival ranks better.
+"""
+from __future__ import annotations
+
+import pandas as pd
+
+from planbench.report.suite_stats import FriedmanResult
+
+ALPHA = 0.05
+
+
+def lead_sentences(result: FriedmanResult, runs: pd.DataFrame, ref: str, rivals: list[str] | None) -> list[str]:
+    """Where ``ref`` stands among ``rivals`` over the experiment's problems, with ranks, success rates and p-values."""
+    ranks = result.mean_ranks
+    if ref not in ranks.index:
+        return []
+    rivals = [r for r in (rivals or [l for l in ranks.index if l != ref]) if r in ranks.index and r != ref]
+    if not rivals:
+        return []
+    group = ranks[[ref, *rivals]].sort_values(kind="stable")
+    place = list(group.index).index(ref) + 1
+    success = runs.groupby("label", sort=False)["valid"].mean()
+    ahead = list(group.index[:place - 1])
+    close = [r for r in rivals if r not in ahead and float(result.nemenyi.loc[ref, r]) >= ALPHA]
+    out = [f"Across {result.problems} problems (Friedman p = {result.p_value:.2g}), {ref} has mean rank {ranks[ref]:.2f}: "
+           f"{_ordinal(place)} of {len(group)} among itself and its rivals ({', '.join(rivals)}), and it solved "
+           f"{success.get(ref, float('nan')):.0%} of its runs (rivals: {min(success[r] for r in rivals):.0%} to "
+           f"{max(success[r] for r in rivals):.0%})."]
+    if ahead:
+        who = ", ".join(f"{r} ({ranks[r]:.2f}, Nemenyi p = {float(result.nemenyi.loc[ref, r]):.2g})" for r in ahead)
+        out.append(f"Its lead does not hold across the suite: ranked ahead of it are {who}.")
+    elif close:
+        who = ", ".join(f"{r} (p = {float(result.nemenyi.loc[ref, r]):.2g})" for r in close)
+        out.append(f"Its lead holds in rank, but the Nemenyi test cannot tell it apart from {who}.")
+    else:
+        out.append(f"Its lead holds across the suite: it ranks first among its rivals and the Nemenyi test separates it "
+                   f"from each of them (p < {ALPHA:g}).")
+    others = sorted((l for l in ranks.index if l not in group.index and ranks[l] < ranks[ref]), key=ranks.get)
+    if others:
+        out.append(f"Outside its rivals, {', '.join(f'{l} ({ranks[l]:.2f})' for l in others)} rank ahead of it.")
+    return out
+
+
+def _ordinal(n: int) -> str:
+    return f"{n}{'th' if 10 <= n % 100 <= 20 else {1: 'st', 2: 'nd', 3: 'rd'}.get(n % 10, 'th')}"

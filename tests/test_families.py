@@ -1,0 +1,244 @@
+"""Generated map families (issue 11): deterministic maps and problems, their spec entries, `planbench generate`, and
+per-problem figures for entries of many problems (Moving AI's random-32-32-20 scenario set included)."""
+from __future__ import annotations
+
+import hashlib
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planbench import registry
+from planbench.cli import main
+from planbench.generate import Family, bucket_of, generate_family
+from planbench.harness import DaskExecutor, PoolExecutor, SerialExecutor, aggregate_table, load_runs, load_spec, run_campaign
+from planbench.harness.results import suite_table
+from planbench.oracle import optimum
+from tests.conftest import shared_map
+
+FAMILIES = [Family("random", "r", 40, 30, 0.25, count=3, problems=4, seed=5),
+            Family("random", "rc", 33, 33, 0.3, count=2, problems=5, seed=9, corner="cut"),
+            Family("maze", "m", 31, 25, 2, count=2, problems=4, seed=1),
+            Family("rooms", "o", 45, 45, 10, count=2, problems=4, seed=2)]
+
+
+def _digest(fams) -> str:
+    h = hashlib.sha256()
+    for f in fams:
+        for gm in generate_family(f):
+            h.update(np.packbits(gm.grid.occupied).tobytes() + repr(gm.problems).encode())
+    return h.hexdigest()
+
+
+def test_families_are_deterministic_within_and_across_processes():
+    here = _digest(FAMILIES)
+    assert here == _digest(FAMILIES)
+    code = ("from planbench.generate import Family; import tests.test_families as t; "
+            "print(t._digest(t.FAMILIES))")
+    other = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                           cwd=Path(__file__).resolve().parents[1]).stdout.strip()
+    assert other == here
+    assert _digest([Family("random", "r", 40, 30, 0.25, count=3, problems=4, seed=6)]) != _digest(FAMILIES[:1])
+
+
+@pytest.mark.parametrize("fam", FAMILIES, ids=lambda f: f"{f.kind}-{f.corner}")
+def test_every_problem_is_connected_distinct_and_spread_over_buckets(fam):
+    astar = registry().planner("astar")()
+    maps = generate_family(fam)
+    assert len(maps) == fam.count and [gm.grid.name for gm in maps] == [f"{fam.name}-{i}" for i in range(fam.count)]
+    for gm in maps:
+        assert gm.grid.diagonal == fam.corner and gm.grid.occupied.shape == (fam.height, fam.width)
+        assert len(set(gm.problems)) == fam.problems
+        buckets = []
+        for start, goal in gm.problems:
+            from planbench import Problem, check_path
+
+            p = Problem(gm.grid, start, goal)
+            res = astar.plan(p)
+            assert res.solved and check_path(res.path, p).valid  # every problem reachable, A* solves it
+            buckets.append(bucket_of(res.path.length))
+        assert buckets[0] < buckets[-1]  # short problems first, long ones last (quantiles of the bucket range)
+    if fam.kind == "random":
+        ratio = np.mean([gm.grid.obstacle_ratio for gm in maps])
+        assert abs(ratio - fam.shape) < 0.05
+
+
+def _family_spec(tmp_path: Path, maps: str, planners: str = "", name: str = "fam.toml") -> Path:
+    spec = tmp_path / name
+    spec.write_text('[campaign]\nname = "fam"\n[[experiments]]\nname = "gen"\n' + maps + planners)
+    return spec
+
+
+MAPS = """[[experiments.maps]]
+generate = "random"
+name = "random-24"
+size = [24, 24]
+density = 0.2
+count = 2
+problems = 3
+seed = 5
+[[experiments.maps]]
+generate = "maze"
+name = "maze-19"
+size = [19, 19]
+corridor = 2
+problems = 3
+"""
+PLANNERS = """[[experiments.planners]]
+name = "astar"
+[[experiments.planners]]
+name = "thetastar"
+[[experiments.planners]]
+name = "aco"
+params = { iterations = 4, ants = 8 }
+runs = 2
+"""
+
+
+def _by_key(store: Path) -> dict:
+    runs = load_runs(store)
+    return {r.key: repr((r.grid, r.problem, r.status, r.length, r.turns, r.path)) for r in runs.itertuples()}  # nan == nan
+
+
+def test_family_campaign_gives_the_same_runs_serial_pool_and_dask(tmp_path, dask_cluster):
+    reg = registry()
+    spec = load_spec(_family_spec(tmp_path, MAPS, PLANNERS), reg)
+    out = {}
+    for name, ex in (("serial", SerialExecutor()), ("pool", PoolExecutor(2)), ("dask", DaskExecutor(dask_cluster))):
+        s = run_campaign(spec, tmp_path / f"{name}.sqlite", ex, reg, quiet=True)
+        assert s.total == 9 * 4
+        out[name] = _by_key(tmp_path / f"{name}.sqlite")
+    assert out["serial"] == out["pool"] == out["dask"]
+    runs = load_runs(tmp_path / "serial.sqlite")
+    assert set(runs["grid"]) == {"random-24-0", "random-24-1", "maze-19-0"} and set(runs["map"]) == {"random-24", "maze-19"}
+    a = runs[runs["label"] == "astar"]
+    assert a["valid"].all() and np.allclose(a["length"], a["optimum"], atol=1e-9)
+    agg = aggregate_table(runs).set_index(["map", "label"])
+    assert agg.loc[("random-24", "astar"), "problems"] == 6 and agg.loc[("maze-19", "aco"), "runs"] == 6
+    # Lengths of different problems are never pooled: no best/mean/std length or single optimum for such an entry.
+    assert agg[["best_length", "mean_length", "std_length", "optimum"]].isna().all().all()
+    assert abs(agg.loc[("random-24", "astar"), "best_gap_pct"]) < 1e-6
+    assert agg.loc[("random-24", "thetastar"), "gap_to_optimum"] <= 1e-9
+    with_store = tmp_path / "serial.sqlite"
+    from planbench.harness import Store
+
+    with Store(with_store, create=False) as st:  # every generated map is kept, as the campaign drew it
+        for gm in generate_family(spec.experiments[0].maps[0].family):
+            assert np.array_equal(st.load_map("fam", gm.grid.name).occupied, gm.grid.occupied)
+
+
+def test_generate_writes_moving_ai_files_that_rerun_as_the_same_problems(tmp_path, capsys):
+    assert main(["generate", "random", "--size", "24", "24", "--density", "0.2", "--count", "2", "--problems", "3",
+                 "--seed", "5", "--name", "random-24", "-o", str(tmp_path / "out")]) == 0
+    files = sorted(p.name for p in (tmp_path / "out").iterdir())
+    assert files == ["random-24-0.map", "random-24-0.scen", "random-24-1.map", "random-24-1.scen", "random-24.family.toml"]
+    reg = registry()
+    from planbench.formats import format_for, read_map
+
+    fam = Family("random", "random-24", 24, 24, 0.2, count=2, problems=3, seed=5)
+    for gm in generate_family(fam):
+        scen = tmp_path / "out" / f"{gm.grid.name}.scen"
+        assert np.array_equal(read_map(scen, reg.formats).occupied, gm.grid.occupied)
+        lines = format_for(scen, reg.formats).scenarios(scen)
+        assert [(s.start, s.goal) for s in lines] == list(gm.problems)
+        for s in lines:
+            from planbench import Problem
+
+            best = optimum(Problem(gm.grid, s.start, s.goal))
+            assert abs(s.optimum - best) < 1e-7 and s.bucket == bucket_of(best)
+    # The same family from the files, through a spec, gives the same optimum for every problem as the generated entry.
+    entries = "".join(f'[[experiments.maps]]\nscen = "out/random-24-{i}.scen"\nname = "f{i}"\n' for i in range(2))
+    astar = '[[experiments.planners]]\nname = "astar"\n'
+    gen = MAPS.split("[[experiments.maps]]\ngenerate = \"maze\"")[0]
+    for name, maps in (("files.toml", entries), ("gen.toml", gen)):
+        spec = _family_spec(tmp_path, maps, astar, name)
+        run_campaign(load_spec(spec, reg), tmp_path / f"{name}.sqlite", SerialExecutor(), reg, quiet=True)
+    a, b = (load_runs(tmp_path / f"{n}.sqlite") for n in ("files.toml", "gen.toml"))
+    assert a["optimum"].round(9).tolist() == b["optimum"].round(9).tolist() and len(a) == 6
+    assert main(["generate", "random", "--size", "24", "24", "-o", str(tmp_path / "out"), "--name", "random-24",
+                 "--count", "2"]) == 2
+    assert "already exists" in capsys.readouterr().err  # never overwritten without --force
+
+
+@pytest.mark.parametrize("body, message", [
+    ('generate = "hex"\nname = "x"\nsize = [20, 20]\n', "generate must be one of random, maze, rooms"),
+    ('generate = "maze"\nname = "x"\nsize = [20, 20]\ndensity = 0.2\n', "'density' shapes another family; maze maps take 'corridor'"),
+    ('generate = "random"\nsize = [20, 20]\n', "a generated family needs a 'name'"),
+    ('generate = "random"\nname = "x"\nsize = [20]\n', "size must be [width, height]"),
+    ('generate = "random"\nname = "x"\nsize = [20, 20]\ndensity = 0.95\n', "density must be between 0 and 0.9"),
+    ('generate = "random"\nname = "x"\nsize = [20, 20]\nstart = [0, 0]\n', "'start' does not apply to a generated family"),
+    ('generate = "random"\nname = "x"\nsize = [20, 20]\nfile = "a.txt"\n', "give one of 'file', 'scen' or 'generate'"),
+    ('file = "a.txt"\nname = "x"\ncount = 3\nstart = [0, 0]\ngoal = [1, 1]\n', "count belongs to a generated family"),
+    ('generate = "maze"\nname = "x"\nsize = [6, 6]\ncorridor = 5\n', "needs a map of at least 7 cells a side"),
+])
+def test_bad_family_entries_are_one_line_before_any_run(tmp_path, capsys, body, message):
+    (tmp_path / "a.txt").write_text("00\n00\n")
+    spec = _family_spec(tmp_path, "[[experiments.maps]]\n" + body, '[[experiments.planners]]\nname = "astar"\n')
+    assert main(["run", str(spec), "--serial", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "fam.sqlite").exists()
+
+
+def test_one_map_name_for_two_different_maps_is_refused(tmp_path, capsys):
+    one = MAPS.split("[[experiments.maps]]\ngenerate = \"maze\"")[0]
+    spec = tmp_path / "two.toml"
+    spec.write_text('[campaign]\nname = "two"\n'
+                    + "".join(f'[[experiments]]\nname = "e{i}"\n' + one.replace("seed = 5", f"seed = {5 + i}")
+                              + '[[experiments.planners]]\nname = "astar"\n' for i in range(2)))
+    assert main(["run", str(spec), "--serial", "--quiet"]) == 2
+    assert "map name 'random-24-0' names two different maps (experiments 'e0' and 'e1')" in capsys.readouterr().err
+
+
+def test_random_32_32_20_scenarios_gaps_per_problem(tmp_path, capsys):
+    """The issue's must-show: on every random-32-32-20 scenario line A* and Dijkstra have gap 0, Theta* <= 0, an ACO > 0."""
+    scen = shared_map("movingai/random-32-32-20-random-1.scen")
+    lines = len(scen.read_text().splitlines()) - 1
+    spec = tmp_path / "mai.toml"
+    spec.write_text(f'[campaign]\nname = "mai"\n[[experiments]]\nname = "movingai"\n[[experiments.maps]]\nscen = "{scen}"\n'
+                    'name = "random-32-32-20"\n[[experiments.planners]]\nname = "astar"\n[[experiments.planners]]\n'
+                    'name = "dijkstra"\n[[experiments.planners]]\nname = "thetastar"\n[[experiments.planners]]\nname = "aco"\n'
+                    'params = { iterations = 3, ants = 6 }\n')
+    reg = registry()
+    run_campaign(load_spec(spec, reg), tmp_path / "mai.sqlite", SerialExecutor(), reg, quiet=True)
+    runs = load_runs(tmp_path / "mai.sqlite")
+    ours = runs[runs["label"] == "astar"].set_index("problem")["optimum"]
+    from planbench.formats import format_for
+
+    given = [s.optimum for s in format_for(scen, reg.formats).scenarios(scen)]
+    assert np.allclose(ours.to_numpy(), given, atol=1e-6)  # our oracle agrees with Moving AI's optimum on every line
+    for table, gap in ((aggregate_table(runs), "gap_to_optimum"), (suite_table(runs), "mean_gap_pct")):
+        t = table.set_index("label")
+        assert (t["problems"] == lines).all()
+        assert abs(t.loc["astar", gap]) < 1e-6 and abs(t.loc["dijkstra", gap]) < 1e-6
+        assert t.loc["thetastar", gap] <= 1e-9 and t.loc["aco", gap] > 0
+    assert main(["results", str(tmp_path / "mai.sqlite"), "--csv"]) == 0
+    import io
+
+    import pandas as pd
+
+    csv = pd.read_csv(io.StringIO(capsys.readouterr().out)).set_index("label")
+    assert abs(csv.loc["astar", "gap_to_optimum"]) < 1e-6 and csv.loc["aco", "problems"] == lines
+    assert math.isnan(csv.loc["astar", "optimum"]) and math.isnan(csv.loc["astar", "best_length"])
+
+
+def test_a_store_from_before_families_reads_with_one_map_per_entry(tmp_path):
+    import sqlite3
+
+    from planbench.harness import Store
+
+    reg = registry()
+    spec = load_spec(_family_spec(tmp_path, MAPS, '[[experiments.planners]]\nname = "astar"\n'), reg)
+    store = tmp_path / "old.sqlite"
+    run_campaign(spec, store, SerialExecutor(), reg, quiet=True)
+    db = sqlite3.connect(store)
+    db.execute("ALTER TABLE runs DROP COLUMN grid")  # as written before the column existed
+    db.commit()
+    db.close()
+    old = load_runs(store)
+    assert (old["grid"] == old["map"]).all() and len(old) == 9  # read-only: not migrated, the entry's name stands in
+    Store(store).close()  # a writable open adds the column
+    assert "grid" in {r[1] for r in sqlite3.connect(store).execute("PRAGMA table_info(runs)")}
