@@ -158,6 +158,8 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
         head.text(meta["description"] + ".")
     sections = [head]
     ref = _reference(meta, runs)
+    matrix = suite_stats.length_matrix(runs)
+    suite = len(matrix) >= suite_stats.MIN_PROBLEMS and matrix.shape[1] >= 2
     for m in dict.fromkeys(runs["map"]):
         r_m, h_m, a_m = runs[runs["map"] == m], hist[hist["map"] == m], agg[agg["map"] == m]
         s = Section(f"{ex}: {m}", level=3)
@@ -179,8 +181,11 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                     "orderings and gaps, not absolute lengths).")
         s.table(f"{slug}-medians", tables.medians(r_m), "Medians with percentile-bootstrap 95% confidence intervals.")
         if ref is not None and len(set(r_m["label"])) > 1:
-            s.table(f"{slug}-tests", tables.comparisons(r_m, ref), f"Two-sided Mann-Whitney U of {ref} against each "
-                    f"algorithm (successful runs), Holm-corrected per metric; A12 < 0.5 means {ref}'s values are lower.")
+            pooled = int(a_m["problems"].max()) if a_m["problems"].notna().any() else 1
+            s.table(f"{slug}-tests", tables.comparisons(r_m, ref, over_problems=suite), f"Two-sided Mann-Whitney U of {ref} "
+                    f"against each algorithm (successful runs), Holm-corrected per metric; A12 < 0.5 means {ref}'s values "
+                    "are lower." + (f" The runs pool this entry's {pooled} problems; the across-problems section pairs "
+                                    "them by problem." if pooled > 1 else ""))
         s.figure(figures.best_paths(r_m, grid, f"{m}: best path of each algorithm", **fig(f"{slug}-paths")),
                  "Best path of each algorithm (the paper's Figs. 5a-8a).")
         clocked = tables._clocked(r_m)
@@ -220,18 +225,8 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                                            **fig(f"{slug}-bezier")),
                      "The paper's Fig. 9: the cubic Bezier smoothing of NMS-EACO's best path, coloured by curvature.")
         sections.append(s)
-    matrix = suite_stats.length_matrix(runs)
-    if len(matrix) >= suite_stats.MIN_PROBLEMS and matrix.shape[1] >= 3:
-        s = Section(f"{ex}: across {len(matrix)} problems", level=3)
-        result = suite_stats.friedman(matrix)
-        s.items(suite_stats.suite_sentences(ex, result, ref))
-        slug = _slug(ex)
-        s.table(f"{slug}-suite", suite_table(runs[runs["experiment"] == ex]).drop(columns=["experiment"]),
-                "Per planner over all problems: gaps normalised per problem, mean rank per problem by mean length.")
-        s.figure(suite_stats.critical_difference(result, f"{ex}: critical differences (Nemenyi, alpha 0.05)",
-                                                 **fig(f"{slug}-critical-difference")),
-                 "Mean rank per problem (1 = shortest); a bar joins planners the Nemenyi test cannot tell apart.")
-        sections.append(s)
+    if suite:
+        sections.append(_across_problems(ex, runs, matrix, ref, fig))
     if meta.get("tuned") and ref is not None:
         s = Section(f"{ex}: does NMS-EACO still lead?", level=3)
         s.items(tables.tuned_leads(agg, ref, meta.get("tuning_budget", "")))
@@ -248,6 +243,54 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
         s.items(tables.orderings(agg, ref))
         sections.append(s)
     return sections
+
+
+def _across_problems(ex: str, runs, matrix, ref: str | None, fig: _FigureSink) -> Section:
+    """Statistics over the problems of an experiment (>= 5 problems): Friedman and critical differences (>= 3
+    planners), Wilcoxon tests of the reference paired by problem, performance profiles, gap and time by bucket."""
+    from planbench.harness.results import mean_length_matrix
+    from planbench.report import buckets, profiles
+
+    s = Section(f"{ex}: across {len(matrix)} problems", level=3)
+    slug = _slug(ex)
+    lengths, times = mean_length_matrix(runs), suite_stats.time_matrix(runs, solved_only=True)
+    paired = suite_stats.wilcoxon_table(runs, ref) if ref is not None else None
+    sentences = []
+    if matrix.shape[1] >= 3:
+        result = suite_stats.friedman(matrix)
+        sentences += suite_stats.suite_sentences(ex, result, ref)
+    if paired is not None and suite_stats.wilcoxon_sentence(paired, ref):
+        sentences.append(suite_stats.wilcoxon_sentence(paired, ref))
+    sentences.append(profiles.profile_sentence(lengths, times, ref))
+    s.items(sentences)
+    s.table(f"{slug}-suite", suite_table(runs).drop(columns=["experiment"]),
+            "Per planner over all problems: gaps normalised per problem, mean rank per problem by mean length.")
+    if paired is not None:
+        s.table(f"{slug}-wilcoxon", paired, f"{ref} against each planner over problems, paired by problem: two-sided "
+                "Wilcoxon signed-rank test (scipy; zero differences dropped), Holm-corrected per metric. Length: each "
+                "planner's mean valid length per problem; a problem only one of the two solved counts as a difference "
+                "larger than any between two paths, in the solver's favour; a problem neither solved is left out. Time: "
+                "median seconds over the planner's runs of the problem (failed runs included), the same rule for a "
+                "problem it never solved. Median difference: other - "
+                f"{ref}, over the problems both solved (positive: {ref} lower). Deterministic planners (1 run per "
+                "problem) are compared here.")
+    if matrix.shape[1] >= 3:
+        s.figure(suite_stats.critical_difference(result, f"{ex}: critical differences (Nemenyi, alpha 0.05)",
+                                                 **fig(f"{slug}-critical-difference")),
+                 "Mean rank per problem (1 = shortest); a bar joins planners the Nemenyi test cannot tell apart.")
+    s.figure(profiles.profile_figure(lengths, times, f"{ex}: performance profiles", **fig(f"{slug}-performance-profile")),
+             "Dolan-More performance profiles: the share of all problems on which a planner's value is within tau x the "
+             "best planner's on that problem (left: mean valid length per problem; right: median seconds over its runs of "
+             "the problem). A problem the planner never solved never counts as within, so the curve's right end is its "
+             "share of problems solved; tau = 1 is the share on which it is best (ties count for each).")
+    by_bucket = buckets.bucket_table(runs)
+    if not by_bucket.empty:
+        s.figure(buckets.bucket_figure(by_bucket, f"{ex}: by Moving AI bucket", **fig(f"{slug}-by-bucket")),
+                 "Gap to the optimum (per-problem mean over valid runs; unsolved problems are left out, the legend says "
+                 "how many each planner solved) and median seconds per problem (all runs, failed ones included) against "
+                 "the Moving AI bucket floor(optimal length / 4), computed from each problem's exact optimum: median over "
+                 "the problems of a bucket with the interquartile band.")
+    return s
 
 
 def _failures(runs: pd.DataFrame) -> Section:

@@ -1,7 +1,8 @@
-"""Statistics across the problems of an experiment (Demsar 2006): Friedman test, Nemenyi post-hoc, critical differences.
+"""Statistics across the problems of an experiment (Demsar 2006): Friedman test, Nemenyi post-hoc, critical differences,
+and Wilcoxon signed-rank tests of the reference against each planner, paired by problem.
 
-The tests come from maintained libraries (scipy's Friedman test, scikit-posthocs' Nemenyi test and
-critical-difference diagram); this module only builds the problems x planners matrix they read: each
+The tests come from maintained libraries (scipy's Friedman and Wilcoxon tests, scikit-posthocs' Nemenyi test
+and critical-difference diagram); this module only builds the problems x planners matrices they read: each
 planner's mean length per problem, a planner that never solved a problem counting as infinitely long
 (it ranks last; ties share the average rank).
 """
@@ -13,7 +14,8 @@ from pathlib import Path as FsPath
 import numpy as np
 import pandas as pd
 
-from planbench.harness.results import mean_length_matrix
+from planbench.harness.results import mean_length_matrix, problem_ids
+from planbench.report.stats import ALPHA, holm
 
 MIN_PROBLEMS = 5
 
@@ -21,6 +23,17 @@ MIN_PROBLEMS = 5
 def length_matrix(runs: pd.DataFrame) -> pd.DataFrame:
     """Problems x labels: mean valid length (see mean_length_matrix), inf where a planner never solved the problem."""
     return mean_length_matrix(runs).fillna(np.inf)
+
+
+def time_matrix(runs: pd.DataFrame, solved_only: bool = False) -> pd.DataFrame:
+    """Problems x labels in mean_length_matrix's order: median time_s over the planner's runs of the problem (failed
+    runs included: their time was spent); with ``solved_only``, NaN where the planner never solved the problem."""
+    r = runs.assign(_pid=problem_ids(runs))
+    m = r.pivot_table(index="_pid", columns="label", values="time_s", aggfunc="median", dropna=False)
+    m = m.reindex(index=list(dict.fromkeys(r["_pid"])), columns=list(dict.fromkeys(r["label"])))
+    if solved_only:
+        m = m.where(mean_length_matrix(runs).notna())
+    return m
 
 
 @dataclass(frozen=True)
@@ -75,3 +88,92 @@ def suite_sentences(ex: str, result: FriedmanResult, reference: str | None) -> l
         out.append(f"{reference} has mean rank {result.mean_ranks[reference]:.2f}; against {best} the Nemenyi p-value is "
                    f"{p:.2g} ({'a significant' if p < 0.05 else 'no significant'} difference).")
     return out
+
+
+WILCOXON_METRICS = {"length": ("shorter", "longer"), "time": ("faster", "slower")}
+
+
+def paired_differences(ref: pd.Series, other: pd.Series) -> np.ndarray:
+    """other - ref per problem (positive: the reference is lower), for the Wilcoxon signed-rank test.
+
+    NaN is "never solved". A problem only one of the two solved gets a difference larger than any between two
+    solutions, in the solver's favour (such problems tie among themselves); a problem neither solved is dropped."""
+    a, b = ref.to_numpy(dtype=float), other.to_numpy(dtype=float)
+    d = b - a
+    finite = np.isfinite(d)
+    big = 2.0 * float(np.abs(d[finite]).max()) + 1.0 if finite.any() else 1.0
+    d = np.where(np.isfinite(a) & ~np.isfinite(b), big, d)
+    d = np.where(~np.isfinite(a) & np.isfinite(b), -big, d)
+    return d[np.isfinite(a) | np.isfinite(b)]
+
+
+def wilcoxon(d: np.ndarray) -> tuple[float, float]:
+    """scipy's two-sided Wilcoxon signed-rank test on paired differences (zeros dropped, scipy's default):
+    (W, p); (0, 1) when every difference is zero (scipy's own answer, without its division warning)."""
+    from scipy import stats
+
+    if len(d) == 0:
+        return (np.nan, np.nan)
+    if not np.any(d != 0):
+        return (0.0, 1.0)
+    r = stats.wilcoxon(d, alternative="two-sided")
+    return (float(r.statistic), float(r.pvalue))
+
+
+def _verdict(ref: str, metric: str, lower: int, higher: int, n: int, p_holm: float) -> str:
+    better, worse = WILCOXON_METRICS[metric]
+    if not np.isfinite(p_holm):
+        return f"{ref}: no problem solved by either"
+    if lower == higher:
+        direction = "equal on every problem" if lower == 0 else f"{better} on as many problems as {worse}"
+    else:
+        direction = f"{better} on {lower} of {n} problems" if lower > higher else f"{worse} on {higher} of {n} problems"
+    return f"{ref}: {direction}, {'significant' if p_holm < ALPHA else 'not significant'}"
+
+
+def wilcoxon_table(runs: pd.DataFrame, ref: str) -> pd.DataFrame:
+    """The reference against every other planner over problems, paired by problem: per-problem mean valid length and
+    median time (see time_matrix), two-sided Wilcoxon signed-rank (scipy), Holm-corrected per metric over the planners;
+    a problem a planner never solved is "no value" in both metrics (see paired_differences)."""
+    matrices = {"length": mean_length_matrix(runs), "time": time_matrix(runs, solved_only=True)}
+    rows = []
+    for metric, m in matrices.items():
+        others = [l for l in m.columns if l != ref]
+        part = []
+        for label in others:
+            a, b = m[ref], m[label]
+            d = paired_differences(a, b)
+            both = np.isfinite(a) & np.isfinite(b)
+            w, p = wilcoxon(d)
+            part.append({"metric": metric, "against": label, "problems": len(d), "solved by both": int(both.sum()),
+                         "only reference solved": int((np.isfinite(a) & ~np.isfinite(b)).sum()),
+                         "only other solved": int((~np.isfinite(a) & np.isfinite(b)).sum()),
+                         "reference lower": int((d > 0).sum()), "ties": int((d == 0).sum()),
+                         "other lower": int((d < 0).sum()),
+                         "median difference": float((b - a)[both].median()) if both.any() else np.nan,
+                         "W": w, "p": p})
+        ps = np.array([r["p"] for r in part], dtype=float)
+        adj = np.full(len(ps), np.nan)
+        if np.isfinite(ps).any():
+            adj[np.isfinite(ps)] = holm(ps[np.isfinite(ps)])
+        for r, q in zip(part, adj):
+            r["p (Holm)"] = float(q)
+            r["verdict"] = _verdict(ref, metric, r["reference lower"], r["other lower"], r["problems"], q)
+        rows += part
+    cols = ["metric", "against", "problems", "solved by both", "only reference solved", "only other solved",
+            "reference lower", "ties", "other lower", "median difference", "W", "p", "p (Holm)", "verdict"]
+    return pd.DataFrame(rows, columns=cols)
+
+
+def wilcoxon_sentence(table: pd.DataFrame, ref: str) -> str:
+    """One sentence on length: against whom the reference is significantly shorter or longer, paired by problem."""
+    rows = table[table["metric"] == "length"].to_dict("records")
+    sig = [r for r in rows if r["p (Holm)"] < ALPHA]
+    name = lambda r: f"{r['against']} (Holm p = {r['p (Holm)']:.2g})"  # noqa: E731
+    shorter = [name(r) for r in sig if r["reference lower"] > r["other lower"]]
+    longer = [name(r) for r in sig if r["reference lower"] < r["other lower"]]
+    same = [r["against"] for r in rows if r not in sig]
+    parts = ([f"significantly shorter than {', '.join(shorter)}"] if shorter else []) + \
+            ([f"significantly longer than {', '.join(longer)}"] if longer else []) + \
+            ([f"not significantly different from {', '.join(same)}"] if same else [])
+    return f"Paired by problem (Wilcoxon signed-rank, Holm): {ref} is " + "; ".join(parts) + "." if parts else ""

@@ -66,9 +66,16 @@ def medians(runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def comparisons(runs: pd.DataFrame, ref: str) -> pd.DataFrame:
-    """NMS-EACO against every other algorithm: Mann-Whitney U (Holm per metric), A12 and a verdict."""
+SINGLE_RUN = "{who} has 1 run (deterministic): compared over problems, paired by problem, in the across-problems section"
+
+
+def comparisons(runs: pd.DataFrame, ref: str, over_problems: bool = False) -> pd.DataFrame:
+    """NMS-EACO against every other algorithm: Mann-Whitney U (Holm per metric), A12 and a verdict.
+
+    With ``over_problems`` (the experiment has an across-problems section), a pair untestable here because one side
+    is a single run says so and points to the Wilcoxon test over problems, instead of "not comparable"."""
     ok = runs[runs["valid"]]
+    total = runs.groupby("label", sort=False).size()
     x = ok[ok["label"] == ref]
     others = [l for l in dict.fromkeys(runs["label"]) if l != ref]
     rows = []
@@ -77,8 +84,12 @@ def comparisons(runs: pd.DataFrame, ref: str) -> pd.DataFrame:
         # Convergence generations compare only within a family whose iterations mean the same (OMPL vs ACO: no).
         against = [l for l in others if col != "convergence_generation" or clocked.get(l) == clocked.get(ref)]
         for c in compare(x[col].to_numpy(), {l: ok.loc[ok["label"] == l, col].to_numpy() for l in against}, col):
+            verdict = f"{ref}: {c.verdict}"
+            single = [l for l, n in ((ref, c.n_x), (c.other, c.n_y)) if n < 2 and total.get(l, 0) == 1]
+            if over_problems and not np.isfinite(c.p_holm) and single:
+                verdict = SINGLE_RUN.format(who=" and ".join(single))
             rows.append({"metric": col.replace("_", " "), "against": c.other, "n": f"{c.n_x} vs {c.n_y}", "U": c.u,
-                         "p": c.p, "p (Holm)": c.p_holm, "A12": c.a12, "verdict": f"{ref}: {c.verdict}"})
+                         "p": c.p, "p (Holm)": c.p_holm, "A12": c.a12, "verdict": verdict})
     return pd.DataFrame(rows)
 
 
