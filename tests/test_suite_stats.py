@@ -42,6 +42,9 @@ def test_profile_equals_a_hand_computation():
     assert rho["C"].tolist() == pytest.approx([0.0, 0.0, 0.0, 0.25, 0.25])
     grid = profiles.tau_grid(profiles.performance_ratios(HAND))
     assert grid.tolist() == pytest.approx([1.0, 20 / 18, 1.2, 1.5, 1.5 * profiles.TAU_MARGIN])
+    text = profiles.profile_sentence(HAND, HAND * 1e-3, "C")
+    assert "A, B have the best length on the most problems (50%)" in text
+    assert "C is within 1.05x the best length on 0% of the problems" in text
     # inf (suite_stats.length_matrix's "never solved") is the same as NaN
     assert profiles.performance_profile(HAND.fillna(np.inf), grid).equals(profiles.performance_profile(HAND, grid))
 
@@ -193,4 +196,4 @@ def test_report_writes_profile_buckets_and_wilcoxon_from_the_runs(tmp_path):
     text = (out / "report.md").read_text()
     assert "scen-performance-profile.png" in text and "scen-by-bucket.png" in text
     assert "Paired by problem (Wilcoxon signed-rank, Holm): astar is significantly shorter than aco" in text
-    assert "thetastar has the shortest length on the most problems (100%)" in text
+    assert "Performance profiles: thetastar has the best length on the most problems (100%); astar has" in text

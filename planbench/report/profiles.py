@@ -37,10 +37,10 @@ def performance_profile(matrix: pd.DataFrame, taus=None) -> pd.DataFrame:
     """rho curves: index tau, one column per label, rho_s(tau) = share of problems with ratio <= tau (see module doc)."""
     ratios = performance_ratios(matrix)
     taus = tau_grid(ratios) if taus is None else np.asarray(taus, dtype=float)
-    n = len(ratios)
-    r = ratios.to_numpy(dtype=float)
+    n = max(len(ratios), 1)
     # A hair of slack, so a ratio of 1.05 computed as 1.0500000000000003 is within tau = 1.05.
-    rho = (r[None, :, :] <= taus[:, None, None] * (1 + 1e-12)).sum(axis=1) / max(n, 1)
+    rho = {label: np.searchsorted(np.sort(ratios[label].to_numpy(dtype=float)), taus * (1 + 1e-12), side="right") / n
+           for label in ratios.columns}
     return pd.DataFrame(rho, index=pd.Index(taus, name="tau"), columns=ratios.columns)
 
 
@@ -89,12 +89,19 @@ def profile_figure(length: pd.DataFrame, time: pd.DataFrame, title: str, out: Fs
     return _save(fig, out, style)
 
 
+def _leaders(rho_at_1: pd.Series, what: str) -> str:
+    """Who has the best value on the most problems (rho at tau 1), ties listed."""
+    best = float(rho_at_1.max())
+    if best == 0:
+        return f"no planner has a {what} (none solved a problem)"
+    leaders = list(rho_at_1[rho_at_1 == best].index)
+    return f"{', '.join(leaders)} {'has' if len(leaders) == 1 else 'have'} the best {what} on the most problems ({best:.0%})"
+
+
 def profile_sentence(length: pd.DataFrame, time: pd.DataFrame, reference: str | None, within: float = 1.05) -> str:
-    """Who is best on the most problems (rho at tau 1) in length and time, and the reference's share within 1.05x."""
+    """Who is best on the most problems (rho at tau 1, ties listed) in length and time; the reference's share within 1.05x."""
     rl, rt = performance_profile(length, [1.0, within]), performance_profile(time.clip(lower=TIME_FLOOR_S), [1.0])
-    bl, bt = rl.iloc[0].idxmax(), rt.iloc[0].idxmax()
-    out = (f"Performance profiles: {bl} has the shortest length on the most problems ({rl.iloc[0][bl]:.0%}), "
-           f"{bt} the shortest median time ({rt.iloc[0][bt]:.0%})")
+    out = f"Performance profiles: {_leaders(rl.iloc[0], 'length')}; {_leaders(rt.iloc[0], 'median time')}"
     if reference is not None and reference in rl.columns:
         out += f"; {reference} is within {within:g}x the best length on {rl.iloc[1][reference]:.0%} of the problems"
     return out + "."

@@ -172,8 +172,10 @@ def wilcoxon_sentence(table: pd.DataFrame, ref: str) -> str:
     name = lambda r: f"{r['against']} (Holm p = {r['p (Holm)']:.2g})"  # noqa: E731
     shorter = [name(r) for r in sig if r["reference lower"] > r["other lower"]]
     longer = [name(r) for r in sig if r["reference lower"] < r["other lower"]]
-    same = [r["against"] for r in rows if r not in sig]
+    same = [r["against"] for r in rows if r["p (Holm)"] >= ALPHA]
+    untested = [r["against"] for r in rows if not np.isfinite(r["p (Holm)"])]
     parts = ([f"significantly shorter than {', '.join(shorter)}"] if shorter else []) + \
             ([f"significantly longer than {', '.join(longer)}"] if longer else []) + \
-            ([f"not significantly different from {', '.join(same)}"] if same else [])
+            ([f"not significantly different from {', '.join(same)}"] if same else []) + \
+            ([f"not tested against {', '.join(untested)} (no problem solved by either)"] if untested else [])
     return f"Paired by problem (Wilcoxon signed-rank, Holm): {ref} is " + "; ".join(parts) + "." if parts else ""
