@@ -1,6 +1,8 @@
 """Across-problems statistics (issue 11, items 4-5): performance profiles, Moving AI buckets, Wilcoxon paired by problem."""
 from __future__ import annotations
 
+import shutil
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -197,3 +199,27 @@ def test_report_writes_profile_buckets_and_wilcoxon_from_the_runs(tmp_path):
     assert "scen-performance-profile.png" in text and "scen-by-bucket.png" in text
     assert "Paired by problem (Wilcoxon signed-rank, Holm): astar is significantly shorter than aco" in text
     assert "Performance profiles: thetastar has the best length on the most problems (100%); astar has" in text
+
+
+def test_deterministic_planners_on_single_problem_entries_are_compared_over_problems(tmp_path):
+    from planbench import registry
+    from planbench.harness import SerialExecutor, load_spec, run_campaign
+    from planbench.report import build_report
+
+    shutil.copy(ROOT / "maps" / "movingai" / "map3.map", tmp_path / "map3.map")
+    lines = (ROOT / "maps" / "movingai" / "map3.scen").read_text().splitlines()[1:7]
+    maps = "".join(f'[[experiments.maps]]\nfile = "map3.map"\nname = "p{i}"\nstart = [{c[4]}, {c[5]}]\ngoal = [{c[6]}, {c[7]}]\n'
+                   for i, c in enumerate(l.split("\t") for l in lines))
+    spec = tmp_path / "six.toml"
+    spec.write_text('[campaign]\nname = "six"\nruns = 3\n[[experiments]]\nname = "six"\n' + maps +
+                    '[[experiments.planners]]\nname = "aco"\nparams = { iterations = 15, ants = 20 }\n'
+                    '[[experiments.planners]]\nname = "astar"\nruns = 1\n[[experiments.planners]]\nname = "thetastar"\nruns = 1\n')
+    reg = registry()
+    run_campaign(load_spec(spec, reg), tmp_path / "s.sqlite", SerialExecutor(), reg, quiet=True)
+    out = build_report(tmp_path / "s.sqlite", tmp_path / "rep")
+    tests = pd.read_csv(out / "tables" / "six-p0-tests.csv")
+    assert list(tests["verdict"][:2]) == [tables.SINGLE_RUN.format(who=w) for w in ("astar", "thetastar")]
+    assert not tests["verdict"].str.contains("not comparable").any()
+    paired = pd.read_csv(out / "tables" / "six-wilcoxon.csv").set_index(["metric", "against"])
+    assert paired.loc[("length", "astar"), "problems"] == 6 and paired.loc[("length", "astar"), "other lower"] == 6
+    assert paired.loc[("length", "astar"), "p"] == pytest.approx(stats.wilcoxon(np.ones(6)).pvalue)  # 2 / 2^6

@@ -255,14 +255,10 @@ def _across_problems(ex: str, runs, matrix, ref: str | None, fig: _FigureSink) -
     slug = _slug(ex)
     lengths, times = mean_length_matrix(runs), suite_stats.time_matrix(runs, solved_only=True)
     paired = suite_stats.wilcoxon_table(runs, ref) if ref is not None else None
-    sentences = []
-    if matrix.shape[1] >= 3:
-        result = suite_stats.friedman(matrix)
-        sentences += suite_stats.suite_sentences(ex, result, ref)
-    if paired is not None and suite_stats.wilcoxon_sentence(paired, ref):
-        sentences.append(suite_stats.wilcoxon_sentence(paired, ref))
-    sentences.append(profiles.profile_sentence(lengths, times, ref))
-    s.items(sentences)
+    result = suite_stats.friedman(matrix) if matrix.shape[1] >= 3 else None  # Friedman needs >= 3 planners
+    sentences = suite_stats.suite_sentences(ex, result, ref) if result is not None else []
+    sentences += [suite_stats.wilcoxon_sentence(paired, ref)] if paired is not None else []
+    s.items([x for x in sentences if x] + [profiles.profile_sentence(lengths, times, ref)])
     s.table(f"{slug}-suite", suite_table(runs).drop(columns=["experiment"]),
             "Per planner over all problems: gaps normalised per problem, mean rank per problem by mean length.")
     if paired is not None:
@@ -270,11 +266,10 @@ def _across_problems(ex: str, runs, matrix, ref: str | None, fig: _FigureSink) -
                 "Wilcoxon signed-rank test (scipy; zero differences dropped), Holm-corrected per metric. Length: each "
                 "planner's mean valid length per problem; a problem only one of the two solved counts as a difference "
                 "larger than any between two paths, in the solver's favour; a problem neither solved is left out. Time: "
-                "median seconds over the planner's runs of the problem (failed runs included), the same rule for a "
-                "problem it never solved. Median difference: other - "
-                f"{ref}, over the problems both solved (positive: {ref} lower). Deterministic planners (1 run per "
-                "problem) are compared here.")
-    if matrix.shape[1] >= 3:
+                "median seconds over the planner's runs of the problem (failed runs included), and the same rule for a "
+                f"problem only one solved. Median difference: other - {ref}, over the problems both solved (positive: "
+                f"{ref} lower). Deterministic planners (1 run per problem) are compared here.")
+    if result is not None:
         s.figure(suite_stats.critical_difference(result, f"{ex}: critical differences (Nemenyi, alpha 0.05)",
                                                  **fig(f"{slug}-critical-difference")),
                  "Mean rank per problem (1 = shortest); a bar joins planners the Nemenyi test cannot tell apart.")

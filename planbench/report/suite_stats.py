@@ -178,4 +178,7 @@ def wilcoxon_sentence(table: pd.DataFrame, ref: str) -> str:
             ([f"significantly longer than {', '.join(longer)}"] if longer else []) + \
             ([f"not significantly different from {', '.join(same)}"] if same else []) + \
             ([f"not tested against {', '.join(untested)} (no problem solved by either)"] if untested else [])
+    n = max((r["problems"] for r in rows), default=0)
+    if n and 2.0 ** (1 - n) >= ALPHA:  # the exact test's smallest two-sided p: every difference one way
+        parts.append(f"with {n} problems no two-sided p-value can fall below {2.0 ** (1 - n):.2g}")
     return f"Paired by problem (Wilcoxon signed-rank, Holm): {ref} is " + "; ".join(parts) + "." if parts else ""
