@@ -19,10 +19,14 @@ TIME_FLOOR_S = 1e-6  # a timer's resolution: a 0 s run would make every other ra
 
 
 def performance_ratios(matrix: pd.DataFrame) -> pd.DataFrame:
-    """Problems x labels: value / the best (smallest) value on that problem; inf where the planner has no value."""
+    """Problems x labels: value / the best (smallest) value on that problem; inf where the planner has no value.
+
+    A value equal to the best has ratio 1 exactly, also when the best is 0 (start = goal)."""
     m = matrix.astype(float).replace(np.inf, np.nan)
     best = m.min(axis=1)
-    return m.div(best, axis=0).fillna(np.inf)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = m.div(best, axis=0)
+    return r.mask(m.eq(best, axis=0), 1.0).replace(np.inf, np.nan).fillna(np.inf)
 
 
 def tau_grid(ratios: pd.DataFrame, tau_max: float | None = None) -> np.ndarray:
