@@ -84,8 +84,9 @@ def bucket_figure(table: pd.DataFrame, title: str, out: FsPath, style) -> list[F
         ax.set_xlabel("Moving AI bucket, floor(optimal length / 4)")
         ax.set_ylabel(ylabel)
         ax.grid(True, lw=0.3, alpha=0.5)
-    buckets = sorted(set(table["bucket"]))
-    if buckets:
-        axes[0].set_xticks(buckets)
+    from matplotlib.ticker import MaxNLocator
+
+    for ax in axes:  # whole buckets only, few enough that their labels never run together
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=10, integer=True))
     fig.suptitle(f"{title}: median over the problems of each bucket, IQR band")
     return _save(fig, out, style)
