@@ -4,7 +4,8 @@ OMPL's parser reads one experiment per file, so a campaign becomes one log per m
 is used as is for a single map and as ``FILE.<map>.log`` for several. Each (experiment, label) on a
 map is a planner block; run properties use OMPL's names where one exists (``solved``, ``time``,
 ``solution length``, ``correct solution``, ``simplified solution length``) and planbench's metrics
-otherwise. Progress rows carry ``time REAL``, ``best cost REAL`` and ``iterations INTEGER``: OMPL
+otherwise. A map entry of several problems (a .scen selection, a generated family) stays one log, its
+runs told apart by the ``problem`` property and each run's ``gap to optimum`` taken to its own problem. Progress rows carry ``time REAL``, ``best cost REAL`` and ``iterations INTEGER``: OMPL
 planners record a clock per iteration; ACO records none per generation, so its generations are
 placed evenly over the run's time (the generation is kept exactly in ``iterations``).
 """
@@ -18,7 +19,7 @@ from pathlib import Path as FsPath
 
 import pandas as pd
 
-from planbench.harness.results import load_runs, run_history
+from planbench.harness.results import load_runs, problem_ids, run_history
 
 STATUSES = ("solved", "failed", "timeout", "error", "crashed", "invalid")
 RUN_PROPERTIES = (  # (name in the log, type, column or function of the run row)
@@ -37,6 +38,7 @@ RUN_PROPERTIES = (  # (name in the log, type, column or function of the run row)
     ("simplified solution length", "REAL", "smoothed_length"),
     ("simplified max curvature", "REAL", "smoothed_max_curvature"),
     ("seed", "INTEGER", "seed"),
+    ("problem", "INTEGER", "problem_index"),  # which of the map entry's problems (0, 1, ... in spec order)
 )
 PROGRESS_PROPERTIES = (("time", "REAL"), ("best cost", "REAL"), ("iterations", "INTEGER"))
 
@@ -112,13 +114,18 @@ def write_ompl_logs(store: str | FsPath, output: str | FsPath, campaign: str | N
     written = []
     for m in maps:
         mr = runs[runs["map"] == m]
+        pids = problem_ids(mr)
+        mr = mr.assign(problem_index=pd.Categorical(pids, categories=list(dict.fromkeys(pids))).codes)
         blocks = list(mr.groupby(["experiment", "label"], sort=False))
         multi_exp = mr["experiment"].nunique() > 1
         first = mr.iloc[0]
         budgets = [b for b in mr["budget"] if _finite(b)]
+        problems = int(mr["problem_index"].max()) + 1
         setup = [
-            f"planbench campaign {first.campaign}, map {m} ({first.corner} corner rule)",
-            f"start ({first.start_x},{first.start_y}) goal ({first.goal_x},{first.goal_y}) optimum {first.optimum}",
+            f"planbench campaign {first.campaign}, map {m} ({', '.join(dict.fromkeys(mr['corner']))} corner rule)",
+            f"start ({first.start_x},{first.start_y}) goal ({first.goal_x},{first.goal_y}) optimum {first.optimum}"
+            if problems == 1 else f"{problems} problems (run property 'problem'), optima {mr['optimum'].min()} to "
+                                  f"{mr['optimum'].max()}",
         ]
         lines = [
             "planbench version 0.1.0",
