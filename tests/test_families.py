@@ -139,6 +139,12 @@ def test_generate_writes_moving_ai_files_that_rerun_as_the_same_problems(tmp_pat
     from planbench.formats import format_for, read_map
 
     fam = Family("random", "random-24", 24, 24, 0.2, count=2, problems=3, seed=5)
+    import tomllib
+
+    keys = tomllib.loads((tmp_path / "out" / "random-24.family.toml").read_text())  # the keys regenerate the files
+    again = Family(keys["generate"], keys["name"], *keys["size"], keys["density"], keys["count"], keys["problems"],
+                   keys["seed"], keys["corner"])
+    assert again == fam and _digest([again]) == _digest([fam])
     for gm in generate_family(fam):
         scen = tmp_path / "out" / f"{gm.grid.name}.scen"
         assert np.array_equal(read_map(scen, reg.formats).occupied, gm.grid.occupied)

@@ -49,6 +49,7 @@ class Family:
                             f"{low:g} and {high:g} for {self.kind} maps, got {self.shape:g}")
         if self.kind != "random" and self.shape + 2 > min(self.width, self.height):
             raise SpecError(f"family {self.name!r}: {key} {self.shape:g} needs a map of at least {self.shape + 2:g} cells a side")
+        object.__setattr__(self, "shape", typ(self.shape))  # density 0 and 0.0 are one family (the seed hashes its repr)
         if self.corner not in CORNER_RULES:
             raise SpecError(f"family {self.name!r}: corner must be one of {', '.join(CORNER_RULES)}, got {self.corner!r}")
 

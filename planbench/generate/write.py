@@ -49,7 +49,7 @@ def write_family(f: Family, out_dir: str | FsPath, force: bool = False) -> list[
         entries.append(f'[[experiments.maps]]\nscen = "{sc.name}"\nname = "{gm.grid.name}"\ncorner = "{f.corner}"\n')
     key = {"random": "density", "maze": "corridor", "rooms": "room"}[f.kind]
     keys = (f"# planbench generate {f.kind}: these keys regenerate the files bit for bit.\n"
-            f'generate = "{f.kind}"\nname = "{f.name}"\nsize = [{f.width}, {f.height}]\n{key} = {f.shape:g}\n'
+            f'generate = "{f.kind}"\nname = "{f.name}"\nsize = [{f.width}, {f.height}]\n{key} = {f.shape!r}\n'
             f'count = {f.count}\nproblems = {f.problems}\nseed = {f.seed}\ncorner = "{f.corner}"\n\n'
             "# The same problems from the files, for a spec beside them:\n" + "\n".join("# " + ln for e in entries for ln in e.splitlines()))
     meta = out / f"{f.name}.family.toml"
