@@ -270,3 +270,30 @@ def test_a_family_entry_exports_as_one_ompl_log_with_a_problem_per_run(tmp_path)
                       "GROUP BY e.name ORDER BY e.name").fetchall()
     con.close()
     assert got == [("maze-19", 3), ("random-24", 6)]
+
+
+def test_a_family_report_draws_its_maps_and_never_pools_lengths(tmp_path):
+    import pandas as pd
+
+    from planbench.report import build_report
+
+    reg = registry()
+    spec = load_spec(_family_spec(tmp_path, MAPS, PLANNERS), reg)
+    run_campaign(spec, tmp_path / "f.sqlite", SerialExecutor(), reg, quiet=True)
+    out = build_report(tmp_path / "f.sqlite", tmp_path / "rep")
+    for name in ("gen-random-24-maps", "gen-random-24-paths", "gen-critical-difference", "gen-performance-profile",
+                 "gen-by-bucket"):
+        assert (out / "figures" / f"{name}.png").stat().st_size > 5000, name
+    assert not (out / "figures" / "gen-maze-19-maps.png").exists()  # one map: nothing to lay out
+    metrics = pd.read_csv(out / "tables" / "gen-random-24-metrics.csv").set_index("algorithm")
+    assert {"best gap %", "gap %", "gap std", "problems"} <= set(metrics.columns)
+    assert not {"best", "mean", "std"} & set(metrics.columns)
+    assert metrics.loc["astar", "problems"] == 6 and abs(metrics.loc["astar", "best gap %"]) < 1e-6
+    runs = load_runs(tmp_path / "f.sqlite")
+    r = runs[runs["map"] == "random-24"]
+    longest = r.loc[r["optimum"].idxmax(), "problem"]
+    text = (out / "report.md").read_text()
+    assert f"the figures show the longest problem, {longest}" in text and "6 problems on 2 maps" in text
+    assert "exact A* optimum" not in text.split("### gen: random-24")[1].split("###")[0]
+    suite = pd.read_csv(out / "tables" / "gen-suite.csv")
+    assert (suite["problems"] == 9).all() and list(suite["label"]) == ["astar", "thetastar", "aco"]

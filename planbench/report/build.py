@@ -185,6 +185,10 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
         main = tables.main_table(a_m)
         several = int(a_m["problems"].max()) > 1
         if several:  # figures of one problem (the longest); tables per-problem normalised
+            if r_m["grid"].nunique() > 1:
+                s.figure(figures.entry_maps(r_m, grids, f"{m}: the maps (obstacle share) and their problems (start o, "
+                                            "goal *)", **fig(f"{slug}-maps")),
+                         "The entry's maps as the campaign drew and stored them, each problem's start joined to its goal.")
             r_m, h_m, grid, shown = _showcase(r_m, h_m, grids, s)
         else:
             grid = grids[r_m["grid"].iloc[0]]

@@ -298,3 +298,30 @@ def smoothed_path(run: pd.Series, grid, title: str, out: FsPath, style: FigureSt
     ax.set_title(title)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), fontsize=8, frameon=False)
     return _save(fig, out, style)
+
+
+def entry_maps(runs: pd.DataFrame, grids: dict, title: str, out: FsPath, style: FigureStyle = FigureStyle(),
+               most: int = 12) -> list[FsPath]:
+    """The maps of an entry of several problems (a generated family), each with its problems' starts and goals joined
+    by a line, so a reader sees what the suite is made of; at most ``most`` maps."""
+    plt = _pyplot()
+    names = list(dict.fromkeys(runs["grid"]))[:most]
+    cols = min(4, len(names))
+    rows = -(-len(names) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.1 * cols, 3.1 * rows + 0.4), squeeze=False)
+    problems = runs.drop_duplicates("problem")
+    for ax, name in zip(axes.flat, names):
+        grid = grids[name]
+        draw_map(ax, grid)
+        for p in problems[problems["grid"] == name].itertuples():
+            ax.plot([p.start_x + 0.5, p.goal_x + 0.5], [p.start_y + 0.5, p.goal_y + 0.5], color="tab:blue", lw=0.8, alpha=0.7)
+            ax.plot(p.start_x + 0.5, p.start_y + 0.5, "o", color="tab:green", ms=4)
+            ax.plot(p.goal_x + 0.5, p.goal_y + 0.5, "*", color="tab:red", ms=6)
+        ax.set_title(f"{name} ({grid.obstacle_ratio:.0%})", fontsize=9)
+        ax.set_xlabel("")
+        ax.set_ylabel("")
+        ax.grid(False, which="minor")
+    for ax in list(axes.flat)[len(names):]:
+        ax.axis("off")
+    fig.suptitle(title)
+    return _save(fig, out, style)
