@@ -11,7 +11,6 @@ import math
 import numba
 import numpy as np
 
-from planbench.core.raycast import segment_collides
 
 SQRT2 = math.sqrt(2.0)
 DX = np.array([1, 1, 0, -1, -1, -1, 0, 1], dtype=np.int64)
@@ -171,6 +170,44 @@ def distance_field(mask, h, w, gx, gy):
 
 
 @numba.njit(cache=True)
+def centres_collide(occ, x0, y0, x1, y1, closed) -> bool:
+    """Whether the segment between the centres of cells (x0, y0) and (x1, y1) meets an occupied cell.
+
+    The same answer as ``segment_collides`` on those centres (a test checks it) in integer arithmetic:
+    with a = |dx|, b = |dy|, column i of the walk spans u in [i - 1/2, i + 1/2] around the start
+    centre and the line is v = b u / a, so the rows it meets (closed squares, or open ones for the
+    ``cut`` rule) follow from comparing multiples of 2a; no rounding, no snapping, no divisions by dx.
+    Both end cells lie in the map, so every cell visited lies in their bounding box.
+    """
+    if x1 < x0:
+        x0, x1 = x1, x0
+        y0, y1 = y1, y0
+    a = x1 - x0
+    sy = 1 if y1 >= y0 else -1
+    b = (y1 - y0) * sy
+    if a == 0:
+        for j in range(b + 1):
+            if occ[y0 + sy * j, x0]:
+                return True
+        return False
+    two_a = 2 * a
+    for i in range(a + 1):
+        lo2 = 2 * i - 1 if i > 0 else 0
+        hi2 = 2 * i + 1 if i < a else two_a
+        if closed:  # rows j with a(2j + 1) >= b lo2 and a(2j - 1) <= b hi2
+            j_lo = -((a - b * lo2) // two_a)
+            j_hi = (b * hi2 + a) // two_a
+        else:  # the same with strict inequalities: the interior must be entered
+            j_lo = (b * lo2 - a) // two_a + 1
+            j_hi = -((-(b * hi2 + a)) // two_a) - 1
+        x = x0 + i
+        for j in range(j_lo, j_hi + 1):
+            if occ[y0 + sy * j, x]:
+                return True
+    return False
+
+
+@numba.njit(cache=True)
 def thetastar(occ, cut, mask, sx, sy, gx, gy, g, parent, heap):
     """Theta* with re-opening: any-angle parents through line of sight, never longer than the octile optimum.
 
@@ -213,7 +250,9 @@ def thetastar(occ, cut, mask, sx, sy, gx, gy, g, parent, heap):
             par = u
             if p != u:
                 via = g[p] + math.hypot(vx - px, vy - py)
-                if via < cand and not segment_collides(occ, px + 0.5, py + 0.5, vx + 0.5, vy + 0.5, closed_rule):
+                # Line of sight only matters when the shortcut would improve v: skipping it otherwise
+                # changes nothing (cand >= via >= g[v] either way) and saves most of the checks.
+                if via < cand and via < g[v] - 1e-12 and not centres_collide(occ, px, py, vx, vy, closed_rule):
                     cand = via
                     par = p
             if cand < g[v] - 1e-12:

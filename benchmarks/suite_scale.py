@@ -1,0 +1,152 @@
+"""Scale on a 512x512 city-like map: Theta* against A* per query, and the harness overhead per run.
+
+Prints the median milliseconds per query of A* and Theta* and their ratio (target: Theta* <= 3x A*),
+then runs a small A* campaign (serial executor, in this process, so the parent's re-check counts) and
+prints the overhead per run beyond the planner: median(wall_s - time_s) from the store, and (campaign
+wall time - summed planner time) / runs, with and without the campaign's up-front work (target <= 5 ms).
+"""
+from __future__ import annotations
+
+import math
+import pathlib
+import statistics
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from planbench import GridMap, Problem, check_path, registry
+
+SIZE, QUERIES, CAMPAIGN_RUNS, SEED = 512, 40, 40, 11
+MIN_SPAN = SIZE // 3  # queries at least this far apart (Euclidean, cells): city-crossing trips
+THETA_TARGET, OVERHEAD_TARGET_MS = 3.0, 5.0
+
+
+def city_map(size: int = SIZE, seed: int = SEED) -> np.ndarray:
+    """A street grid of uneven blocks, each block split into buildings by alleys, some parks and debris."""
+    rng = np.random.default_rng(seed)
+    occ = np.zeros((size, size), dtype=bool)
+
+    def cuts() -> list[int]:
+        out, at = [], int(rng.integers(4, 12))
+        while at < size:
+            out.append(at)
+            at += int(rng.integers(22, 44))
+        return out + [size]
+
+    xs, ys = cuts(), cuts()
+    for y0, y1 in zip([0] + ys[:-1], ys):
+        for x0, x1 in zip([0] + xs[:-1], xs):
+            street = int(rng.integers(4, 11))
+            bx0, by0, bx1, by1 = x0 + street, y0 + street, x1, y1
+            if bx1 - bx0 < 4 or by1 - by0 < 4 or rng.random() < 0.08:
+                continue  # a park or a square: open ground
+            occ[by0 + 1 : by1 - 1, bx0 + 1 : bx1 - 1] = True  # a pavement around each block
+            for _ in range(int(rng.integers(0, 3))):  # alleys through the block
+                if rng.random() < 0.5:
+                    a = int(rng.integers(bx0 + 2, bx1 - 1))
+                    occ[by0:by1, a : a + int(rng.integers(1, 3))] = False
+                else:
+                    a = int(rng.integers(by0 + 2, by1 - 1))
+                    occ[a : a + int(rng.integers(1, 3)), bx0:bx1] = False
+    debris = rng.random((size, size)) < 0.01  # parked cars, kiosks, roadworks
+    return occ | debris
+
+
+def queries(grid: GridMap, n: int, seed: int = SEED) -> list[tuple[tuple[int, int], tuple[int, int]]]:
+    """Random free start/goal pairs at least MIN_SPAN apart whose goal the A* oracle reaches."""
+    from planbench.oracle import optimum
+
+    rng = np.random.default_rng(seed + 1)
+    free = np.argwhere(~grid.occupied)
+    out = []
+    while len(out) < n:
+        a, b = free[rng.integers(len(free), size=2)]
+        s, g = (int(a[1]), int(a[0])), (int(b[1]), int(b[0]))
+        if math.dist(s, g) >= MIN_SPAN and math.isfinite(optimum(Problem(grid, s, g))):
+            out.append((s, g))
+    return out
+
+
+def time_planner(planner, grid: GridMap, pairs) -> tuple[list[float], list[float]]:
+    """Seconds and path length per query (one warm-up query first, so JIT compilation is not counted)."""
+    planner.plan(Problem(grid, *pairs[0]))
+    secs, lengths = [], []
+    for s, g in pairs:
+        problem = Problem(grid, s, g)
+        t0 = time.perf_counter()
+        res = planner.plan(problem)
+        secs.append(time.perf_counter() - t0)
+        if res.path is None or not check_path(res.path, problem):
+            sys.exit(f"{planner.name} gave no valid path for {s} -> {g}")
+        lengths.append(res.path.length)
+    return secs, lengths
+
+
+def write_movingai(grid: GridMap, pairs, folder: pathlib.Path) -> pathlib.Path:
+    """The map and its queries as Moving AI .map/.scen files, for a campaign spec."""
+    rows = ["".join("@" if v else "." for v in row) for row in grid.occupied]
+    (folder / "city.map").write_text(f"type octile\nheight {SIZE}\nwidth {SIZE}\nmap\n" + "\n".join(rows) + "\n")
+    lines = ["version 1"] + [f"0\tcity.map\t{SIZE}\t{SIZE}\t{s[0]}\t{s[1]}\t{g[0]}\t{g[1]}\t0" for s, g in pairs]
+    scen = folder / "city.scen"
+    scen.write_text("\n".join(lines) + "\n")
+    return scen
+
+
+def campaign_overhead(grid: GridMap, pairs) -> None:
+    from planbench.harness import SerialExecutor, expand, load_runs, load_spec, run_campaign
+    from planbench.oracle import optimum
+
+    reg = registry()
+    with tempfile.TemporaryDirectory() as d:
+        d = pathlib.Path(d)
+        write_movingai(grid, pairs, d)
+        spec_file = d / "scale.toml"
+        spec_file.write_text('[campaign]\nname = "scale"\nruns = 1\n[[experiments]]\nname = "city"\n'
+                             '[[experiments.maps]]\nscen = "city.scen"\nname = "city"\n'
+                             '[[experiments.planners]]\nname = "astar"\n')
+        spec = load_spec(spec_file, reg)
+        t0 = time.perf_counter()
+        expand(spec, reg, optimum)  # the up-front work: read the map, one oracle A* per problem
+        t_expand = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        run_campaign(spec, d / "s.sqlite", SerialExecutor(), reg, quiet=True)
+        total = time.perf_counter() - t0
+        runs = load_runs(d / "s.sqlite")
+    n = len(runs)
+    planned = float(runs["time_s"].sum())
+    worker = float((runs["wall_s"] - runs["time_s"]).median()) * 1e3
+    whole = (total - planned) / n * 1e3
+    loop = (total - t_expand - planned) / n * 1e3
+    valid = int(runs["valid"].sum())
+    print(f"A* campaign, {n} runs ({valid} valid) on the {SIZE}x{SIZE} city map, serial executor (parent and worker in one process)")
+    print(f"  planner median           : {runs['time_s'].median() * 1e3:7.2f} ms/run")
+    print(f"  worker: median(wall_s - time_s): {worker:7.2f} ms/run   (target <= {OVERHEAD_TARGET_MS:.0f} ms)")
+    print(f"  (campaign wall - planner) / runs, up-front oracle and map reading excluded: {loop:7.2f} ms/run"
+          f"   (target <= {OVERHEAD_TARGET_MS:.0f} ms)")
+    print(f"  (campaign wall - planner) / runs, everything: {whole:7.2f} ms/run "
+          f"(of which expand, one oracle A* per problem: {t_expand / n * 1e3:.2f} ms/run)")
+
+
+def main() -> None:
+    t0 = time.perf_counter()
+    grid = GridMap(city_map(), name="city-512")
+    pairs = queries(grid, QUERIES)
+    print(f"city map {SIZE}x{SIZE}: {grid.obstacle_ratio:.1%} occupied, {QUERIES} queries >= {MIN_SPAN} cells apart "
+          f"(built in {time.perf_counter() - t0:.1f} s)")
+    reg = registry()
+    a_s, a_len = time_planner(reg.planner("astar")(), grid, pairs)
+    t_s, t_len = time_planner(reg.planner("thetastar")(), grid, pairs)
+    worse = sum(t > a + 1e-9 for t, a in zip(t_len, a_len))
+    a_med, t_med = statistics.median(a_s) * 1e3, statistics.median(t_s) * 1e3
+    ratio = statistics.median(t / a for t, a in zip(t_s, a_s))
+    print(f"A*      : median {a_med:8.2f} ms/query")
+    print(f"Theta*  : median {t_med:8.2f} ms/query, mean length {np.mean(t_len) / np.mean(a_len):.4f} of A*'s, "
+          f"longer than A* on {worse} queries")
+    print(f"Theta*/A*: {t_med / a_med:6.2f}x of medians, {ratio:.2f}x median per-query ratio   (target <= {THETA_TARGET:.0f}x)")
+    campaign_overhead(grid, pairs[:CAMPAIGN_RUNS])
+
+
+if __name__ == "__main__":
+    main()
