@@ -19,12 +19,12 @@ import numpy as np
 from planbench import GridMap, Problem, check_path, registry
 
 SIZE, QUERIES, CAMPAIGN_RUNS, SEED = 512, 40, 40, 11
-MIN_SPAN = SIZE // 3  # queries at least this far apart (Euclidean, cells): city-crossing trips
+MIN_SPAN = 3 * SIZE // 5  # queries at least this far apart (Euclidean, cells): city-crossing trips
 THETA_TARGET, OVERHEAD_TARGET_MS = 3.0, 5.0
 
 
 def city_map(size: int = SIZE, seed: int = SEED) -> np.ndarray:
-    """A street grid of uneven blocks, each block split into buildings by alleys, some parks and debris."""
+    """A street grid of uneven blocks split by alleys, with parks, wide avenues and scattered debris."""
     rng = np.random.default_rng(seed)
     occ = np.zeros((size, size), dtype=bool)
 
@@ -32,15 +32,15 @@ def city_map(size: int = SIZE, seed: int = SEED) -> np.ndarray:
         out, at = [], int(rng.integers(4, 12))
         while at < size:
             out.append(at)
-            at += int(rng.integers(22, 44))
+            at += int(rng.integers(30, 60))
         return out + [size]
 
     xs, ys = cuts(), cuts()
     for y0, y1 in zip([0] + ys[:-1], ys):
         for x0, x1 in zip([0] + xs[:-1], xs):
-            street = int(rng.integers(4, 11))
+            street = int(rng.integers(6, 18))
             bx0, by0, bx1, by1 = x0 + street, y0 + street, x1, y1
-            if bx1 - bx0 < 4 or by1 - by0 < 4 or rng.random() < 0.08:
+            if bx1 - bx0 < 4 or by1 - by0 < 4 or rng.random() < 0.2:
                 continue  # a park or a square: open ground
             occ[by0 + 1 : by1 - 1, bx0 + 1 : bx1 - 1] = True  # a pavement around each block
             for _ in range(int(rng.integers(0, 3))):  # alleys through the block
@@ -50,7 +50,12 @@ def city_map(size: int = SIZE, seed: int = SEED) -> np.ndarray:
                 else:
                     a = int(rng.integers(by0 + 2, by1 - 1))
                     occ[a : a + int(rng.integers(1, 3)), bx0:bx1] = False
-    debris = rng.random((size, size)) < 0.01  # parked cars, kiosks, roadworks
+    for _ in range(2):  # wide avenues across the town, one each way
+        a = int(rng.integers(size // 5, 4 * size // 5))
+        occ[a : a + 24, :] = False
+        a = int(rng.integers(size // 5, 4 * size // 5))
+        occ[:, a : a + 24] = False
+    debris = rng.random((size, size)) < 0.001  # parked cars, kiosks, roadworks
     return occ | debris
 
 
@@ -94,9 +99,24 @@ def write_movingai(grid: GridMap, pairs, folder: pathlib.Path) -> pathlib.Path:
     return scen
 
 
+def _overhead(store, total: float) -> tuple[float, float, float, float, int]:
+    """Per-run overhead from a store: worker median(wall_s - time_s), the steady-state cycle beyond the
+    planner (between the first and the last finished run), everything beyond the planner, planner median."""
+    from planbench.harness import load_runs
+
+    runs = load_runs(store).sort_values("finished")
+    n = len(runs)
+    fin = runs["finished"].to_numpy()
+    planned = runs["time_s"].to_numpy()
+    worker = float((runs["wall_s"] - runs["time_s"]).median()) * 1e3
+    steady = (fin[-1] - fin[0] - planned[1:].sum()) / (n - 1) * 1e3
+    whole = (total - planned.sum()) / n * 1e3
+    return worker, steady, whole, float(np.median(planned)) * 1e3, n
+
+
 def campaign_overhead(grid: GridMap, pairs) -> None:
-    from planbench.harness import SerialExecutor, expand, load_runs, load_spec, run_campaign
-    from planbench.oracle import optimum
+    """One A* run per query, twice per executor (a cold first campaign, then a warm one in new stores)."""
+    from planbench.harness import PoolExecutor, SerialExecutor, load_spec, run_campaign
 
     reg = registry()
     with tempfile.TemporaryDirectory() as d:
@@ -107,26 +127,20 @@ def campaign_overhead(grid: GridMap, pairs) -> None:
                              '[[experiments.maps]]\nscen = "city.scen"\nname = "city"\n'
                              '[[experiments.planners]]\nname = "astar"\n')
         spec = load_spec(spec_file, reg)
-        t0 = time.perf_counter()
-        expand(spec, reg, optimum)  # the up-front work: read the map, one oracle A* per problem
-        t_expand = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        run_campaign(spec, d / "s.sqlite", SerialExecutor(), reg, quiet=True)
-        total = time.perf_counter() - t0
-        runs = load_runs(d / "s.sqlite")
-    n = len(runs)
-    planned = float(runs["time_s"].sum())
-    worker = float((runs["wall_s"] - runs["time_s"]).median()) * 1e3
-    whole = (total - planned) / n * 1e3
-    loop = (total - t_expand - planned) / n * 1e3
-    valid = int(runs["valid"].sum())
-    print(f"A* campaign, {n} runs ({valid} valid) on the {SIZE}x{SIZE} city map, serial executor (parent and worker in one process)")
-    print(f"  planner median           : {runs['time_s'].median() * 1e3:7.2f} ms/run")
-    print(f"  worker: median(wall_s - time_s): {worker:7.2f} ms/run   (target <= {OVERHEAD_TARGET_MS:.0f} ms)")
-    print(f"  (campaign wall - planner) / runs, up-front oracle and map reading excluded: {loop:7.2f} ms/run"
-          f"   (target <= {OVERHEAD_TARGET_MS:.0f} ms)")
-    print(f"  (campaign wall - planner) / runs, everything: {whole:7.2f} ms/run "
-          f"(of which expand, one oracle A* per problem: {t_expand / n * 1e3:.2f} ms/run)")
+        print(f"A* campaign, {len(pairs)} runs on the {SIZE}x{SIZE} city map; overhead per run beyond the planner "
+              f"(target <= {OVERHEAD_TARGET_MS:.0f} ms):")
+        print("  executor  campaign  planner median  worker wall_s-time_s  steady cycle-planner  everything-planner")
+        for name, make in (("serial", SerialExecutor), ("pool(1)", lambda: PoolExecutor(1))):
+            for which in ("cold", "warm"):
+                store = d / f"{name}-{which}.sqlite"
+                t0 = time.perf_counter()
+                run_campaign(spec, store, make(), reg, quiet=True)
+                total = time.perf_counter() - t0
+                worker, steady, whole, plan, n = _overhead(store, total)
+                print(f"  {name:<8}  {which:<8}  {plan:11.2f} ms  {worker:17.2f} ms  {steady:17.2f} ms  {whole:15.2f} ms")
+    print("  (steady: last minus first finish time less the planner's time, per run: the worker's and the parent's"
+          " work per run;\n   everything: the whole campaign call less planner time, per run: start-up, map reading"
+          " and one oracle A* per problem included)")
 
 
 def main() -> None:

@@ -159,7 +159,8 @@ def sample_polyline(points: np.ndarray, step: float) -> np.ndarray:
 
 
 def min_clearance(path: Path, problem: Problem) -> float:
-    return float(problem.map.clearance(sample_polyline(path.points, CLEARANCE_STEP)).min())
+    """Smallest exact clearance of the path sampled every CLEARANCE_STEP (the map's distance field prunes the samples)."""
+    return problem.map.min_clearance(sample_polyline(path.points, CLEARANCE_STEP))
 
 
 def convergence_generation(history) -> float:

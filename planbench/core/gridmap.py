@@ -9,7 +9,7 @@ from typing import Literal
 import numpy as np
 
 from planbench.errors import ProblemError
-from planbench.core.raycast import as_points, clearance_at, polyline_collides, segment_collides
+from planbench.core.raycast import as_points, clearance_at, min_clearance_at, polyline_collides, segment_collides
 
 CornerRule = Literal["no-cut", "cut"]
 CORNER_RULES: tuple[str, ...] = ("no-cut", "cut")
@@ -126,6 +126,29 @@ class GridMap:
     def clearance(self, points) -> np.ndarray:
         """Exact distance from each point to the nearest occupied square (or the map edge)."""
         return clearance_at(self.occupied, as_points(points))
+
+    @cached_property
+    def centre_distance(self) -> np.ndarray:
+        """float [H, W]: distance from each cell centre to the nearest occupied cell centre (inf without any).
+
+        One Euclidean distance transform per map (scipy.ndimage), so ``min_clearance`` bounds every
+        point in O(1) and measures exactly only the few that can hold the minimum.
+        """
+        if not self.occupied.any():
+            dist = np.full(self.occupied.shape, np.inf)
+        else:
+            from scipy.ndimage import distance_transform_edt  # not at import time: workers start quicker
+
+            dist = np.ascontiguousarray(distance_transform_edt(~self.occupied), dtype=np.float64)
+        dist.setflags(write=False)
+        return dist
+
+    def min_clearance(self, points) -> float:
+        """``clearance(points).min()`` exactly (inf for no points), without measuring points that cannot be the minimum."""
+        pts = as_points(points)
+        if not np.isfinite(pts).all():
+            return float(self.clearance(pts).min()) if len(pts) else math.inf
+        return float(min_clearance_at(self.occupied, self.centre_distance, pts))
 
     def cell_of(self, point) -> tuple[int, int]:
         return int(math.floor(point[0])), int(math.floor(point[1]))

@@ -103,39 +103,96 @@ def as_points(pts) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(pts, dtype=np.float64).reshape(-1, 2))
 
 
-@numba.njit(cache=True)
-def clearance_at(occ, pts):
-    """Exact distance from each point to the nearest occupied square or the map edge.
+@numba.njit(cache=True, inline="always")
+def _clearance_point(occ, px: float, py: float) -> float:
+    """Exact distance from (px, py) to the nearest occupied square or the map edge.
 
-    Searches rings of cells around each point's cell, stopping once a ring cannot hold anything
+    Searches rings of cells around the point's cell, stopping once a ring cannot hold anything
     closer than the best found (a square k rings away is at least k - 1 away).
     """
     h, w = occ.shape
+    best = min(min(px, w - px), min(py, h - py))  # the outside of the map is a wall
+    if best <= 0.0:
+        return 0.0
+    cx = int(math.floor(px))
+    cy = int(math.floor(py))
+    r = 0
+    while r - 1 < best and r <= max(h, w):
+        for y in range(cy - r, cy + r + 1):
+            if y < 0 or y >= h:
+                continue
+            step = 1 if (y == cy - r or y == cy + r) else 2 * r
+            x = cx - r
+            while x <= cx + r:
+                if 0 <= x < w and occ[y, x]:
+                    gx = max(x - px, 0.0, px - (x + 1))
+                    gy = max(y - py, 0.0, py - (y + 1))
+                    d = math.sqrt(gx * gx + gy * gy)
+                    if d < best:
+                        best = d
+                x += step if step > 0 else 1
+        r += 1
+    return best
+
+
+@numba.njit(cache=True)
+def clearance_at(occ, pts):
+    """Exact distance from each point to the nearest occupied square or the map edge."""
     out = np.empty(pts.shape[0])
     for i in range(pts.shape[0]):
-        px = pts[i, 0]
-        py = pts[i, 1]
-        best = min(min(px, w - px), min(py, h - py))  # the outside of the map is a wall
-        if best <= 0.0:
-            out[i] = 0.0
-            continue
-        cx = int(math.floor(px))
-        cy = int(math.floor(py))
-        r = 0
-        while r - 1 < best and r <= max(h, w):
-            for y in range(cy - r, cy + r + 1):
-                if y < 0 or y >= h:
-                    continue
-                step = 1 if (y == cy - r or y == cy + r) else 2 * r
-                x = cx - r
-                while x <= cx + r:
-                    if 0 <= x < w and occ[y, x]:
-                        gx = max(x - px, 0.0, px - (x + 1))
-                        gy = max(y - py, 0.0, py - (y + 1))
-                        d = math.sqrt(gx * gx + gy * gy)
-                        if d < best:
-                            best = d
-                    x += step if step > 0 else 1
-            r += 1
-        out[i] = best
+        out[i] = _clearance_point(occ, pts[i, 0], pts[i, 1])
     return out
+
+
+_HALF_DIAGONAL = math.sqrt(0.5)
+_BOUND_SLACK = 1e-9  # far above the rounding of the bounds, far below any clearance that matters
+
+
+@numba.njit(cache=True, inline="always")
+def _clearance_bounds(dist, px: float, py: float) -> tuple[float, float]:
+    """Lower and upper bounds on the exact clearance of (px, py), from the centre distance of its cell.
+
+    With D the distance from the cell's centre c to the nearest occupied centre and e = |p - c|,
+    every occupied square is at least D - e - sqrt(1/2) away (a square's points lie within sqrt(1/2)
+    of its centre) and that nearest one at most D + e - 1/2 (it holds the disc of radius 1/2).
+    """
+    h, w = dist.shape
+    edge = min(min(px, w - px), min(py, h - py))
+    if edge <= 0.0:
+        return 0.0, 0.0
+    cx = min(max(int(math.floor(px)), 0), w - 1)
+    cy = min(max(int(math.floor(py)), 0), h - 1)
+    d = dist[cy, cx]
+    e = math.hypot(px - (cx + 0.5), py - (cy + 0.5))
+    lo = min(edge, max(d - e - _HALF_DIAGONAL, 0.0))
+    hi = min(edge, max(d + e - 0.5, 0.0))
+    return lo, hi
+
+
+@numba.njit(cache=True)
+def min_clearance_at(occ, dist, pts) -> float:
+    """The smallest ``clearance_at`` over the points, computed exactly only where the minimum can be.
+
+    ``dist`` is the map's centre-distance field (GridMap.centre_distance). A first pass takes the
+    smallest upper bound; a point whose lower bound exceeds it (or the best exact value so far) cannot
+    hold the minimum and is skipped, so the result is exactly the minimum of the exact values.
+    """
+    n = pts.shape[0]
+    if n == 0:
+        return np.inf
+    cut = np.inf
+    for i in range(n):
+        lo, hi = _clearance_bounds(dist, pts[i, 0], pts[i, 1])
+        cut = min(cut, hi)
+    cut += _BOUND_SLACK
+    best = np.inf
+    for i in range(n):
+        lo, hi = _clearance_bounds(dist, pts[i, 0], pts[i, 1])
+        if lo - _BOUND_SLACK > min(cut, best):
+            continue
+        d = _clearance_point(occ, pts[i, 0], pts[i, 1])
+        if d < best:
+            best = d
+            if best <= 0.0:
+                break  # nothing is closer than touching
+    return best

@@ -52,12 +52,29 @@ class Task:
     memory_limit: float | None = None
 
     def problem(self) -> Problem:
-        """Rebuild the Problem from the packed map."""
-        h, w = self.shape
-        occ = np.unpackbits(np.frombuffer(self.occupied, dtype=np.uint8), count=h * w).reshape(h, w).astype(bool)
-        grid = GridMap(occ, name=self.map_name, diagonal=self.diagonal)
+        """Rebuild the Problem from the packed map (one GridMap per map content in each process, see ``grid_of``)."""
+        grid = grid_of(self.occupied, tuple(self.shape), self.map_name, self.diagonal)
         return Problem(grid, self.start, self.goal, self.start_heading, self.goal_heading, name=self.problem_name,
                        optimum=self.optimum)
+
+
+_GRIDS: dict[tuple, GridMap] = {}
+GRID_CACHE = 4  # maps kept per process: a campaign runs map by map, and a big map's fields take megabytes
+
+
+def grid_of(packed: bytes, shape: tuple[int, int], name: str, diagonal: str) -> GridMap:
+    """The map of a packed occupancy, kept per process by content so its move mask and distance field
+    are computed once per map rather than once per run (the worker's and the parent's re-check alike)."""
+    key = (packed, shape, name, diagonal)
+    grid = _GRIDS.get(key)
+    if grid is None:
+        h, w = shape
+        occ = np.unpackbits(np.frombuffer(packed, dtype=np.uint8), count=h * w).reshape(h, w).astype(bool)
+        grid = GridMap(occ, name=name, diagonal=diagonal)
+        while len(_GRIDS) >= GRID_CACHE:
+            _GRIDS.pop(next(iter(_GRIDS)), None)
+        _GRIDS[key] = grid
+    return grid
 
 
 def pack(grid: GridMap) -> bytes:
