@@ -114,6 +114,27 @@ def _overhead(store, total: float) -> tuple[float, float, float, float, int]:
     return worker, steady, whole, float(np.median(planned)) * 1e3, n
 
 
+def parent_breakdown(grid: GridMap, pairs) -> None:
+    """Median per-path cost of the parent's re-check on A*'s paths: referee, the clearance metric, all metrics."""
+    from planbench.metrics import min_clearance, path_metrics
+
+    reg = registry()
+    astar = reg.planner("astar")()
+    cost = {"referee": [], "min_clearance": [], "all metrics": []}
+    lengths = []
+    for s, g in pairs:
+        problem = Problem(grid, s, g)
+        path = astar.plan(problem).path
+        lengths.append(path.length)
+        for what, call in (("referee", lambda: check_path(path, problem)), ("min_clearance", lambda: min_clearance(path, problem)),
+                           ("all metrics", lambda: path_metrics(path, problem, reg.metrics))):
+            t0 = time.perf_counter()
+            call()
+            cost[what].append(time.perf_counter() - t0)
+    parts = ", ".join(f"{k} {statistics.median(v) * 1e3:.2f} ms" for k, v in cost.items())
+    print(f"parent re-check per A* path (median length {statistics.median(lengths):.0f} cells, per-map fields already built): {parts}")
+
+
 def campaign_overhead(grid: GridMap, pairs) -> None:
     """One A* run per query, twice per executor (a cold first campaign, then a warm one in new stores)."""
     from planbench.harness import PoolExecutor, SerialExecutor, load_spec, run_campaign
@@ -159,6 +180,11 @@ def main() -> None:
     print(f"Theta*  : median {t_med:8.2f} ms/query, mean length {np.mean(t_len) / np.mean(a_len):.4f} of A*'s, "
           f"longer than A* on {worse} queries")
     print(f"Theta*/A*: {t_med / a_med:6.2f}x of medians, {ratio:.2f}x median per-query ratio   (target <= {THETA_TARGET:.0f}x)")
+    if hasattr(grid, "centre_distance"):  # absent before the distance field existed: the script also measures that code
+        t0 = time.perf_counter()
+        grid.centre_distance
+        print(f"per-map distance field (scipy import included; once per process and map): {(time.perf_counter() - t0) * 1e3:.0f} ms")
+    parent_breakdown(grid, pairs)
     campaign_overhead(grid, pairs[:CAMPAIGN_RUNS])
 
 

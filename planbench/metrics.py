@@ -28,7 +28,8 @@ Definitions (documented once, used everywhere; every path is refereed before it 
   best (within 1e-9), i.e. when the run stopped improving. Iterations mean different things for
   different planners (an ACO generation of 50 ants, one RRT* sample): compare convergence only
   between planners of one family; across families compare best length against seconds.
-- min clearance: smallest distance from the polyline, sampled every 0.05 cell, to an obstacle square.
+- min clearance: smallest distance from the polyline, sampled every 0.05 cell, to an obstacle square
+  (or the map edge). Exact: the map's distance transform only skips samples that cannot be the minimum.
 - std dev: sample standard deviation (ddof = 1) of the runs' best lengths.
 - gap to optimum: 100 * (mean length - optimum) / optimum, in percent of the exact A* optimum.
 """

@@ -16,7 +16,7 @@ def line_of_sight(points: np.ndarray, grid: GridMap, clearance: float = 0.0) -> 
     def ok(p, q) -> bool:
         if not grid.segment_free(p, q):
             return False
-        return clearance <= 0 or grid.clearance(sample_polyline(np.array([p, q]), CLEARANCE_STEP)).min() >= clearance
+        return clearance <= 0 or grid.min_clearance(sample_polyline(np.array([p, q]), CLEARANCE_STEP)) >= clearance
 
     keep = [0]
     i = 0
