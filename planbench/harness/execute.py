@@ -34,6 +34,7 @@ def execute_task(task: Task) -> dict[str, Any]:
     record: dict[str, Any] = {"key": task.key, "worker": f"{socket.gethostname()}:{os.getpid()}"}
     try:
         problem = task.problem()
+        problem.map.move_mask  # built once per map and process (see tasks.grid_of), never inside a run's planning time
         planner = _cached("planner", task.planner, task.params, lambda: reg.planner(task.planner).configure(task.params))
         if task.planner not in _warm:  # JIT/cache loading must not count as planning time
             _warm.add(task.planner)

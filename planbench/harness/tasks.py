@@ -10,6 +10,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import threading
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -59,6 +60,7 @@ class Task:
 
 
 _GRIDS: dict[tuple, GridMap] = {}
+_GRIDS_LOCK = threading.Lock()
 GRID_CACHE = 4  # maps kept per process: a campaign runs map by map, and a big map's fields take megabytes
 
 
@@ -66,14 +68,15 @@ def grid_of(packed: bytes, shape: tuple[int, int], name: str, diagonal: str) -> 
     """The map of a packed occupancy, kept per process by content so its move mask and distance field
     are computed once per map rather than once per run (the worker's and the parent's re-check alike)."""
     key = (packed, shape, name, diagonal)
-    grid = _GRIDS.get(key)
-    if grid is None:
-        h, w = shape
-        occ = np.unpackbits(np.frombuffer(packed, dtype=np.uint8), count=h * w).reshape(h, w).astype(bool)
-        grid = GridMap(occ, name=name, diagonal=diagonal)
-        while len(_GRIDS) >= GRID_CACHE:
-            _GRIDS.pop(next(iter(_GRIDS)), None)
-        _GRIDS[key] = grid
+    with _GRIDS_LOCK:  # Dask runs tasks in threads
+        grid = _GRIDS.get(key)
+        if grid is None:
+            h, w = shape
+            occ = np.unpackbits(np.frombuffer(packed, dtype=np.uint8), count=h * w).reshape(h, w).astype(bool)
+            grid = GridMap(occ, name=name, diagonal=diagonal)
+            while len(_GRIDS) >= GRID_CACHE:
+                _GRIDS.pop(next(iter(_GRIDS)))
+            _GRIDS[key] = grid
     return grid
 
 
