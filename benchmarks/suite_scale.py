@@ -180,7 +180,7 @@ def main() -> None:
     print(f"Theta*  : median {t_med:8.2f} ms/query, mean length {np.mean(t_len) / np.mean(a_len):.4f} of A*'s, "
           f"longer than A* on {worse} queries")
     print(f"Theta*/A*: {t_med / a_med:6.2f}x of medians, {ratio:.2f}x median per-query ratio   (target <= {THETA_TARGET:.0f}x)")
-    if hasattr(grid, "centre_distance"):  # absent before the distance field existed: the script also measures that code
+    if hasattr(GridMap, "centre_distance"):  # absent before the distance field existed: the script also measures that code
         t0 = time.perf_counter()
         grid.centre_distance
         print(f"per-map distance field (scipy import included; once per process and map): {(time.perf_counter() - t0) * 1e3:.0f} ms")
