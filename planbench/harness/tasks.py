@@ -10,6 +10,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import threading
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -57,12 +58,31 @@ class Task:
         return self.grid_name or self.map_name
 
     def problem(self) -> Problem:
-        """Rebuild the Problem from the packed map."""
-        h, w = self.shape
-        occ = np.unpackbits(np.frombuffer(self.occupied, dtype=np.uint8), count=h * w).reshape(h, w).astype(bool)
-        grid = GridMap(occ, name=self.grid, diagonal=self.diagonal)
+        """Rebuild the Problem from the packed map (one GridMap per map content in each process, see ``grid_of``)."""
+        grid = grid_of(self.occupied, tuple(self.shape), self.grid, self.diagonal)
         return Problem(grid, self.start, self.goal, self.start_heading, self.goal_heading, name=self.problem_name,
                        optimum=self.optimum)
+
+
+_GRIDS: dict[tuple, GridMap] = {}
+_GRIDS_LOCK = threading.Lock()
+GRID_CACHE = 4  # maps kept per process: a campaign runs map by map, and a big map's fields take megabytes
+
+
+def grid_of(packed: bytes, shape: tuple[int, int], name: str, diagonal: str) -> GridMap:
+    """The map of a packed occupancy, kept per process by content so its move mask and distance field
+    are computed once per map rather than once per run (the worker's and the parent's re-check alike)."""
+    key = (packed, shape, name, diagonal)
+    with _GRIDS_LOCK:  # Dask runs tasks in threads
+        grid = _GRIDS.get(key)
+        if grid is None:
+            h, w = shape
+            occ = np.unpackbits(np.frombuffer(packed, dtype=np.uint8), count=h * w).reshape(h, w).astype(bool)
+            grid = GridMap(occ, name=name, diagonal=diagonal)
+            while len(_GRIDS) >= GRID_CACHE:
+                _GRIDS.pop(next(iter(_GRIDS)))
+            _GRIDS[key] = grid
+    return grid
 
 
 def pack(grid: GridMap) -> bytes:
