@@ -159,9 +159,10 @@ def campaign_overhead(grid: GridMap, pairs) -> None:
                 total = time.perf_counter() - t0
                 worker, steady, whole, plan, n = _overhead(store, total)
                 print(f"  {name:<8}  {which:<8}  {plan:11.2f} ms  {worker:17.2f} ms  {steady:17.2f} ms  {whole:15.2f} ms")
-    print("  (steady: last minus first finish time less the planner's time, per run: the worker's and the parent's"
-          " work per run;\n   everything: the whole campaign call less planner time, per run: start-up, map reading"
-          " and one oracle A* per problem included)")
+    print("  (steady, the figure judged against the target: last minus first finish time less the planner's time, per"
+          " run: the worker's and the parent's work per run;\n   everything: the whole campaign call less planner time, per"
+          " run: worker start-up, map reading and one oracle A* per problem included, so it shrinks as runs per problem"
+          " grow)")
 
 
 def main() -> None:

@@ -161,6 +161,11 @@ def test_tuned_lead_sentences():
     assert "shares the lead in mean length with X (10.00; optimum 10.00)" in a and "(30 trials)" in a
     assert "still leads in mean length (11.00 against the best other, X, 12.00)" in b
     assert "does not lead in mean length: X is shorter (12.50 against 13.00)" in c
+    several = agg.assign(problems=12, gap_to_optimum=[3.0, 1.0, 0.5, 2.0, 1.0, 1.0])
+    a, b, c = tuned_leads(several, "N")
+    assert "does not lead in mean gap %: X is lower (1.00 against 3.00)" in a
+    assert "N still leads in mean gap % (0.50 against the best other, X, 2.00)" in b
+    assert "shares the lead in mean gap % with X (1.00 over 12 problems)" in c
 
 
 def test_paper_spec_applies_reports_tuned_to_its_tuned_experiment(reg):

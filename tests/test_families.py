@@ -179,6 +179,9 @@ def test_generate_writes_moving_ai_files_that_rerun_as_the_same_problems(tmp_pat
     ('generate = "random"\nname = "x"\nsize = [20, 20]\nfile = "a.txt"\n', "give one of 'file', 'scen' or 'generate'"),
     ('file = "a.txt"\nname = "x"\ncount = 3\nstart = [0, 0]\ngoal = [1, 1]\n', "count belongs to a generated family"),
     ('generate = "maze"\nname = "x"\nsize = [6, 6]\ncorridor = 5\n', "needs a map of at least 7 cells a side"),
+    ('generate = "random"\nname = "a/b"\nsize = [20, 20]\n', "family name 'a/b' must be letters, digits and . _ + -"),
+    ('generate = "random"\nname = ""\nsize = [20, 20]\n', "family name '' must be"),
+    ('generate = "random"\nname = "x"\nsize = [20, 20]\ncount = 1000\nproblems = 1000\n', "more than 100000 problems"),
 ])
 def test_bad_family_entries_are_one_line_before_any_run(tmp_path, capsys, body, message):
     (tmp_path / "a.txt").write_text("00\n00\n")
@@ -189,6 +192,31 @@ def test_bad_family_entries_are_one_line_before_any_run(tmp_path, capsys, body, 
     assert not (tmp_path / "fam.sqlite").exists()
 
 
+def test_the_same_problem_twice_in_an_experiment_is_refused(tmp_path, capsys):
+    """Two entries holding one problem share its run keys: the second entry's rows would silently stay empty."""
+    one = MAPS.split("[[experiments.maps]]\ngenerate = \"maze\"")[0]
+    twice = one + one.replace('name = "random-24"', 'name = "again"')
+    spec = _family_spec(tmp_path, twice, '[[experiments.planners]]\nname = "astar"\n')
+    assert main(["run", str(spec), "--serial", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "again-0#0 and random-24-0#0 are the same problem" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "fam.sqlite").exists()
+
+
+def test_both_corner_rules_of_a_family_draw_the_same_maps():
+    cut, nocut = (generate_family(Family("random", "r", 30, 30, 0.3, count=3, problems=2, seed=4, corner=c))
+                  for c in ("cut", "no-cut"))
+    for a, b in zip(cut, nocut):
+        assert np.array_equal(a.grid.occupied, b.grid.occupied) and a.grid.diagonal != b.grid.diagonal
+
+
+def test_generate_refuses_a_name_that_is_not_a_file_name(tmp_path, capsys):
+    assert main(["generate", "random", "--name", "a/b", "-o", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "family name 'a/b' must be letters" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
+
+
 def test_one_map_name_for_two_different_maps_is_refused(tmp_path, capsys):
     one = MAPS.split("[[experiments.maps]]\ngenerate = \"maze\"")[0]
     spec = tmp_path / "two.toml"
@@ -196,7 +224,8 @@ def test_one_map_name_for_two_different_maps_is_refused(tmp_path, capsys):
                     + "".join(f'[[experiments]]\nname = "e{i}"\n' + one.replace("seed = 5", f"seed = {5 + i}")
                               + '[[experiments.planners]]\nname = "astar"\n' for i in range(2)))
     assert main(["run", str(spec), "--serial", "--quiet"]) == 2
-    assert "map name 'random-24-0' names two different maps (experiments 'e0' and 'e1')" in capsys.readouterr().err
+    assert ("map name 'random-24-0' names two different maps (experiment 'e0' entry 'random-24', experiment 'e1' entry "
+            "'random-24')") in capsys.readouterr().err
 
 
 def test_random_32_32_20_scenarios_gaps_per_problem(tmp_path, capsys):

@@ -223,3 +223,23 @@ def test_deterministic_planners_on_single_problem_entries_are_compared_over_prob
     paired = pd.read_csv(out / "tables" / "six-wilcoxon.csv").set_index(["metric", "against"])
     assert paired.loc[("length", "astar"), "problems"] == 6 and paired.loc[("length", "astar"), "other lower"] == 6
     assert paired.loc[("length", "astar"), "p"] == pytest.approx(stats.wilcoxon(np.ones(6)).pvalue)  # 2 / 2^6
+
+
+def test_lead_sentences_say_whether_the_reference_leads_its_rivals():
+    from planbench.report.suite_stats import friedman
+    from planbench.report.verdict import lead_sentences
+
+    rng = np.random.default_rng(3)
+    base = rng.uniform(20, 40, 30)
+    runs = pd.DataFrame({"label": ["ref", "a", "b", "exact"], "valid": [True, True, True, True]})
+    clear = pd.DataFrame({"ref": base * 1.01, "a": base * 1.2, "b": base * 1.3, "exact": base})
+    text = " ".join(lead_sentences(friedman(clear), runs, "ref", ["a", "b"]))
+    assert "mean rank 2.00: 1st of 3 among itself and its rivals (a, b)" in text
+    assert "Its lead holds across the suite" in text and "Outside its rivals, exact (1.00) rank ahead of it." in text
+    behind = pd.DataFrame({"ref": base * 1.2, "a": base * 1.01, "b": base * 1.3, "exact": base})
+    text = " ".join(lead_sentences(friedman(behind), runs, "ref", ["a", "b"]))
+    assert "2nd of 3" in text and "Its lead does not hold across the suite: ranked ahead of it are a (2.00" in text
+    noise = pd.DataFrame({c: base * rng.uniform(0.9, 1.1, 30) for c in ("ref", "a", "b", "exact")})
+    res = friedman(noise)
+    assert res.p_value >= 0.05
+    assert "finds no difference among the planners" in " ".join(lead_sentences(res, runs, "ref", None))

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import hashlib
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +20,8 @@ KINDS: dict[str, tuple[str, type, tuple[float, float], float]] = {
 }
 MIN_SIZE, MAX_SIZE = 4, 4096
 MAX_COUNT, MAX_PROBLEMS = 10_000, 10_000
+MAX_TOTAL = 100_000  # problems of one family (each drawn with a Dijkstra from its start)
+NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]*")
 ATTEMPTS = 100
 
 
@@ -37,6 +40,8 @@ class Family:
     corner: str = "no-cut"
 
     def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not NAME.fullmatch(self.name):
+            raise SpecError(f"family name {self.name!r} must be letters, digits and . _ + - (it names files NAME-i.map)")
         if self.kind not in KINDS:
             raise SpecError(f"unknown map family {self.kind!r}; use one of: {', '.join(KINDS)}")
         key, typ, (low, high), _ = KINDS[self.kind]
@@ -44,6 +49,9 @@ class Family:
                                 ("count", self.count, 1, MAX_COUNT), ("problems", self.problems, 1, MAX_PROBLEMS)):
             if not lo <= v <= hi:
                 raise SpecError(f"family {self.name!r}: {what} must be between {lo} and {hi}, got {v}")
+        if self.count * self.problems > MAX_TOTAL:
+            raise SpecError(f"family {self.name!r}: count x problems = {self.count * self.problems} is more than "
+                            f"{MAX_TOTAL} problems; split it into several families")
         if not low <= self.shape <= high or (typ is int and self.shape != int(self.shape)):
             raise SpecError(f"family {self.name!r}: {key} must be {'a whole number ' if typ is int else ''}between "
                             f"{low:g} and {high:g} for {self.kind} maps, got {self.shape:g}")
@@ -57,8 +65,12 @@ class Family:
         return f"{self.name}-{index}"
 
     def rng(self, index: int, attempt: int) -> np.random.Generator:
-        """The generator of map ``index``: seeded from every key that shapes the map, so no two families share draws."""
-        tag = f"{self.kind}|{self.width}|{self.height}|{self.shape!r}|{self.corner}".encode()
+        """The generator of map ``index``: seeded from every key that shapes the map, so no two families share draws.
+
+        The corner rule is not one of them: the same keys under ``cut`` and ``no-cut`` draw the same maps (a map
+        that cannot hold the problems under one rule is drawn again for that rule only), so the two rules compare
+        on one set of maps."""
+        tag = f"{self.kind}|{self.width}|{self.height}|{self.shape!r}".encode()
         words = [int.from_bytes(hashlib.sha256(tag).digest()[:8], "little"), self.seed & (2**64 - 1), index, attempt]
         return np.random.default_rng(np.random.SeedSequence(words))
 

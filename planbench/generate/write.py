@@ -1,11 +1,12 @@
 """Write a family as Moving AI files: NAME-i.map and NAME-i.scen (optimal lengths from the oracle), and its keys."""
 from __future__ import annotations
 
+import json
 from pathlib import Path as FsPath
 
 from planbench.core.model import Problem
 from planbench.errors import SpecError
-from planbench.generate.family import Family, generate_family
+from planbench.generate.family import KINDS, Family, generate_family
 from planbench.generate.problems import bucket_of
 
 
@@ -46,11 +47,12 @@ def write_family(f: Family, out_dir: str | FsPath, force: bool = False) -> list[
         writer.write(gm.grid, mp)
         sc.write_text("\n".join(scen_lines(mp.name, gm, optimum)) + "\n", encoding="utf-8")
         written += [mp, sc]
-        entries.append(f'[[experiments.maps]]\nscen = "{sc.name}"\nname = "{gm.grid.name}"\ncorner = "{f.corner}"\n')
-    key = {"random": "density", "maze": "corridor", "rooms": "room"}[f.kind]
+        entries.append(f"[[experiments.maps]]\nscen = {json.dumps(sc.name)}\nname = {json.dumps(gm.grid.name)}\n"
+                       f"corner = {json.dumps(f.corner)}\n")
+    key = KINDS[f.kind][0]
     keys = (f"# planbench generate {f.kind}: these keys regenerate the files bit for bit.\n"
-            f'generate = "{f.kind}"\nname = "{f.name}"\nsize = [{f.width}, {f.height}]\n{key} = {f.shape!r}\n'
-            f'count = {f.count}\nproblems = {f.problems}\nseed = {f.seed}\ncorner = "{f.corner}"\n\n'
+            f"generate = {json.dumps(f.kind)}\nname = {json.dumps(f.name)}\nsize = [{f.width}, {f.height}]\n{key} = {f.shape!r}\n"
+            f"count = {f.count}\nproblems = {f.problems}\nseed = {f.seed}\ncorner = {json.dumps(f.corner)}\n\n"
             "# The same problems from the files, for a spec beside them:\n" + "\n".join("# " + ln for e in entries for ln in e.splitlines()))
     meta = out / f"{f.name}.family.toml"
     meta.write_text(keys + "\n", encoding="utf-8")

@@ -128,8 +128,9 @@ def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
     """
     tasks: list[Task] = []
     optima: dict[tuple, float] = {}
-    stored: dict[str, tuple[str, str]] = {}  # stored map name -> (content hash, experiment that named it first)
+    stored: dict[str, tuple[str, str, str]] = {}  # stored map name -> (content hash, experiment, entry)
     for ex in spec.experiments:
+        held: dict[tuple, str] = {}  # problem -> the problem name that holds it first in this experiment
         for entry in ex.maps:
             for grid, pname, start, goal in problems_of(entry, registry):
                 try:
@@ -138,10 +139,17 @@ def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
                     raise SpecError(f"{spec.path}: experiment {ex.name!r}, map {entry.name!r}: {exc}") from None
                 packed = pack(grid)
                 map_hash = hashlib.sha256(packed + str(grid.occupied.shape).encode()).hexdigest()[:16]
-                first = stored.setdefault(grid.name, (map_hash, ex.name))
+                first = stored.setdefault(grid.name, (map_hash, ex.name, entry.name))
                 if first[0] != map_hash:
-                    raise SpecError(f"{spec.path}: map name {grid.name!r} names two different maps (experiments {first[1]!r} "
-                                    f"and {ex.name!r}); the store keeps maps by name, so give one of them another name")
+                    raise SpecError(f"{spec.path}: map name {grid.name!r} names two different maps (experiment {first[1]!r} "
+                                    f"entry {first[2]!r}, experiment {ex.name!r} entry {entry.name!r}); the store keeps maps "
+                                    "by name, so rename one of the entries")
+                identity = (map_hash, grid.diagonal, problem.start, problem.goal, entry.start_heading, entry.goal_heading)
+                if identity in held:  # one run key for both: the second would never run and its entry's rows be empty
+                    raise SpecError(f"{spec.path}: experiment {ex.name!r}: {pname} and {held[identity]} are the same problem "
+                                    f"(same map, corner rule, start {problem.start} and goal {problem.goal}); list each "
+                                    "problem once per experiment (another seed or selection for a family or .scen)")
+                held[identity] = pname
                 where = (map_hash, grid.diagonal, problem.start, problem.goal)
                 if where not in optima:
                     optima[where] = float(optimum_of(problem))

@@ -140,7 +140,9 @@ def _overview(campaign: str, camp: dict, runs: pd.DataFrame, intro: str) -> Sect
            "length in cells, turns = turning stretches (a polyline vertex or a run of curve samples turning one way), min turn "
            "radius = 0 at a polyline kink and the arc radius of a referee-verified curve, convergence generation = first "
            "iteration reaching the run's final best, std = sample standard deviation (ddof 1) of the runs' lengths, "
-           "gap % = 100 (mean - A* optimum) / optimum.")
+           "gap % = 100 (length / the run's own problem's A* optimum - 1) averaged over runs (for one problem: 100 (mean - "
+           "optimum) / optimum), time = the planner's own seconds (what the harness prepares once per map, such as its "
+           "move mask and distance field, is not counted).")
     return s
 
 
@@ -192,7 +194,7 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
             r_m, h_m, grid, shown = _showcase(r_m, h_m, grids, s)
         else:
             grid = grids[r_m["grid"].iloc[0]]
-            s.text(f"{grid.width}x{grid.height}, {grid.obstacle_ratio:.1%} obstacles, corner rule `{grid.diagonal}`, "
+            s.text(f"{grid.width}x{grid.height}, {grid.obstacle_ratio:.1%} obstacles, corner rule `{r_m['corner'].iloc[0]}`, "
                    f"exact A* optimum {a_m['optimum'].iloc[0]:.3f}.")
         s.table(f"{slug}-metrics", main, ("Per problem first, then averaged over the entry's problems: best gap % (each "
                 "problem's best run), gap % (mean of the runs' own gaps), gap std (spread of a problem's runs), success rate, "
@@ -267,7 +269,7 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
     if suite:
         sections.append(_across_problems(ex, runs, matrix, ref, meta.get("rivals"), fig))
     if meta.get("tuned") and ref is not None:
-        s = Section(f"{ex}: does NMS-EACO still lead?", level=3)
+        s = Section(f"{ex}: does {ref} still lead?", level=3)
         s.items(tables.tuned_leads(agg, ref, meta.get("tuning_budget", "")))
         sections.append(s)
     if meta.get("summary"):
@@ -300,7 +302,9 @@ def _across_problems(ex: str, runs, matrix, ref: str | None, rivals: list[str] |
     sentences += [suite_stats.wilcoxon_sentence(paired, ref)] if paired is not None else []
     s.items([x for x in sentences if x] + [profiles.profile_sentence(lengths, times, ref)])
     s.table(f"{slug}-suite", suite_table(runs).drop(columns=["experiment"]),
-            "Per planner over all problems: gaps normalised per problem, mean rank per problem by mean length.")
+            "Per planner over all problems: gaps normalised per problem, mean rank per problem by mean length. Gaps and "
+            "ranks use valid runs (a problem a planner never solved ranks it last); success_rate is the share of all its "
+            "runs with an accepted path, so read the two together.")
     if paired is not None:
         s.table(f"{slug}-wilcoxon", paired, f"{ref} against each planner over problems, paired by problem: two-sided "
                 "Wilcoxon signed-rank test (scipy; zero differences dropped), Holm-corrected per metric. Length: each "

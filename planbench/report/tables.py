@@ -189,27 +189,30 @@ def drivability(runs: pd.DataFrame, turning_radius: float | None, slack: float =
 
 
 def tuned_leads(agg: pd.DataFrame, ref: str, budget: str = "", tol: float = 1e-6) -> list[str]:
-    """One sentence per map: does NMS-EACO still have the lowest mean length when every variant is tuned alike?"""
+    """One sentence per map: does the reference (NMS-EACO) still have the lowest mean length when every variant is tuned
+    alike? An entry of several problems compares mean gaps to each problem's optimum instead of pooled lengths."""
     out = []
     for m, g in agg.groupby("map", sort=False):
         if ref not in set(g["label"]):
             continue
+        several = "problems" in g and bool((g["problems"] > 1).any())
+        col, what = ("gap_to_optimum", "mean gap %") if several else ("mean_length", "mean length")
         r = g[g["label"] == ref].iloc[0]
-        others = g[(g["label"] != ref) & g["mean_length"].notna()]
+        others = g[(g["label"] != ref) & g[col].notna()]
         if others.empty:
             continue
-        best = others.loc[others["mean_length"].idxmin()]
+        best = others.loc[others[col].idxmin()]
         how = f"with every variant tuned alike ({budget})" if budget else "with every variant tuned alike"
-        ours, theirs = r["mean_length"], best["mean_length"]
-        tied = others.loc[(others["mean_length"] - ours).abs() <= tol, "label"].tolist()
+        ours, theirs = r[col], best[col]
+        tied = others.loc[(others[col] - ours).abs() <= tol, "label"].tolist()
         if tied:
-            out.append(f"{m}: {how}, NMS-EACO shares the lead in mean length with {', '.join(tied)} "
-                       f"({ours:.2f}; optimum {r['optimum']:.2f}).")
+            tail = f"{ours:.2f} over {int(r['problems'])} problems" if several else f"{ours:.2f}; optimum {r['optimum']:.2f}"
+            out.append(f"{m}: {how}, {ref} shares the lead in {what} with {', '.join(tied)} ({tail}).")
         elif ours < theirs:
-            out.append(f"{m}: {how}, NMS-EACO still leads in mean length ({ours:.2f} against the best other, "
+            out.append(f"{m}: {how}, {ref} still leads in {what} ({ours:.2f} against the best other, "
                        f"{best['label']}, {theirs:.2f}).")
         else:
-            out.append(f"{m}: {how}, NMS-EACO does not lead in mean length: {best['label']} is shorter "
+            out.append(f"{m}: {how}, {ref} does not lead in {what}: {best['label']} is {'lower' if several else 'shorter'} "
                        f"({theirs:.2f} against {ours:.2f}).")
     return out
 
@@ -243,6 +246,10 @@ def summary_sentences(runs: pd.DataFrame, turning_radius: float | None = None) -
                 parts.append(f"shortest drivable mean length: {mean.idxmin()} ({mean.min():.2f})")
             else:
                 parts.append("no drivable path at all")
+        elif r["problem"].nunique() > 1:  # lengths of different problems are not pooled: gaps to each one's optimum
+            gap = (100.0 * (ok["final_length"] / ok["optimum"] - 1.0)).groupby(ok["label"], sort=False).mean()
+            parts.append(f"lowest mean gap to each problem's optimum: {gap.idxmin()} ({gap.min():.2f} %; highest "
+                         f"{gap.idxmax()} {gap.max():.2f} %)")
         else:
             mean = ok.groupby("label", sort=False)["final_length"].mean()
             parts.append(f"shortest mean length: {mean.idxmin()} ({mean.min():.2f}; longest {mean.idxmax()} {mean.max():.2f})")

@@ -1,8 +1,9 @@
 """The suite's answer in plain sentences: does the reference planner's lead over its rivals hold across problems?
 
-A lead holds when the reference has the best mean rank among itself and its rivals (the spec's
-``rivals``, default every other planner) and the Nemenyi test separates it from each of them; it holds
-only in part when some rival is within the critical difference; it does not hold when a rival ranks better.
+A lead holds when the Friedman test finds a difference, the reference has the best mean rank among
+itself and its rivals (the spec's ``rivals``, default every other planner) and the Nemenyi test separates
+it from each of them; it holds only in part when some rival is within the critical difference; it does
+not hold when a rival ranks better; and there is none either way when Friedman finds no difference.
 """
 from __future__ import annotations
 
@@ -30,7 +31,10 @@ def lead_sentences(result: FriedmanResult, runs: pd.DataFrame, ref: str, rivals:
            f"{_ordinal(place)} of {len(group)} among itself and its rivals ({', '.join(rivals)}), and it solved "
            f"{success.get(ref, float('nan')):.0%} of its runs (rivals: {min(success[r] for r in rivals):.0%} to "
            f"{max(success[r] for r in rivals):.0%})."]
-    if ahead:
+    if result.p_value >= ALPHA:
+        out.append(f"The Friedman test finds no difference among the planners (p = {result.p_value:.2g} >= {ALPHA:g}), "
+                   f"so this suite shows no lead for {ref} or against it.")
+    elif ahead:
         who = ", ".join(f"{r} ({ranks[r]:.2f}, Nemenyi p = {float(result.nemenyi.loc[ref, r]):.2g})" for r in ahead)
         out.append(f"Its lead does not hold across the suite: ranked ahead of it are {who}.")
     elif close:
