@@ -301,7 +301,8 @@ def _across_problems(ex: str, runs, matrix, ref: str | None, rivals: list[str] |
     sentences += lead_sentences(result, runs, ref, rivals) if result is not None and ref is not None else []
     sentences += [suite_stats.wilcoxon_sentence(paired, ref)] if paired is not None else []
     s.items([x for x in sentences if x] + [profiles.profile_sentence(lengths, times, ref)])
-    s.table(f"{slug}-suite", suite_table(runs).drop(columns=["experiment"]),
+    suite_rows = suite_table(runs).drop(columns=["experiment"])
+    s.table(f"{slug}-suite", suite_rows.assign(median_time_ms=suite_rows["median_time_s"] * 1e3),
             "Per planner over all problems: gaps normalised per problem, mean rank per problem by mean length. Gaps and "
             "ranks use valid runs (a problem a planner never solved ranks it last); success_rate is the share of all its "
             "runs with an accepted path, so read the two together.")

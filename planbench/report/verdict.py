@@ -27,10 +27,11 @@ def lead_sentences(result: FriedmanResult, runs: pd.DataFrame, ref: str, rivals:
     success = runs.groupby("label", sort=False)["valid"].mean()
     ahead = list(group.index[:place - 1])
     close = [r for r in rivals if r not in ahead and float(result.nemenyi.loc[ref, r]) >= ALPHA]
+    low, high = min(success[r] for r in rivals), max(success[r] for r in rivals)
+    spread = f"{low:.0%}" if f"{low:.0%}" == f"{high:.0%}" else f"{low:.0%} to {high:.0%}"
     out = [f"Across {result.problems} problems (Friedman p = {result.p_value:.2g}), {ref} has mean rank {ranks[ref]:.2f}: "
            f"{_ordinal(place)} of {len(group)} among itself and its rivals ({', '.join(rivals)}), and it solved "
-           f"{success.get(ref, float('nan')):.0%} of its runs (rivals: {min(success[r] for r in rivals):.0%} to "
-           f"{max(success[r] for r in rivals):.0%})."]
+           f"{success.get(ref, float('nan')):.0%} of its runs (rivals: {spread})."]
     if result.p_value >= ALPHA:
         out.append(f"The Friedman test finds no difference among the planners (p = {result.p_value:.2g} >= {ALPHA:g}), "
                    f"so this suite shows no lead for {ref} or against it.")
