@@ -174,12 +174,15 @@ def test_generate_writes_moving_ai_files_that_rerun_as_the_same_problems(tmp_pat
     ('generate = "maze"\nname = "x"\nsize = [20, 20]\ndensity = 0.2\n', "'density' shapes another family; maze maps take 'corridor'"),
     ('generate = "random"\nsize = [20, 20]\n', "a generated family needs a 'name'"),
     ('generate = "random"\nname = "x"\nsize = [20]\n', "size must be [width, height]"),
+    ('generate = "random"\nname = "x"\n', "a generated family needs size = [width, height]"),
+    ('generate = "random"\nname = "x"\nsize = [16, 16]\ndensity = 0.9\nproblems = 1000\n',
+     "experiment 'gen': family 'x': map 0 could not hold 1000 distinct connected problems in 100 draws; lower the density"),
     ('generate = "random"\nname = "x"\nsize = [20, 20]\ndensity = 0.95\n', "density must be between 0 and 0.9"),
     ('generate = "random"\nname = "x"\nsize = [20, 20]\nstart = [0, 0]\n', "'start' does not apply to a generated family"),
     ('generate = "random"\nname = "x"\nsize = [20, 20]\nfile = "a.txt"\n', "give one of 'file', 'scen' or 'generate'"),
     ('file = "a.txt"\nname = "x"\ncount = 3\nstart = [0, 0]\ngoal = [1, 1]\n', "count belongs to a generated family"),
     ('generate = "maze"\nname = "x"\nsize = [6, 6]\ncorridor = 5\n', "needs a map of at least 7 cells a side"),
-    ('generate = "random"\nname = "a/b"\nsize = [20, 20]\n', "family name 'a/b' must be letters, digits and . _ + -"),
+    ('generate = "random"\nname = "a/b"\nsize = [20, 20]\n', "family name 'a/b' must be ASCII letters, digits and . _ + -"),
     ('generate = "random"\nname = ""\nsize = [20, 20]\n', "family name '' must be"),
     ('generate = "random"\nname = "x"\nsize = [20, 20]\ncount = 1000\nproblems = 1000\n', "more than 100000 problems"),
 ])
@@ -213,7 +216,7 @@ def test_both_corner_rules_of_a_family_draw_the_same_maps():
 def test_generate_refuses_a_name_that_is_not_a_file_name(tmp_path, capsys):
     assert main(["generate", "random", "--name", "a/b", "-o", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
-    assert "family name 'a/b' must be letters" in err and len(err.strip().splitlines()) == 1
+    assert "family name 'a/b' must be ASCII letters" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()
 
 
@@ -326,3 +329,37 @@ def test_a_family_report_draws_its_maps_and_never_pools_lengths(tmp_path):
     assert "exact A* optimum" not in text.split("### gen: random-24")[1].split("###")[0]
     suite = pd.read_csv(out / "tables" / "gen-suite.csv")
     assert (suite["problems"] == 9).all() and list(suite["label"]) == ["astar", "thetastar", "aco"]
+
+
+def test_generate_output_problems_are_one_line_and_force_leaves_no_stale_maps(tmp_path, capsys):
+    (tmp_path / "file.txt").write_text("x")
+    assert main(["generate", "maze", "-o", str(tmp_path / "file.txt" / "sub")]) == 2
+    err = capsys.readouterr().err
+    assert "cannot write the family there" in err and len(err.strip().splitlines()) == 1
+    out = tmp_path / "fam"
+    assert main(["generate", "random", "--count", "3", "--problems", "2", "-o", str(out)]) == 0
+    assert main(["generate", "random", "--count", "1", "--problems", "2", "-o", str(out), "--force"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["random-32x32-0.map", "random-32x32-0.scen", "random-32x32.family.toml"]
+    assert "1 random map with 2 problems each" in capsys.readouterr().out
+
+
+def test_rooms_fill_the_map_and_mazes_keep_their_corridor_width():
+    rooms = generate_family(Family("rooms", "o", 33, 33, 8, problems=3, seed=2))[0].grid.occupied
+    assert not rooms[1:-1, -2].all() and not rooms[-2, 1:-1].all()  # no blocked band by the far edges
+    maze = generate_family(Family("maze", "m", 31, 31, 2, problems=3, seed=1))[0].grid.occupied
+    n, step = 10, 3  # (31 - 1) // (2 + 1) chambers a side, each 2 cells wide plus a 1-cell wall
+    assert maze[0].all() and maze[:, 0].all() and maze[::step, ::step].all()  # outer walls and every wall corner
+    assert all(not maze[1 + step * j:3 + step * j, 1 + step * i:3 + step * i].any() for i in range(n) for j in range(n))
+    east = sum(not maze[1 + step * j:3 + step * j, step * (i + 1)].any() for i in range(n - 1) for j in range(n))
+    south = sum(not maze[step * (j + 1), 1 + step * i:3 + step * i].any() for i in range(n) for j in range(n - 1))
+    assert east + south == n * n - 1  # a perfect maze: the open walls form a spanning tree of the chambers
+
+
+@pytest.mark.parametrize("rivals, message", [
+    ('["astar"]', "without the reference itself"), ("[]", "rivals must name each planner"),
+    ('["thetastar", "thetastar"]', "once"), ('["nobody"]', "'nobody' is not one"),
+])
+def test_bad_rivals_are_refused(tmp_path, capsys, rivals, message):
+    spec = _family_spec(tmp_path, f"rivals = {rivals}\n" + MAPS, PLANNERS)
+    assert main(["run", str(spec), "--serial", "--quiet"]) == 2
+    assert message in capsys.readouterr().err

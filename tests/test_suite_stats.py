@@ -243,3 +243,15 @@ def test_lead_sentences_say_whether_the_reference_leads_its_rivals():
     res = friedman(noise)
     assert res.p_value >= 0.05
     assert "finds no difference among the planners" in " ".join(lead_sentences(res, runs, "ref", None))
+
+
+def test_wilcoxon_says_when_a_planner_is_behind_only_through_its_failures():
+    # ref is shorter on the 6 problems both solve and fails the other 12: "longer" would misread its paths.
+    lengths = pd.DataFrame({"ref": [10.0] * 6 + [NAN] * 12, "o": [11.0] * 6 + [12.0] * 12})
+    table = suite_stats.wilcoxon_table(_runs(lengths), "ref").set_index(["metric", "against"])
+    row = table.loc[("length", "o")]
+    assert (row["reference lower"], row["other lower"], row["only other solved"]) == (6, 12, 12)
+    assert row["verdict"].startswith("ref: longer on 12 of 18 problems (12 of them unsolved by ref)")
+    assert row["median difference"] == pytest.approx(1.0)  # on the problems both solved, o is 1 cell longer
+    assert "behind o (Holm p" in suite_stats.wilcoxon_sentence(table.reset_index(), "ref")
+    assert "only through problems it did not solve" in suite_stats.wilcoxon_sentence(table.reset_index(), "ref")

@@ -21,8 +21,10 @@ KINDS: dict[str, tuple[str, type, tuple[float, float], float]] = {
 MIN_SIZE, MAX_SIZE = 4, 4096
 MAX_COUNT, MAX_PROBLEMS = 10_000, 10_000
 MAX_TOTAL = 100_000  # problems of one family (each drawn with a Dijkstra from its start)
-NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]*")
+NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]*", re.ASCII)
+FEWER = {"random": "lower the density", "maze": "widen the corridors", "rooms": "enlarge the rooms"}
 ATTEMPTS = 100
+DEFAULT_PROBLEMS = 10  # per map, in a spec and on the command line alike
 
 
 @dataclass(frozen=True)
@@ -41,7 +43,8 @@ class Family:
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not NAME.fullmatch(self.name):
-            raise SpecError(f"family name {self.name!r} must be letters, digits and . _ + - (it names files NAME-i.map)")
+            raise SpecError(f"family name {self.name!r} must be ASCII letters, digits and . _ + -, starting with a letter "
+                            "or digit (it names the files NAME-i.map)")
         if self.kind not in KINDS:
             raise SpecError(f"unknown map family {self.kind!r}; use one of: {', '.join(KINDS)}")
         key, typ, (low, high), _ = KINDS[self.kind]
@@ -105,5 +108,5 @@ def generate_family(f: Family) -> list[GeneratedMap]:
                 break
         else:
             raise SpecError(f"family {f.name!r}: map {i} could not hold {f.problems} distinct connected problems in "
-                            f"{ATTEMPTS} draws; lower the density or the number of problems, or enlarge the map")
+                            f"{ATTEMPTS} draws; {FEWER[f.kind]}, ask for fewer problems, or enlarge the map")
     return out

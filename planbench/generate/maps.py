@@ -68,20 +68,29 @@ def maze_map(rng: np.random.Generator, width: int, height: int, corridor: int) -
 
 
 def rooms_map(rng: np.random.Generator, width: int, height: int, room: int, extra_doors: float = 0.5) -> np.ndarray:
-    """Square rooms of ``room`` cells with 1-cell walls; every room is reachable (a spanning tree of doors) and each
-    other wall has a door with probability ``extra_doors``. A door is max(1, room // 4) cells at a random offset."""
+    """Square-ish rooms of at least ``room`` cells with 1-cell walls, spread evenly over the whole map (no blocked band
+    where the size does not divide: rooms there are a cell or two larger); every room is reachable (a spanning tree of
+    doors) and each other wall has a door with probability ``extra_doors``. A door is max(1, room // 4) cells at a
+    random offset."""
     occ = np.ones((height, width), dtype=bool)
     nx, ny = _lattice(width, height, room)
+    xs = [round(i * (width - 1) / nx) for i in range(nx + 1)]  # wall columns, the map's edges included
+    ys = [round(j * (height - 1) / ny) for j in range(ny + 1)]
     for j in range(ny):
         for i in range(nx):
-            _carve(occ, i, j, room)
+            occ[ys[j] + 1:ys[j + 1], xs[i] + 1:xs[i + 1]] = False
     door = max(1, room // 4)
     tree = set(_spanning_tree(rng, nx, ny))
     walls = [((i, j), (i + 1, j)) for j in range(ny) for i in range(nx - 1)] + \
             [((i, j), (i, j + 1)) for j in range(ny - 1) for i in range(nx)]
     for a, b in walls:  # in a fixed order, so the draws do not depend on set iteration
+        (i, j), (k, _) = a, b
+        east = k != i
+        span = (ys[j + 1] - ys[j] - 1) if east else (xs[i + 1] - xs[i] - 1)
         opened = (a, b) in tree or rng.random() < extra_doors
-        offset = int(rng.integers(room - door + 1))
-        if opened:
-            _open_wall(occ, a, b, room, offset, door)
+        offset = int(rng.integers(span - door + 1))
+        if opened and east:
+            occ[ys[j] + 1 + offset:ys[j] + 1 + offset + door, xs[i + 1]] = False
+        elif opened:
+            occ[ys[j + 1], xs[i] + 1 + offset:xs[i] + 1 + offset + door] = False
     return occ

@@ -44,7 +44,7 @@ def pick_problems(grid: GridMap, count: int, rng: np.random.Generator) -> list[t
     free = np.flatnonzero(~grid.occupied.reshape(-1))
     sizes = np.bincount(label[free], minlength=label.max() + 1)
     starts = free[sizes[label[free]] >= 2]
-    if len(starts) == 0:
+    if len(starts) == 0 or int((sizes * (sizes - 1)).sum()) < count:  # fewer connected (start, goal) pairs than asked
         return []
     out: list[tuple[tuple[int, int], tuple[int, int]]] = []
     for k in range(count):

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path as FsPath
 
 from planbench.core.model import Problem
@@ -39,21 +40,35 @@ def write_family(f: Family, out_dir: str | FsPath, force: bool = False) -> list[
     if clash and not force:
         raise SpecError(f"{clash[0]}: already exists ({len(clash)} of the {len(targets)} files would be replaced); "
                         "choose another folder or name, or pass --force")
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    entries = []
-    for gm in maps:
-        mp, sc = out / f"{gm.grid.name}.map", out / f"{gm.grid.name}.scen"
-        writer.write(gm.grid, mp)
-        sc.write_text("\n".join(scen_lines(mp.name, gm, optimum)) + "\n", encoding="utf-8")
-        written += [mp, sc]
-        entries.append(f"[[experiments.maps]]\nscen = {json.dumps(sc.name)}\nname = {json.dumps(gm.grid.name)}\n"
-                       f"corner = {json.dumps(f.corner)}\n")
-    key = KINDS[f.kind][0]
-    keys = (f"# planbench generate {f.kind}: these keys regenerate the files bit for bit.\n"
-            f"generate = {json.dumps(f.kind)}\nname = {json.dumps(f.name)}\nsize = [{f.width}, {f.height}]\n{key} = {f.shape!r}\n"
-            f"count = {f.count}\nproblems = {f.problems}\nseed = {f.seed}\ncorner = {json.dumps(f.corner)}\n\n"
-            "# The same problems from the files, for a spec beside them:\n" + "\n".join("# " + ln for e in entries for ln in e.splitlines()))
-    meta = out / f"{f.name}.family.toml"
-    meta.write_text(keys + "\n", encoding="utf-8")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        stale = _stale_maps(out, f) if force else []
+        for old in stale:  # an earlier, larger family of this name: its extra maps are not this family's
+            old.unlink()
+        written = []
+        entries = []
+        for gm in maps:
+            mp, sc = out / f"{gm.grid.name}.map", out / f"{gm.grid.name}.scen"
+            writer.write(gm.grid, mp)
+            sc.write_text("\n".join(scen_lines(mp.name, gm, optimum)) + "\n", encoding="utf-8")
+            written += [mp, sc]
+            entries.append(f"[[experiments.maps]]\nscen = {json.dumps(sc.name)}\nname = {json.dumps(gm.grid.name)}\n"
+                           f"corner = {json.dumps(f.corner)}\n")
+        key = KINDS[f.kind][0]
+        keys = (f"# planbench generate {f.kind}: these keys regenerate the files bit for bit.\n"
+                f"generate = {json.dumps(f.kind)}\nname = {json.dumps(f.name)}\nsize = [{f.width}, {f.height}]\n{key} = {f.shape!r}\n"
+                f"count = {f.count}\nproblems = {f.problems}\nseed = {f.seed}\ncorner = {json.dumps(f.corner)}\n\n"
+                "# The same problems from the files, for a spec beside them:\n" + "\n".join("# " + ln for e in entries for ln in e.splitlines()))
+        meta = out / f"{f.name}.family.toml"
+        meta.write_text(keys + "\n", encoding="utf-8")
+    except OSError as exc:
+        raise SpecError(f"{out}: cannot write the family there ({exc.strerror or exc}); choose a folder you can write") from None
     return written + [meta]
+
+
+def _stale_maps(out: FsPath, f: Family) -> list[FsPath]:
+    """NAME-k.map/.scen left by an earlier family of this name with more maps (only where its NAME.family.toml is)."""
+    if not (out / f"{f.name}.family.toml").is_file():
+        return []
+    pattern = re.compile(re.escape(f.name) + r"-(\d+)\.(map|scen)")
+    return sorted(p for p in out.iterdir() if (m := pattern.fullmatch(p.name)) and int(m.group(1)) >= f.count)

@@ -146,7 +146,7 @@ def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
             "gap_to_optimum": gaps.loc[ok.index].mean() if n else np.nan,
             "median_time_s": g["time_s"].median(), "optimum": g["optimum"].iloc[0] if single else np.nan,
             "median_first_solution_s": median_first_solution_s(ok),
-            "smoothed_mean_length": sm["smoothed_length"].mean() if len(sm) else np.nan,
+            "smoothed_mean_length": sm["smoothed_length"].mean() if len(sm) and single else np.nan,
             "smoothed_max_curvature": sm["smoothed_max_curvature"].max() if len(sm) else np.nan,
             "smoothed_valid_rate": len(sm) / n if n and g["smoother"].notna().any() else np.nan,
             "deadlock_rate": deadlock_rate(g), "problems": problems, "best_gap_pct": best_gap, "std_gap_pct": std_gap,

@@ -12,7 +12,7 @@ from typing import Any
 
 from planbench.core.gridmap import CORNER_RULES
 from planbench.errors import PlanbenchError, SpecError
-from planbench.generate.family import KINDS, Family
+from planbench.generate.family import DEFAULT_PROBLEMS, KINDS, Family
 from planbench.seeds import INT64_MAX
 
 CAMPAIGN_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "time_limit": (int, float), "description": str,
@@ -160,14 +160,16 @@ def _family_entry(file: FsPath, where: str, t: dict) -> MapEntry:
         raise SpecError(f"{file}: {where}: {others[0]!r} shapes another family; {kind} maps take {shape_key!r}")
     if "name" not in t:
         raise SpecError(f"{file}: {where}: a generated family needs a 'name' (it names the report's rows and the maps NAME-0, NAME-1, ...)")
-    size = t.get("size")
+    if "size" not in t:
+        raise SpecError(f"{file}: {where}: a generated family needs size = [width, height] in cells")
+    size = t["size"]
     if not (isinstance(size, list) and len(size) == 2 and all(isinstance(v, int) and not isinstance(v, bool) for v in size)):
         raise SpecError(f"{file}: {where}: size must be [width, height] in cells, got {size!r}")
     corner = t.get("corner", "no-cut")
     if corner not in CORNER_RULES:
         raise SpecError(f"{file}: {where}: corner must be one of {', '.join(CORNER_RULES)}, got {corner!r}")
     try:
-        fam = Family(kind, t["name"], size[0], size[1], t.get(shape_key, default), t.get("count", 1), t.get("problems", 1),
+        fam = Family(kind, t["name"], size[0], size[1], t.get(shape_key, default), t.get("count", 1), t.get("problems", DEFAULT_PROBLEMS),
                      t.get("seed", 0), corner)
     except SpecError as exc:
         raise SpecError(f"{file}: {where}: {exc}") from None
@@ -310,11 +312,16 @@ def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults
     if "reference" in t and t["reference"] not in labels:
         raise SpecError(f"{file}: {where}: reference {t['reference']!r} is not a planner label of this experiment; "
                         f"labels: {', '.join(labels)}")
-    rivals = t.get("rivals", [])
-    if not all(isinstance(r, str) for r in rivals) or any(r not in labels for r in rivals):
+    rivals = t.get("rivals")
+    if rivals is not None:
         bad = next((r for r in rivals if not isinstance(r, str) or r not in labels), None)
-        raise SpecError(f"{file}: {where}: rivals must list planner labels of this experiment; {bad!r} is not one "
-                        f"(labels: {', '.join(labels)})")
+        if bad is not None:
+            raise SpecError(f"{file}: {where}: rivals must list planner labels of this experiment; {bad!r} is not one "
+                            f"(labels: {', '.join(labels)})")
+        reference = t.get("reference", labels[0] if labels else None)
+        if not rivals or reference in rivals or len(set(rivals)) != len(rivals):
+            raise SpecError(f"{file}: {where}: rivals must name each planner the reference ({reference!r}) is judged against "
+                            "once, without the reference itself; leave the key out to judge it against all others")
     dup = {x for x in labels if labels.count(x) > 1}
     if dup:
         raise SpecError(f"{file}: {where}: planner label {sorted(dup)[0]!r} is used twice; labels name the rows of the report")

@@ -132,7 +132,11 @@ def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
     for ex in spec.experiments:
         held: dict[tuple, str] = {}  # problem -> the problem name that holds it first in this experiment
         for entry in ex.maps:
-            for grid, pname, start, goal in problems_of(entry, registry):
+            try:
+                held_problems = problems_of(entry, registry)
+            except SpecError as exc:  # a family that cannot be drawn: say which spec and experiment asked for it
+                raise SpecError(f"{spec.path}: experiment {ex.name!r}: {exc}") from None
+            for grid, pname, start, goal in held_problems:
                 try:
                     problem = Problem(grid, start, goal, entry.start_heading, entry.goal_heading, name=pname)
                 except PlanbenchError as exc:

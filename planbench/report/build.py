@@ -196,9 +196,10 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
             grid = grids[r_m["grid"].iloc[0]]
             s.text(f"{grid.width}x{grid.height}, {grid.obstacle_ratio:.1%} obstacles, corner rule `{r_m['corner'].iloc[0]}`, "
                    f"exact A* optimum {a_m['optimum'].iloc[0]:.3f}.")
-        s.table(f"{slug}-metrics", main, ("Per problem first, then averaged over the entry's problems: best gap % (each "
-                "problem's best run), gap % (mean of the runs' own gaps), gap std (spread of a problem's runs), success rate, "
-                "turns, convergence generation, median time; lengths of different problems are never pooled; and "
+        s.table(f"{slug}-metrics", main, ("Lengths of different problems are never pooled: gap % is the mean of the runs' "
+                "own gaps (each to its problem's optimum; a problem with more valid runs weighs more), best gap % (each "
+                "problem's best run) and gap std (spread of a problem's runs) are per problem, averaged over the problems "
+                "solved; success rate, turns, convergence generation and median time are over all the entry's runs; and "
                 if several else "Five metrics of the paper plus success rate, gap to the optimum, median time, ")
                 + "where a smoother ran the smoothed path's mean length and largest curvature (inf: it has kinks), and for "
                 "ACO planners the deadlock rate (share of launched ants that got stuck, over all runs). The convergence "
@@ -312,7 +313,7 @@ def _across_problems(ex: str, runs, matrix, ref: str | None, rivals: list[str] |
                 "planner's mean valid length per problem; a problem only one of the two solved counts as a difference "
                 "larger than any between two paths, in the solver's favour; a problem neither solved is left out. Time: "
                 "median seconds over the planner's runs of the problem (failed runs included), and the same rule for a "
-                f"problem only one solved. Median difference: other - {ref}, over the problems both solved (positive: "
+                f"problem only one solved. Median difference: other - {ref} (cells; ms for time), over the problems both solved (positive: "
                 f"{ref} lower). Deterministic planners (1 run per problem) are compared here.")
     if result is not None:
         s.figure(suite_stats.critical_difference(result, f"{ex}: critical differences (Nemenyi, alpha 0.05)",

@@ -120,14 +120,21 @@ def wilcoxon(d: np.ndarray) -> tuple[float, float]:
     return (float(r.statistic), float(r.pvalue))
 
 
-def _verdict(ref: str, metric: str, lower: int, higher: int, n: int, p_holm: float) -> str:
+def _verdict(ref: str, metric: str, lower: int, higher: int, n: int, p_holm: float, ref_failed: int = 0,
+             other_failed: int = 0) -> str:
+    """The direction over problems, saying how many of the wins are the loser's failures (an unsolved problem counts
+    as the largest difference), so "longer" is never read as "its paths are longer" when it means "it failed"."""
     better, worse = WILCOXON_METRICS[metric]
     if not np.isfinite(p_holm):
         return f"{ref}: no problem solved by either"
     if lower == higher:
         direction = "equal on every problem" if lower == 0 else f"{better} on as many problems as {worse}"
+    elif lower > higher:
+        direction = f"{better} on {lower} of {n} problems" + (f" ({other_failed} of them unsolved by the other)"
+                                                              if other_failed else "")
     else:
-        direction = f"{better} on {lower} of {n} problems" if lower > higher else f"{worse} on {higher} of {n} problems"
+        direction = f"{worse} on {higher} of {n} problems" + (f" ({ref_failed} of them unsolved by {ref})"
+                                                             if ref_failed else "")
     return f"{ref}: {direction}, {'significant' if p_holm < ALPHA else 'not significant'}"
 
 
@@ -150,7 +157,8 @@ def wilcoxon_table(runs: pd.DataFrame, ref: str) -> pd.DataFrame:
                          "only other solved": int((~np.isfinite(a) & np.isfinite(b)).sum()),
                          "reference lower": int((d > 0).sum()), "ties": int((d == 0).sum()),
                          "other lower": int((d < 0).sum()),
-                         "median difference": float((b - a)[both].median()) if both.any() else np.nan,
+                         "median difference": float((b - a)[both].median()) * (1e3 if metric == "time" else 1.0)
+                         if both.any() else np.nan,
                          "W": w, "p": p})
         ps = np.array([r["p"] for r in part], dtype=float)
         adj = np.full(len(ps), np.nan)
@@ -158,7 +166,8 @@ def wilcoxon_table(runs: pd.DataFrame, ref: str) -> pd.DataFrame:
             adj[np.isfinite(ps)] = holm(ps[np.isfinite(ps)])
         for r, q in zip(part, adj):
             r["p (Holm)"] = float(q)
-            r["verdict"] = _verdict(ref, metric, r["reference lower"], r["other lower"], r["problems"], q)
+            r["verdict"] = _verdict(ref, metric, r["reference lower"], r["other lower"], r["problems"], q,
+                                    r["only other solved"], r["only reference solved"])
         rows += part
     cols = ["metric", "against", "problems", "solved by both", "only reference solved", "only other solved",
             "reference lower", "ties", "other lower", "median difference", "W", "p", "p (Holm)", "verdict"]
@@ -171,11 +180,13 @@ def wilcoxon_sentence(table: pd.DataFrame, ref: str) -> str:
     sig = [r for r in rows if r["p (Holm)"] < ALPHA]
     name = lambda r: f"{r['against']} (Holm p = {r['p (Holm)']:.2g})"  # noqa: E731
     shorter = [name(r) for r in sig if r["reference lower"] > r["other lower"]]
-    longer = [name(r) for r in sig if r["reference lower"] < r["other lower"]]
+    longer = [name(r) for r in sig if r["reference lower"] < r["other lower"] and r["only other solved"] < r["other lower"]]
+    failing = [name(r) for r in sig if r["reference lower"] < r["other lower"] and r["only other solved"] >= r["other lower"]]
     same = [r["against"] for r in rows if r["p (Holm)"] >= ALPHA]
     untested = [r["against"] for r in rows if not np.isfinite(r["p (Holm)"])]
     parts = ([f"significantly shorter than {', '.join(shorter)}"] if shorter else []) + \
             ([f"significantly longer than {', '.join(longer)}"] if longer else []) + \
+            ([f"behind {', '.join(failing)} only through problems it did not solve"] if failing else []) + \
             ([f"not significantly different from {', '.join(same)}"] if same else []) + \
             ([f"not tested against {', '.join(untested)} (no problem solved by either)"] if untested else [])
     n = max((r["problems"] for r in rows), default=0)
