@@ -86,7 +86,8 @@ def first_solution_s(history: str | None, history_time: str | None, time_s: floa
 
 def median_first_solution_s(runs: pd.DataFrame) -> float:
     """Median seconds to a first path over the given runs (NaN when none has a history)."""
-    t = np.array([first_solution_s(x.history, x.history_time, x.time_s) for x in runs.itertuples()], dtype=float)
+    t = np.array([first_solution_s(h, ht, ts) for h, ht, ts in zip(runs["history"], runs["history_time"], runs["time_s"])],
+                 dtype=float)
     t = t[np.isfinite(t)]
     return float(np.median(t)) if len(t) else float("nan")
 
@@ -110,9 +111,9 @@ def run_gaps(runs: pd.DataFrame) -> pd.Series:
     return (100.0 * (runs["length"].astype(float) / opt.where(usable) - 1.0)).where(usable)
 
 
-def _per_problem_gaps(ok: pd.DataFrame, gaps: pd.Series) -> tuple[float, float]:
+def _per_problem_gaps(ok: pd.DataFrame) -> tuple[float, float]:
     """Mean over problems of the best run's gap and of the runs' gap standard deviation (ddof 1; NaN with one run)."""
-    per = gaps.loc[ok.index].groupby([ok[c] for c in PROBLEM_KEY], sort=False)
+    per = ok.groupby("_pid", sort=False)["_gap"]
     best, spread = per.min(), per.std(ddof=STD_DDOF)
     return (float(best.mean()) if best.notna().any() else np.nan,
             float(spread.mean()) if spread.notna().any() else np.nan)
@@ -128,13 +129,13 @@ def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
     ``std_gap_pct`` (per problem, then averaged) in their place. For one problem per entry the figures are
     the paper's, as before."""
     out = []
-    gaps = run_gaps(runs)
+    runs = runs.assign(_gap=run_gaps(runs), _pid=problem_ids(runs))
     for (ex, m, label), g in runs.groupby(["experiment", "map", "label"], sort=False):
         ok = g[g["valid"]]
         n = len(ok)
-        problems = len(g.drop_duplicates(PROBLEM_KEY))
+        problems = g["_pid"].nunique()
         single = problems == 1
-        best_gap, std_gap = _per_problem_gaps(ok, gaps) if n else (np.nan, np.nan)
+        best_gap, std_gap = _per_problem_gaps(ok) if n else (np.nan, np.nan)
         sm = ok[ok["smoothed_valid"] == 1] if "smoothed_valid" in ok else ok.iloc[0:0]
         out.append({
             "experiment": ex, "map": m, "planner": g["planner"].iloc[0], "label": label, "runs": len(g),
@@ -143,7 +144,7 @@ def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
             "mean_turns": ok["turns"].mean() if n else np.nan,
             "mean_convergence_generation": ok["convergence_generation"].mean() if n else np.nan,
             "std_length": (ok["length"].std(ddof=STD_DDOF) if n > 1 else (0.0 if n else np.nan)) if single else np.nan,
-            "gap_to_optimum": gaps.loc[ok.index].mean() if n else np.nan,
+            "gap_to_optimum": ok["_gap"].mean() if n else np.nan,
             "median_time_s": g["time_s"].median(), "optimum": g["optimum"].iloc[0] if single else np.nan,
             "median_first_solution_s": median_first_solution_s(ok),
             "smoothed_mean_length": sm["smoothed_length"].mean() if len(sm) and single else np.nan,
@@ -159,17 +160,28 @@ SUITE_COLUMNS = ["experiment", "label", "problems", "runs", "success_rate", "mea
 
 
 def problem_ids(runs: pd.DataFrame) -> pd.Series:
-    """A run's problem across the entries of an experiment: map entry, corner rule, start and goal."""
-    return runs[["map", *PROBLEM_KEY]].astype(str).agg("|".join, axis=1)
+    """A run's problem across the entries of an experiment: map entry, corner rule, start and goal (column-wise string
+    concatenation: a row-wise join took most of a suite report's statistics time)."""
+    cols = ["map", *PROBLEM_KEY]
+    out = runs[cols[0]].astype(str)
+    for c in cols[1:]:
+        out = out + "|" + runs[c].astype(str)
+    return out
+
+
+def problem_matrix(runs: pd.DataFrame, values: pd.Series, aggfunc: str) -> pd.DataFrame:
+    """Problems (rows) x labels (columns), both in spec order: ``values`` (one per run) aggregated per cell, NaN where a
+    planner has none. Every problems x planners statistic reads one of these."""
+    r = runs.assign(_pid=problem_ids(runs), _v=values)
+    m = r.pivot_table(index="_pid", columns="label", values="_v", aggfunc=aggfunc, dropna=False)
+    return m.reindex(index=list(dict.fromkeys(r["_pid"])), columns=list(dict.fromkeys(r["label"])))
 
 
 def mean_length_matrix(runs: pd.DataFrame) -> pd.DataFrame:
-    """Problems (rows) x labels (columns), both in spec order: mean valid length, NaN where a planner never solved it.
+    """Problems x labels (see problem_matrix): mean valid length, NaN where a planner never solved the problem.
 
     Lengths are rounded to 1e-9 so that two optimal paths summed in another order tie."""
-    r = runs.assign(_pid=problem_ids(runs), _len=runs["length"].where(runs["valid"]))
-    m = r.pivot_table(index="_pid", columns="label", values="_len", aggfunc="mean", dropna=False)
-    return m.reindex(index=list(dict.fromkeys(r["_pid"])), columns=list(dict.fromkeys(r["label"]))).round(9)
+    return problem_matrix(runs, runs["length"].where(runs["valid"]), "mean").round(9)
 
 
 def suite_table(runs: pd.DataFrame) -> pd.DataFrame:

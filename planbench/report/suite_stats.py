@@ -14,7 +14,7 @@ from pathlib import Path as FsPath
 import numpy as np
 import pandas as pd
 
-from planbench.harness.results import mean_length_matrix, problem_ids
+from planbench.harness.results import mean_length_matrix, problem_matrix
 from planbench.report.stats import ALPHA, holm
 
 MIN_PROBLEMS = 5
@@ -28,9 +28,7 @@ def length_matrix(runs: pd.DataFrame) -> pd.DataFrame:
 def time_matrix(runs: pd.DataFrame, solved_only: bool = False) -> pd.DataFrame:
     """Problems x labels in mean_length_matrix's order: median time_s over the planner's runs of the problem (failed
     runs included: their time was spent); with ``solved_only``, NaN where the planner never solved the problem."""
-    r = runs.assign(_pid=problem_ids(runs))
-    m = r.pivot_table(index="_pid", columns="label", values="time_s", aggfunc="median", dropna=False)
-    m = m.reindex(index=list(dict.fromkeys(r["_pid"])), columns=list(dict.fromkeys(r["label"])))
+    m = problem_matrix(runs, runs["time_s"], "median")
     if solved_only:
         m = m.where(mean_length_matrix(runs).notna())
     return m
