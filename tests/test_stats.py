@@ -26,6 +26,8 @@ def test_holm_hand_computed():
     # sorted 0.01, 0.03, 0.04 -> 3*0.01 = 0.03, 2*0.03 = 0.06, max(0.06, 1*0.04) = 0.06
     assert holm([0.01, 0.04, 0.03]).tolist() == pytest.approx([0.03, 0.06, 0.06])
     assert holm([0.5, 0.9]).tolist() == pytest.approx([1.0, 1.0])
+    out = holm([0.01, float("nan"), 0.04])  # an untested pair is not part of the family
+    assert np.isnan(out[1]) and out[[0, 2]].tolist() == pytest.approx([0.02, 0.04])
 
 
 def test_compare_matches_scipy_and_verdict():

@@ -13,9 +13,9 @@ from pathlib import Path as FsPath
 import numpy as np
 import pandas as pd
 
+from planbench.generate.problems import BUCKET_WIDTH  # Moving AI: bucket = floor(optimal length / 4)
 from planbench.harness.results import problem_ids, run_gaps
 
-BUCKET_WIDTH = 4.0  # Moving AI: bucket = floor(optimal length / 4)
 BUCKET_COLUMNS = ["metric", "bucket", "label", "problems", "median", "q25", "q75"]
 
 

@@ -19,6 +19,7 @@ from planbench.report.latex import latex_table
 from planbench.report import suite_stats
 from planbench.report.numbers import fmt_value
 from planbench.report.output import ReportFolder, ReportOptions
+from planbench.report.stats import ALPHA
 from planbench.report.verdict import lead_sentences
 
 
@@ -316,7 +317,7 @@ def _across_problems(ex: str, runs, matrix, ref: str | None, rivals: list[str] |
                 f"problem only one solved. Median difference: other - {ref} (cells; ms for time), over the problems both solved (positive: "
                 f"{ref} lower). Deterministic planners (1 run per problem) are compared here.")
     if result is not None:
-        s.figure(suite_stats.critical_difference(result, f"{ex}: critical differences (Nemenyi, alpha 0.05)",
+        s.figure(suite_stats.critical_difference(result, f"{ex}: critical differences (Nemenyi, alpha {ALPHA:g})",
                                                  **fig(f"{slug}-critical-difference")),
                  "Mean rank per problem (1 = shortest); a bar joins planners the Nemenyi test cannot tell apart.")
     s.figure(profiles.profile_figure(lengths, times, f"{ex}: performance profiles", **fig(f"{slug}-performance-profile")),

@@ -41,13 +41,14 @@ def a12(x, y) -> float:
 
 
 def holm(pvalues) -> np.ndarray:
-    """Holm-Bonferroni adjusted p-values (step-down, monotone, capped at 1)."""
+    """Holm-Bonferroni adjusted p-values (step-down, monotone, capped at 1). A NaN (a pair that could not be tested)
+    stays NaN and is not counted in the family, so every caller corrects over the tests it actually ran."""
     p = np.asarray(pvalues, dtype=float)
-    m = len(p)
-    order = np.argsort(p)
-    adj = np.empty(m)
+    adj = np.full(len(p), np.nan)
+    tested = np.flatnonzero(np.isfinite(p))
+    m = len(tested)
     running = 0.0
-    for rank, i in enumerate(order):
+    for rank, i in enumerate(tested[np.argsort(p[tested])]):
         running = max(running, (m - rank) * p[i])
         adj[i] = min(1.0, running)
     return adj
@@ -105,9 +106,5 @@ def compare(x, others: dict[str, np.ndarray], metric: str) -> list[Comparison]:
             r = stats.mannwhitneyu(x, y, alternative="two-sided")
             u, p = float(r.statistic), float(r.pvalue)
         rows.append([name, u, p, a12(x, y), len(y)])
-    ps = np.array([r[2] for r in rows])
-    finite = np.isfinite(ps)
-    adj = np.full(len(ps), np.nan)
-    if finite.any():
-        adj[finite] = holm(ps[finite])
+    adj = holm([r[2] for r in rows])
     return [Comparison(name, metric, len(x), n, u, p, q, a) for (name, u, p, a, n), q in zip(rows, adj)]

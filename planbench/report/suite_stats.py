@@ -79,12 +79,12 @@ def suite_sentences(ex: str, result: FriedmanResult, reference: str | None) -> l
     best = result.mean_ranks.idxmin()
     out = [f"{ex}: over {result.problems} problems the Friedman test "
            + (f"finds the planners differ (chi2 = {result.statistic:.2f}, p = {result.p_value:.2g})"
-              if result.p_value < 0.05 else f"finds no difference (p = {result.p_value:.2g})")
+              if result.p_value < ALPHA else f"finds no difference (p = {result.p_value:.2g})")
            + f"; {best} has the best mean rank ({result.mean_ranks[best]:.2f})."]
     if reference is not None and reference in result.mean_ranks.index and reference != best:
         p = float(result.nemenyi.loc[reference, best])
         out.append(f"{reference} has mean rank {result.mean_ranks[reference]:.2f}; against {best} the Nemenyi p-value is "
-                   f"{p:.2g} ({'a significant' if p < 0.05 else 'no significant'} difference).")
+                   f"{p:.2g} ({'a significant' if p < ALPHA else 'no significant'} difference).")
     return out
 
 
@@ -158,11 +158,7 @@ def wilcoxon_table(runs: pd.DataFrame, ref: str) -> pd.DataFrame:
                          "median difference": float((b - a)[both].median()) * (1e3 if metric == "time" else 1.0)
                          if both.any() else np.nan,
                          "W": w, "p": p})
-        ps = np.array([r["p"] for r in part], dtype=float)
-        adj = np.full(len(ps), np.nan)
-        if np.isfinite(ps).any():
-            adj[np.isfinite(ps)] = holm(ps[np.isfinite(ps)])
-        for r, q in zip(part, adj):
+        for r, q in zip(part, holm([r["p"] for r in part])):
             r["p (Holm)"] = float(q)
             r["verdict"] = _verdict(ref, metric, r["reference lower"], r["other lower"], r["problems"], q,
                                     r["only other solved"], r["only reference solved"])

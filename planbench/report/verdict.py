@@ -9,9 +9,8 @@ from __future__ import annotations
 
 import pandas as pd
 
+from planbench.report.stats import ALPHA
 from planbench.report.suite_stats import FriedmanResult
-
-ALPHA = 0.05
 
 
 def lead_sentences(result: FriedmanResult, runs: pd.DataFrame, ref: str, rivals: list[str] | None) -> list[str]:
