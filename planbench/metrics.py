@@ -31,7 +31,8 @@ Definitions (documented once, used everywhere; every path is refereed before it 
 - min clearance: smallest distance from the polyline, sampled every 0.05 cell, to an obstacle square
   (or the map edge). Exact: the map's distance transform only skips samples that cannot be the minimum.
 - std dev: sample standard deviation (ddof = 1) of the runs' best lengths.
-- gap to optimum: 100 * (mean length - optimum) / optimum, in percent of the exact A* optimum.
+- gap to optimum: a run's gap is 100 * (length / its own problem's exact A* optimum - 1); an entry's is the mean
+  of its runs' gaps, i.e. 100 * (mean length - optimum) / optimum for an entry of one problem.
 """
 from __future__ import annotations
 

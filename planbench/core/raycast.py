@@ -180,15 +180,16 @@ def min_clearance_at(occ, dist, pts) -> float:
     n = pts.shape[0]
     if n == 0:
         return np.inf
+    low = np.empty(n)
     cut = np.inf
     for i in range(n):
         lo, hi = _clearance_bounds(dist, pts[i, 0], pts[i, 1])
+        low[i] = lo
         cut = min(cut, hi)
     cut += _BOUND_SLACK
     best = np.inf
     for i in range(n):
-        lo, hi = _clearance_bounds(dist, pts[i, 0], pts[i, 1])
-        if lo - _BOUND_SLACK > min(cut, best):
+        if low[i] - _BOUND_SLACK > min(cut, best):
             continue
         d = _clearance_point(occ, pts[i, 0], pts[i, 1])
         if d < best:

@@ -11,6 +11,7 @@ from planbench.core.gridmap import CORNER_RULES, GridMap
 from planbench.errors import SpecError
 from planbench.generate.maps import maze_map, random_map, rooms_map
 from planbench.generate.problems import pick_problems
+from planbench.seeds import INT64_MAX
 
 # kind -> (its shape key, the key's type, its bounds, its default)
 KINDS: dict[str, tuple[str, type, tuple[float, float], float]] = {
@@ -63,6 +64,8 @@ class Family:
         object.__setattr__(self, "shape", typ(self.shape))  # density 0 and 0.0 are one family (the seed hashes its repr)
         if self.corner not in CORNER_RULES:
             raise SpecError(f"family {self.name!r}: corner must be one of {', '.join(CORNER_RULES)}, got {self.corner!r}")
+        if not 0 <= self.seed <= INT64_MAX:
+            raise SpecError(f"family {self.name!r}: seed must be between 0 and 2**63 - 1, got {self.seed}")
 
     def map_name(self, index: int) -> str:
         return f"{self.name}-{index}"
@@ -74,7 +77,7 @@ class Family:
         that cannot hold the problems under one rule is drawn again for that rule only), so the two rules compare
         on one set of maps."""
         tag = f"{self.kind}|{self.width}|{self.height}|{self.shape!r}".encode()
-        words = [int.from_bytes(hashlib.sha256(tag).digest()[:8], "little"), self.seed & (2**64 - 1), index, attempt]
+        words = [int.from_bytes(hashlib.sha256(tag).digest()[:8], "little"), self.seed, index, attempt]
         return np.random.default_rng(np.random.SeedSequence(words))
 
 

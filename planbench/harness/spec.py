@@ -165,17 +165,12 @@ def _family_entry(file: FsPath, where: str, t: dict) -> MapEntry:
     size = t["size"]
     if not (isinstance(size, list) and len(size) == 2 and all(isinstance(v, int) and not isinstance(v, bool) for v in size)):
         raise SpecError(f"{file}: {where}: size must be [width, height] in cells, got {size!r}")
-    corner = t.get("corner", "no-cut")
-    if corner not in CORNER_RULES:
-        raise SpecError(f"{file}: {where}: corner must be one of {', '.join(CORNER_RULES)}, got {corner!r}")
-    try:
-        fam = Family(kind, t["name"], size[0], size[1], t.get(shape_key, default), t.get("count", 1), t.get("problems", DEFAULT_PROBLEMS),
-                     t.get("seed", 0), corner)
+    try:  # the family checks its own keys (the CLI's `generate` builds one too)
+        fam = Family(kind, t["name"], size[0], size[1], t.get(shape_key, default), t.get("count", 1),
+                     t.get("problems", DEFAULT_PROBLEMS), t.get("seed", 0), t.get("corner", "no-cut"))
     except SpecError as exc:
         raise SpecError(f"{file}: {where}: {exc}") from None
-    if fam.seed < 0:
-        raise SpecError(f"{file}: {where}: seed must be >= 0, got {fam.seed}")
-    return MapEntry(path=None, name=fam.name, corner=corner, family=fam,
+    return MapEntry(path=None, name=fam.name, corner=fam.corner, family=fam,
                     start_heading=float(t["start_heading"]) if "start_heading" in t else None,
                     goal_heading=float(t["goal_heading"]) if "goal_heading" in t else None)
 

@@ -136,13 +136,16 @@ def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
                 held_problems = problems_of(entry, registry)
             except SpecError as exc:  # a family that cannot be drawn: say which spec and experiment asked for it
                 raise SpecError(f"{spec.path}: experiment {ex.name!r}: {exc}") from None
+            packs: dict[int, tuple[GridMap, bytes, str]] = {}  # the grid is kept too, so its id stays its own
             for grid, pname, start, goal in held_problems:
                 try:
                     problem = Problem(grid, start, goal, entry.start_heading, entry.goal_heading, name=pname)
                 except PlanbenchError as exc:
                     raise SpecError(f"{spec.path}: experiment {ex.name!r}, map {entry.name!r}: {exc}") from None
-                packed = pack(grid)
-                map_hash = hashlib.sha256(packed + str(grid.occupied.shape).encode()).hexdigest()[:16]
+                if id(grid) not in packs:  # an entry's problems share their map object: pack and hash it once
+                    packed = pack(grid)
+                    packs[id(grid)] = (grid, packed, hashlib.sha256(packed + str(grid.occupied.shape).encode()).hexdigest()[:16])
+                _, packed, map_hash = packs[id(grid)]
                 first = stored.setdefault(grid.name, (map_hash, ex.name, entry.name))
                 if first[0] != map_hash:
                     raise SpecError(f"{spec.path}: map name {grid.name!r} names two different maps (experiment {first[1]!r} "

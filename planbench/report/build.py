@@ -211,34 +211,31 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
             which = "Table 3" if paper_table == "3" else tables.PN.TABLE_OF_MAP.get(m, "")
             s.table(f"{slug}-vs-paper", side, f"Ours beside the paper's {which} (the paper's maps are not ours: compare "
                     "orderings and gaps, not absolute lengths).")
-        all_m = runs[runs["map"] == m]
-        if several:
-            gapped = all_m.assign(gap_pct=run_gaps(all_m))
-            s.table(f"{slug}-medians", tables.medians(gapped, ("gap_pct", "gap %")),
-                    "Medians over all runs of the entry, gap % per run to its own problem's optimum, with percentile-bootstrap "
-                    "95% confidence intervals.")
-            if ref is not None and len(set(all_m["label"])) > 1:
-                s.table(f"{slug}-tests", tables.comparisons(gapped, ref, "gap_pct", over_problems=suite), f"Two-sided Mann-Whitney U of {ref} "
-                        f"against each algorithm over the runs' gaps (each to its own problem's optimum), Holm-corrected per "
-                        f"metric; A12 < 0.5 means {ref}'s values are lower."
-                        + (" Paired tests over problems are in the across-problems section." if suite else ""))
-        else:
-            s.table(f"{slug}-medians", tables.medians(r_m), "Medians with percentile-bootstrap 95% confidence intervals.")
-            if ref is not None and len(set(r_m["label"])) > 1:
-                s.table(f"{slug}-tests", tables.comparisons(r_m, ref, over_problems=suite), f"Two-sided Mann-Whitney U of {ref} against each "
-                        f"algorithm (successful runs), Holm-corrected per metric; A12 < 0.5 means {ref}'s values are lower.")
+        # Per-entry distributions and tests: of lengths for one problem, of each run's gap to its own optimum for several.
+        entry = runs[runs["map"] == m]
+        first = ("gap_pct", "gap %") if several else ("length", "length")
+        entry = entry.assign(gap_pct=run_gaps(entry)) if several else entry
+        s.table(f"{slug}-medians", tables.medians(entry, first), ("Medians over all runs of the entry, gap % per run to "
+                "its own problem's optimum, with" if several else "Medians with") + " percentile-bootstrap 95% confidence "
+                "intervals.")
+        if ref is not None and len(set(entry["label"])) > 1:
+            s.table(f"{slug}-tests", tables.comparisons(entry, ref, first[0], over_problems=suite),
+                    f"Two-sided Mann-Whitney U of {ref} against each algorithm "
+                    + ("over the runs' gaps (each to its own problem's optimum)" if several else "(successful runs)")
+                    + f", Holm-corrected per metric; A12 < 0.5 means {ref}'s values are lower."
+                    + (" Paired tests over problems are in the across-problems section." if several and suite else ""))
         title = f"{m}, problem {shown}" if several else m
-        h_all = h_m
         s.figure(figures.best_paths(r_m, grid, f"{title}: best path of each algorithm", **fig(f"{slug}-paths")),
                  "Best path of each algorithm (the paper's Figs. 5a-8a).")
         clocked = tables._clocked(r_m)
-        if len(set(clocked.values())) > 1:  # OMPL iterations are not ACO generations: per-iteration curves of one family
-            h_m = h_m[h_m["label"].isin([l for l, c in clocked.items() if not c])]
-        if not h_m.empty:
-            s.figure(figures.convergence(h_m, f"{title}: convergence (median, IQR band)", **fig(f"{slug}-convergence")),
+        h_iter = h_m  # OMPL iterations are not ACO generations: per-iteration curves of one family
+        if len(set(clocked.values())) > 1:
+            h_iter = h_m[h_m["label"].isin([l for l, c in clocked.items() if not c])]
+        if not h_iter.empty:
+            s.figure(figures.convergence(h_iter, f"{title}: convergence (median, IQR band)", **fig(f"{slug}-convergence")),
                      "Best length so far per iteration: median over runs with the interquartile band (Figs. 5b-8b).")
         if r_m["history_time"].notna().any():
-            s.figure(figures.convergence_time(h_all, f"{title}: best length against time (median, IQR band)",
+            s.figure(figures.convergence_time(h_m, f"{title}: best length against time (median, IQR band)",
                                               **fig(f"{slug}-convergence-time")),
                      "Best length so far against wall-clock seconds, so planners with different iteration counts "
                      "compare on one axis (ACO generations spread evenly over each run's time).")
@@ -291,12 +288,11 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
 def _across_problems(ex: str, runs, matrix, ref: str | None, rivals: list[str] | None, fig: _FigureSink) -> Section:
     """Statistics over the problems of an experiment (>= 5 problems): Friedman and critical differences (>= 3
     planners), Wilcoxon tests of the reference paired by problem, performance profiles, gap and time by bucket."""
-    from planbench.harness.results import mean_length_matrix
     from planbench.report import buckets, profiles
 
     s = Section(f"{ex}: across {len(matrix)} problems", level=3)
     slug = _slug(ex)
-    lengths, times = mean_length_matrix(runs), suite_stats.time_matrix(runs, solved_only=True)
+    lengths, times = matrix.replace(np.inf, np.nan), suite_stats.time_matrix(runs, solved_only=True)
     paired = suite_stats.wilcoxon_table(runs, ref) if ref is not None else None
     result = suite_stats.friedman(matrix) if matrix.shape[1] >= 3 else None  # Friedman needs >= 3 planners
     sentences = suite_stats.suite_sentences(ex, result, ref) if result is not None else []
