@@ -104,3 +104,11 @@ def stdout_to_stderr():
         sys.stdout = saved
         os.dup2(saved_fd, 1)
         os.close(saved_fd)
+
+
+def signal_name(code: int) -> str:
+    """A negative return code as the signal's name ('SIGKILL'), for one-line failure reasons."""
+    try:
+        return signal.Signals(-code).name
+    except ValueError:
+        return f"signal {-code}"

@@ -29,7 +29,7 @@ from typing import Any
 from planbench.errors import HarnessError
 from planbench.harness.execute import failure_record
 from planbench.harness.tasks import Task
-from planbench.processes import child_command, child_env, die_with_parent, kill_group
+from planbench.processes import child_command, child_env, die_with_parent, kill_group, signal_name
 
 _HEADER = struct.Struct("!Q")
 WATCH_VAR = "PLANBENCH_WATCH_FD"
@@ -73,13 +73,6 @@ def write_frame(stream, obj: Any) -> None:
     data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
     stream.write(_HEADER.pack(len(data)) + data)
     stream.flush()
-
-
-def signal_name(code: int) -> str:
-    try:
-        return signal.Signals(-code).name
-    except ValueError:
-        return f"signal {-code}"
 
 
 def plugin_fingerprint(reg) -> dict[str, Any]:

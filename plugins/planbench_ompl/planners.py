@@ -10,11 +10,10 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from planbench import child_command, child_env, generator_seed
+from planbench import child_command, child_env, generator_seed, signal_name
 from planbench.core.interfaces import Planner
 from planbench.core.model import Path, PlanResult, Problem
 from planbench.errors import ParameterError, ProblemError
-from planbench.harness.sandbox import signal_name
 from planbench_ompl.params import BitParams, FmtParams, KpieceParams, OmplParams, RangeParams, TreeParams
 
 WORKER = FsPath(__file__).with_name("worker.py")

@@ -70,7 +70,7 @@ def _cmd_results(args) -> int:
 def _cmd_report(args) -> int:
     from planbench.report import build_report
 
-    from planbench.cli_report import report_options
+    from planbench.cli.report_options import report_options
 
     out = build_report(args.store, args.output, args.campaign, options=report_options(args))
     print(f"report written to {out}/ (report.md, index.html, figures/, tables/)")
@@ -86,14 +86,14 @@ def _cmd_export(args) -> int:
     return 0
 
 
-REPORTS_DIR = FsPath(__file__).resolve().parents[1] / "reports"
+REPORTS_DIR = FsPath(__file__).resolve().parents[2] / "reports"
 
 
 def _cmd_reproduce(args) -> int:
     from planbench.errors import SpecError
     from planbench.harness import load_spec, make_executor, run_campaign
     from planbench.registry import registry
-    from planbench.cli_report import report_options
+    from planbench.cli.report_options import report_options
     from planbench.report import build_report
 
     spec_path = FsPath(args.spec) if args.spec else REPORTS_DIR / f"{args.which}.toml"
@@ -113,7 +113,7 @@ def _cmd_reproduce(args) -> int:
 
 def add_commands(sub) -> None:
     """Register the campaign sub-commands on the ``planbench`` parser."""
-    from planbench.cli_report import add_report_options
+    from planbench.cli.report_options import add_report_options
 
     s = sub.add_parser("run", help="run (or resume) a campaign spec into a SQLite store")
     s.add_argument("spec")

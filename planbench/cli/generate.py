@@ -25,7 +25,7 @@ def _cmd_generate(args) -> int:
 
 
 def add_command(sub) -> None:
-    from planbench.cli import run_seed
+    from planbench.cli.args import run_seed
 
     s = sub.add_parser("generate", help="write a generated map family (random, maze, rooms) as Moving AI .map + .scen files")
     s.add_argument("kind", choices=tuple(KINDS))

@@ -1,51 +1,14 @@
-"""The ``planbench`` command line. Every PlanbenchError becomes one line on stderr and exit status 2."""
+"""`planbench plan` and `planbench check-map`: one problem, planned in a sandbox and refereed here."""
 from __future__ import annotations
 
-import argparse
-import json
 import math
-import os
 import sys
 from pathlib import Path as FsPath
-from typing import Any, Sequence
 
-import numpy as np
+from planbench.cli.args import parse_cell, parse_params, positive_seconds, run_seed, strict_json
+from planbench.errors import PlanbenchError, ProblemError
 
-from planbench.errors import ParameterError, PlanbenchError, ProblemError
-from planbench.processes import stdout_to_stderr
-from planbench.seeds import SEED_MAX
-
-EXIT_USAGE = 2
 DEFAULT_TIME_LIMIT = 300.0
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse that reports a usage error as one line, like every other planbench error."""
-
-    def error(self, message: str):  # type: ignore[override]
-        self.exit(EXIT_USAGE, f"planbench: error: {message} (see `{self.prog} --help`)\n")
-
-
-def parse_cell(text: str, what: str) -> tuple[int, int]:
-    """'X,Y' -> (x, y) cells, or a ProblemError showing the expected form."""
-    parts = text.replace(" ", "").split(",")
-    try:
-        if len(parts) != 2:
-            raise ValueError
-        return int(parts[0]), int(parts[1])
-    except ValueError:
-        raise ProblemError(f"{what} {text!r} must be two whole numbers X,Y (x = column, y = row), e.g. 0,0") from None
-
-
-def parse_params(items: Sequence[str] | None) -> dict[str, str]:
-    """['k=v', ...] -> {'k': 'v'}; types are checked later against the planner's dataclass."""
-    out: dict[str, str] = {}
-    for item in items or ():
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise ParameterError(f"--param {item!r} must look like NAME=VALUE")
-        out[key.strip()] = value.strip()
-    return out
 
 
 def load_problem(map_file: str, start: str | None, goal: str | None, corner: str | None):
@@ -63,44 +26,6 @@ def load_problem(map_file: str, start: str | None, goal: str | None, corner: str
         s = scen[0]
         return Problem(grid, s.start, s.goal, optimum=s.optimum)
     return Problem(grid, parse_cell(start, "start"), parse_cell(goal, "goal"))
-
-
-def strict_json(obj: Any) -> str:
-    """JSON that every parser accepts: NaN and infinities become null."""
-    def clean(v):
-        if isinstance(v, float):
-            return v if math.isfinite(v) else None
-        if isinstance(v, dict):
-            return {str(k): clean(x) for k, x in v.items()}
-        if isinstance(v, (list, tuple)):
-            return [clean(x) for x in v]
-        if isinstance(v, np.generic):
-            return clean(v.item())
-        return v
-
-    return json.dumps(clean(obj), allow_nan=False)
-
-
-def positive_seconds(text: str) -> float:
-    """argparse type: a finite number of seconds > 0."""
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
-    return v
-
-
-def run_seed(text: str) -> int:
-    """argparse type: a run seed, a whole number in 0..2**63-1 (used whole, never reduced)."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if not 0 <= v <= SEED_MAX:
-        raise argparse.ArgumentTypeError(f"must be between 0 and 2**63-1, got {text}")
-    return v
 
 
 def _plan_in_sandbox(args, reg, problem, smoother_name):
@@ -133,7 +58,10 @@ def _plan_in_sandbox(args, reg, problem, smoother_name):
 
 
 def _cmd_plan(args) -> int:
+    import numpy as np
+
     from planbench.oracle import require_reachable
+    from planbench.processes import stdout_to_stderr
     from planbench.registry import registry
 
     reg = registry()
@@ -188,8 +116,6 @@ def check_plot_target(target: str) -> None:
 
 
 def _cmd_check_map(args) -> int:
-    import math
-
     from planbench.core.model import Problem
     from planbench.formats import read_map
     from planbench.oracle import optimum
@@ -210,15 +136,8 @@ def _cmd_check_map(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="planbench", description="Compare path planners on grid maps, reproducibly.")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-
-    from planbench import cli_new_plugin, cli_plugins
-
-    cli_plugins.add_command(sub)
-    cli_new_plugin.add_command(sub)
-
+def add_commands(sub) -> None:
+    """Register `plan` and `check-map` on the ``planbench`` parser."""
     s = sub.add_parser("plan", help="plan one problem and print the refereed result")
     s.add_argument("map")
     s.add_argument("--start", help="X,Y cell (x = column, y = row, 0,0 = first row of the file)")
@@ -243,37 +162,3 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--start")
     s.add_argument("--goal")
     s.set_defaults(func=_cmd_check_map)
-
-    from planbench import cli_campaign, cli_generate, cli_tune
-
-    cli_campaign.add_commands(sub)
-    cli_generate.add_command(sub)
-    cli_tune.add_commands(sub)
-    return p
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        return int(args.func(args) or 0)
-    except PlanbenchError as exc:
-        print(f"planbench: error: {exc}", file=sys.stderr)
-        return EXIT_USAGE
-    except KeyboardInterrupt:
-        print("planbench: interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:
-        # The reader went away (`planbench ... | head`): not an error of ours; keep Python from
-        # complaining again when it flushes stdout at exit.
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
-    except Exception as exc:
-        if os.environ.get("PLANBENCH_DEBUG"):
-            raise
-        print(f"planbench: internal error: {type(exc).__name__}: {exc} (set PLANBENCH_DEBUG=1 for a traceback)", file=sys.stderr)
-        return 1
-
-
-if __name__ == "__main__":
-    sys.exit(main())

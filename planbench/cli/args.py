@@ -1,0 +1,79 @@
+"""Argument types and parsing helpers shared by every command: one-line errors, exit status 2."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from typing import Any, Sequence
+
+from planbench.errors import ParameterError, ProblemError
+from planbench.seeds import SEED_MAX
+
+EXIT_USAGE = 2
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error as one line, like every other planbench error."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(EXIT_USAGE, f"planbench: error: {message} (see `{self.prog} --help`)\n")
+
+
+def parse_cell(text: str, what: str) -> tuple[int, int]:
+    """'X,Y' -> (x, y) cells, or a ProblemError showing the expected form."""
+    parts = text.replace(" ", "").split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        return int(parts[0]), int(parts[1])
+    except ValueError:
+        raise ProblemError(f"{what} {text!r} must be two whole numbers X,Y (x = column, y = row), e.g. 0,0") from None
+
+
+def parse_params(items: Sequence[str] | None) -> dict[str, str]:
+    """['k=v', ...] -> {'k': 'v'}; types are checked later against the planner's dataclass."""
+    out: dict[str, str] = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ParameterError(f"--param {item!r} must look like NAME=VALUE")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def strict_json(obj: Any) -> str:
+    """JSON that every parser accepts: NaN and infinities become null."""
+    def clean(v):
+        if isinstance(v, float):
+            return v if math.isfinite(v) else None
+        if isinstance(v, dict):
+            return {str(k): clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        if hasattr(v, "item") and type(v).__module__ == "numpy":  # numpy scalars, without importing numpy
+            return clean(v.item())
+        return v
+
+    return json.dumps(clean(obj), allow_nan=False)
+
+
+def positive_seconds(text: str) -> float:
+    """argparse type: a finite number of seconds > 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not math.isfinite(v) or v <= 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
+    return v
+
+
+def run_seed(text: str) -> int:
+    """argparse type: a run seed, a whole number in 0..2**63-1 (used whole, never reduced)."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 0 <= v <= SEED_MAX:
+        raise argparse.ArgumentTypeError(f"must be between 0 and 2**63-1, got {text}")
+    return v
