@@ -112,3 +112,81 @@ def signal_name(code: int) -> str:
         return signal.Signals(-code).name
     except ValueError:
         return f"signal {-code}"
+
+
+# The largest time limit a run may have: select/poll timeouts are milliseconds in a C int (about 24.8 days),
+# so a larger one overflowed inside a worker thread and the campaign waited forever. 10**6 s is 11.6 days.
+MAX_TIME_LIMIT = 1_000_000.0
+# The largest memory limit (MiB): RLIMIT_AS holds bytes in 64 bits; 2**30 MiB is 1 PiB, beyond any machine.
+MAX_MEMORY_LIMIT = float(2**30)
+
+
+def check_limits(time_limit: float | None, memory_limit: float | None, where: str = "") -> None:
+    """Refuse a time or memory limit the operating system cannot hold, in one line (a SpecError)."""
+    from planbench.errors import SpecError
+
+    pre = f"{where}: " if where else ""
+    if time_limit is not None and not (0 < time_limit <= MAX_TIME_LIMIT):
+        raise SpecError(f"{pre}time_limit = {time_limit:g} s is out of range: give 0 < time_limit <= {MAX_TIME_LIMIT:g} s "
+                        f"(about {MAX_TIME_LIMIT / 86400:.1f} days)")
+    if memory_limit is not None and not (0 < memory_limit <= MAX_MEMORY_LIMIT):
+        raise SpecError(f"{pre}memory_limit = {memory_limit:g} MiB is out of range: give 0 < memory_limit <= "
+                        f"{MAX_MEMORY_LIMIT:g} MiB (1 PiB), or leave it out for no limit")
+
+
+def become_subreaper() -> bool:
+    """Linux: orphans among this process's descendants (``setsid``, double forks) become its children, not init's.
+
+    That is how a sandbox finds and kills every process a run started, whatever session it moved to."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        return libc.prctl(36, 1, 0, 0, 0) == 0  # PR_SET_CHILD_SUBREAPER
+    except (OSError, AttributeError):
+        return False
+
+
+def children_of(pid: int) -> list[int]:
+    """PIDs whose parent is ``pid`` (a scan of /proc: the kernel's per-task children lists are optional)."""
+    out = []
+    try:
+        names = os.listdir("/proc")
+    except OSError:
+        return out
+    for name in names:
+        if not name.isdigit():
+            continue
+        try:
+            with open(f"/proc/{name}/stat", "rb") as f:
+                stat = f.read()
+        except OSError:
+            continue
+        fields = stat[stat.rfind(b")") + 2:].split()
+        if len(fields) > 1 and int(fields[1]) == pid:
+            out.append(int(name))
+    return out
+
+
+def kill_children(keep: tuple[int, ...] = (), rounds: int = 200) -> int:
+    """SIGKILL and reap every child of this process but ``keep``, again until none is left; returns how many.
+
+    With ``become_subreaper`` the grandchildren of a killed child are re-parented here, so the loop
+    ends the whole tree below this process, ``setsid`` and double-forked processes included."""
+    me, killed = os.getpid(), 0
+    for _ in range(rounds):
+        victims = [p for p in children_of(me) if p not in keep]
+        if not victims:
+            break
+        for p in victims:
+            try:
+                os.kill(p, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        for p in victims:
+            try:
+                os.waitpid(p, 0)
+                killed += 1
+            except ChildProcessError:
+                pass
+    return killed

@@ -283,7 +283,9 @@ def test_retry_failed_turns_timeouts_into_solved_runs(toy_site, tmp_path):
 
 def test_plugin_failing_in_worker_stops_campaign_before_any_run(toy_site, tmp_path):
     spec = _spec(tmp_path, [("toy-bfs", {})], runs=3)
-    env = dict(toy_env(toy_site), TOY_FRAGILE="1")
+    # Workers forked from the campaign hold its modules and cannot differ; fresh interpreters (Dask workers, a pool
+    # started from a threaded process) can, and PLANBENCH_SANDBOX_SPAWN=1 makes every worker one.
+    env = dict(toy_env(toy_site), TOY_FRAGILE="1", PLANBENCH_SANDBOX_SPAWN="1")
     r = _cli("run", spec, "--quiet", "--workers", "2", env=env)
     line = _one_line_error(r)
     assert "toy-fragile" in line and "fails to import in a worker" in line and "native library" in line

@@ -16,7 +16,7 @@ from planbench.seeds import INT64_MAX
 
 from planbench.harness.progress import Progress
 from planbench.harness.spec import CampaignSpec
-from planbench.harness.store import Store
+from planbench.harness.store import Store, store_lock
 from planbench.harness.tasks import Task, expand
 from planbench.referee import check_path
 
@@ -82,6 +82,70 @@ def _rebuilt(points, headings=None, radius=None) -> Path | None:
         return None
 
 
+METRIC_TIME_LIMIT = 30.0  # s per plugin metric and run (at most the run's own time limit)
+_metric_box = None  # the sandbox plugin metrics run in, started on first use
+
+
+def _trusted(metric) -> bool:
+    """planbench's own metrics run here; any other plugin's run in a sandbox (it may hang, raise or exit)."""
+    mod = getattr(metric.fn, "__module__", None) or ""
+    return mod.split(".")[0] in ("planbench", "planbench_metrics")
+
+
+def close_metric_sandbox() -> None:
+    """End the plugin-metric sandbox (at the end of a campaign or a plan)."""
+    global _metric_box
+    if _metric_box is not None:
+        _metric_box.close()
+        _metric_box = None
+
+
+def measure(path: Path, task: Task, problem, metrics) -> tuple[dict[str, float], dict[str, str]]:
+    """Every metric of a refereed path: (values, failures). A plugin metric that raises, hangs, exits or returns
+    something that is not a number is that metric's failure (NaN and a reason), never the run's or the campaign's."""
+    global _metric_box
+    mine = {n: m for n, m in metrics.items() if _trusted(m)}
+    values = path_metrics(path, problem, mine)
+    errors: dict[str, str] = {}
+    others = [n for n in metrics if n not in mine]
+    if not others:
+        return values, errors
+    from planbench.harness.sandbox import Sandbox
+
+    limit = min(METRIC_TIME_LIMIT, task.time_limit)
+    for name in others:
+        if _metric_box is None:
+            _metric_box = Sandbox()
+        try:
+            kind, reply = _metric_box.request(("metric", name, task, path), limit)
+        except Exception as exc:  # the sandbox could not even start
+            kind, reply = "crashed", f"{type(exc).__name__}: {exc}"
+        if kind == "ok" and isinstance(reply, dict) and isinstance(reply.get("value"), float):
+            values[name] = reply["value"]
+            continue
+        values[name] = math.nan
+        if kind == "ok":
+            errors[name] = str(reply.get("error") if isinstance(reply, dict) else reply)[:300]
+        elif kind == "timeout":
+            errors[name] = f"killed after {limit:g} s"
+        else:
+            errors[name] = str(reply)[:300]
+    return values, errors
+
+
+def _too_long(out) -> str | None:
+    from planbench.harness.sandbox import MAX_PATH_POINTS
+
+    for what, pts in (("path", out.path), ("smoothed path", (out.smoothed or {}).get("path"))):
+        try:
+            n = len(pts) if pts is not None else 0
+        except TypeError:
+            continue
+        if n > MAX_PATH_POINTS:
+            return f"the returned {what} has {n} points, more than the {MAX_PATH_POINTS} a run may return"
+    return None
+
+
 def referee_again(task: Task, record: dict[str, Any], metrics) -> None:
     """Re-check and re-measure the worker's result here: the planner's and the worker's numbers are never trusted.
 
@@ -92,7 +156,9 @@ def referee_again(task: Task, record: dict[str, Any], metrics) -> None:
     if out is None:
         return
     problem = task.problem()
-    bad = _sanitise(out, record)
+    bad = _too_long(out) or _sanitise(out, record)
+    if bad and out.path is not None and len(out.path) > 1000:
+        out.path = None  # never store what was refused for its size
     path = None
     if out.path is not None and not bad:
         try:
@@ -115,7 +181,11 @@ def referee_again(task: Task, record: dict[str, Any], metrics) -> None:
             out.status, out.reason = "invalid", "harness: status 'solved' but no path was returned"
         return
     verdict = check_path(path, problem)
-    out.metrics = path_metrics(path, problem, metrics) if verdict.valid else {}
+    out.metrics = {}
+    if verdict.valid:
+        out.metrics, failures = measure(path, task, problem, metrics)
+        for name, why in failures.items():
+            out.info[f"metric_error:{name}"] = f"metric {name!r} failed: {why}"
     out.valid = verdict.valid and out.status == "solved"
     if out.status == "solved" and not verdict.valid:
         out.status, out.reason = "invalid", f"harness referee: {verdict.reason}"
@@ -160,7 +230,7 @@ def _remeasure_smoothed(out, problem, metrics) -> None:
     if not v.valid:
         s.update(valid=False, reason=f"harness referee: {v.reason}", **smoothed_values({}))
         return
-    s.update(valid=True, reason="", **smoothed_values(path_metrics(sp, problem, metrics)))
+    s.update(valid=True, reason="", **smoothed_values(path_metrics(sp, problem, {n: m for n, m in metrics.items() if _trusted(m)})))
 
 
 def is_failure(record: dict[str, Any]) -> bool:
@@ -183,10 +253,21 @@ def run_campaign(spec: CampaignSpec, store_path: str | FsPath, executor, registr
     are computed again; each replaces its failed row in one transaction, so an interrupted retry loses nothing.
     """
     from planbench.oracle import optimum
+    from planbench.processes import check_limits
 
+    check_limits(spec.time_limit, spec.memory_limit, str(spec.path or spec.name))
     tasks = expand(spec, registry, optimum)
-    if hasattr(executor, "prepare"):
-        executor.prepare()  # a worker that cannot load the plugins, or no scheduler: refused before the store is touched
+    with store_lock(store_path):  # a second campaign on this store is told it is busy, before any run
+        if hasattr(executor, "prepare"):
+            executor.prepare()  # a worker that cannot load the plugins, or no scheduler: refused before the store is touched
+        try:
+            return _run(spec, tasks, store_path, executor, registry, quiet, retry_failed)
+        finally:
+            close_metric_sandbox()
+
+
+def _run(spec: CampaignSpec, tasks: list[Task], store_path, executor, registry, quiet: bool,
+         retry_failed: bool) -> CampaignSummary:
     with Store(store_path) as store:
         store.save_spec(spec.name, spec.source, str(spec.path or ""))
         store.set_current(spec.name, [(t.experiment, t.key) for t in tasks])

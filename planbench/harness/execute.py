@@ -25,8 +25,31 @@ def _cached(kind: str, name: str, params: dict, build):
     return obj
 
 
-def execute_task(task: Task) -> dict[str, Any]:
-    """Run one task and return its record (plain data). Never raises for a planner's fault."""
+def _planner_of(task: Task, reg):
+    return _cached("planner", task.planner, task.params, lambda: reg.planner(task.planner).configure(task.params))
+
+
+def warm_planner(task: Task) -> str | None:
+    """Load the task's planner's compiled code (its ``warm_up``) outside any run's clock; the error text, if any."""
+    from planbench.registry import registry
+
+    key = repr((task.planner, sorted(task.params.items())))
+    if key in _warm:
+        return None
+    _warm.add(key)
+    try:
+        _planner_of(task, registry()).warm_up()
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:  # a planner that cannot warm up will show its real error in the run itself
+        return f"{type(exc).__name__}: {exc}"
+    return None
+
+
+def execute_task(task: Task, warm: bool = True) -> dict[str, Any]:
+    """Run one task and return its record (plain data). Never raises for a planner's fault.
+
+    ``warm``: warm the planner up first (in-process executors); a sandbox does it beforehand, outside the limit."""
     from planbench.registry import registry
 
     t0 = time.perf_counter()
@@ -35,13 +58,9 @@ def execute_task(task: Task) -> dict[str, Any]:
     try:
         problem = task.problem()
         problem.map.move_mask  # built once per map and process (see tasks.grid_of), never inside a run's planning time
-        planner = _cached("planner", task.planner, task.params, lambda: reg.planner(task.planner).configure(task.params))
-        if task.planner not in _warm:  # JIT/cache loading must not count as planning time
-            _warm.add(task.planner)
-            try:
-                planner.warm_up()
-            except Exception:
-                pass  # a planner that cannot warm up will show its real error in the run itself
+        planner = _planner_of(task, reg)
+        if warm:  # JIT/cache loading must not count as planning time
+            warm_planner(task)
         smoother = None
         if task.smoother:
             smoother = _cached("smoother", task.smoother, task.smoother_params,
@@ -66,3 +85,28 @@ def execute_task(task: Task) -> dict[str, Any]:
 def failure_record(task: Task, status: str, reason: str, wall_s: float = math.nan) -> dict[str, Any]:
     """The record of a run that did not finish normally (timeout, crash, error)."""
     return {"key": task.key, "status": status, "reason": reason, "wall_s": wall_s}
+
+
+def plugin_metric(name: str, task: Task, path) -> dict[str, Any]:
+    """One plugin metric on a refereed path, in a sandbox: {"value": float} or {"error": why} (never raises)."""
+    from planbench.registry import registry
+
+    try:
+        metric = registry().metrics[name]
+        return {"value": metric_value(metric.fn(path, task.problem()))}
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:
+        return {"error": f"{type(exc).__name__}: {str(exc)[:200]}"}
+
+
+def metric_value(v) -> float:
+    """A metric's result as a float: a real number (inf and NaN allowed), never a string or an unbounded integer."""
+    import numbers
+
+    if isinstance(v, bool) or not isinstance(v, numbers.Real):
+        raise TypeError(f"returned {type(v).__name__} {str(v)[:40]!r}, not a number")
+    try:
+        return float(v)
+    except OverflowError:
+        raise OverflowError("returned an integer too large for a float") from None

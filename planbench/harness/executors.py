@@ -25,14 +25,31 @@ def _expected_plugins() -> dict:
     return plugin_fingerprint(registry())
 
 
+class PluginExit(BaseException):
+    """``os._exit`` called by plugin code under ``--serial``: the run's error instead of the campaign's silent end."""
+
+
+def _refuse_exit(code: int = 0) -> None:
+    raise PluginExit(f"os._exit({code}) called by plugin code (not allowed under --serial)")
+
+
 class SerialExecutor:
-    """In this process, one run after another: for debugging; no protection against hangs or crashes."""
+    """In this process, one run after another, for debugging: no time limit, no memory limit, no isolation.
+
+    A plugin's ``os._exit`` becomes that run's error (the campaign goes on and prints its summary); a real crash
+    (a segfault) or a hang still ends or stops the campaign: use the default pool for protection."""
 
     name = "serial"
 
     def map(self, tasks: Iterable[Task]) -> Iterator[tuple[Task, dict]]:
         for t in tasks:
-            yield t, execute_task(t)
+            real = os._exit
+            os._exit = _refuse_exit
+            try:
+                rec = execute_task(t)
+            finally:
+                os._exit = real
+            yield t, rec
 
 
 def _check_workers(workers: int | None) -> int:
@@ -55,10 +72,22 @@ class PoolExecutor:
         self._ready: list[Sandbox] = []
 
     def prepare(self) -> None:
-        """Before the store is touched: start one worker and check its plugins (it then serves the first thread)."""
-        box = Sandbox(_expected_plugins())
-        box.start()
-        self._ready.append(box)
+        """Before the store is touched: start the workers and check their plugins (each then serves one thread).
+
+        Started here, from one thread, they are forks of this process and reuse what it imported."""
+        from planbench.harness.sandbox import can_fork
+
+        expect = _expected_plugins()
+        while len(self._ready) < (self.workers if can_fork() else 1):
+            box = Sandbox(expect)
+            try:
+                box.start()
+            except BaseException:
+                box.close()
+                while self._ready:
+                    self._ready.pop().close()
+                raise
+            self._ready.append(box)
 
     def map(self, tasks: Iterable[Task]) -> Iterator[tuple[Task, dict]]:
         todo: queue.Queue = queue.Queue()
@@ -67,10 +96,11 @@ class PoolExecutor:
         for t in tasks:
             todo.put(t)
             n += 1
-        if n == 0:
-            while self._ready:
+        if n == 0 or len(self._ready) > n:
+            while len(self._ready) > n:
                 self._ready.pop().close()
-            return
+            if n == 0:
+                return
         stop = threading.Event()
         expect = _expected_plugins()
         ready = threading.Barrier(min(self.workers, n))

@@ -12,6 +12,17 @@ The child starts isolated from the current folder with this process's import pat
 from the parent's (a plugin that fails to import there) is a ``HarnessError`` before any run, never a
 stored result. A run with a ``memory_limit`` gets it as RLIMIT_AS headroom over the child's current
 address space, so running out is a recorded ``memory`` run instead of a machine brought to its knees.
+
+The process the parent starts is a *keeper*: a Linux child subreaper that forks the worker and then only
+waits. Every process a run starts stays below the keeper, even one that calls ``setsid`` or forks twice, so
+after each request (a successful run too) the worker kills its own children and the keeper every orphan,
+and a discarded or orphaned sandbox (timeout, parent gone) takes all of them with it. When the parent has
+one thread only (``plan``, a pool being set up), the keeper is forked from it instead of started afresh, so
+the worker reuses every module the parent imported (the registry and the planner's compiled code) instead of
+importing them again; from a threaded process (pool restarts, Dask workers) it starts as a fresh interpreter.
+A planner's ``warm_up`` (JIT and cache loading) runs before its run's clock starts, under a limit of its own,
+and a warm-up that timed out or crashed is not tried again. A reply is bounded (``MAX_REPLY_BYTES``), so a
+planner cannot make the parent hold what its own memory limit would refuse.
 """
 from __future__ import annotations
 
@@ -23,17 +34,23 @@ import struct
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from typing import Any
 
 from planbench.errors import HarnessError
 from planbench.harness.execute import failure_record
 from planbench.harness.tasks import Task
-from planbench.processes import child_command, child_env, die_with_parent, kill_group, signal_name
+from planbench.processes import (MAX_TIME_LIMIT, PARENT_VAR, become_subreaper, child_command, child_env,
+                                  die_with_parent, kill_children, kill_group, signal_name)
 
 _HEADER = struct.Struct("!Q")
 WATCH_VAR = "PLANBENCH_WATCH_FD"
+KEEPER_VAR = "PLANBENCH_KEEPER_FDS"
+FORKED_VAR = "PLANBENCH_FORKED"
+SPAWN_VAR = "PLANBENCH_SANDBOX_SPAWN"  # set to 1: always start workers as fresh interpreters (no fork)
 STARTUP_LIMIT = 180.0
+MAX_REPLY_BYTES = 64 * 2**20  # one reply (a run's record) may not exceed this; the run is then invalid
 
 
 class _Timeout(Exception):
@@ -44,13 +61,19 @@ class _Closed(Exception):
     pass
 
 
+class _TooBig(Exception):
+    def __init__(self, size: int) -> None:
+        super().__init__(size)
+        self.size = size
+
+
 def _read_exact(fd: int, n: int, deadline: float | None) -> bytes:
     buf = bytearray()
     sel = selectors.DefaultSelector()
     sel.register(fd, selectors.EVENT_READ)
     try:
         while len(buf) < n:
-            wait = None if deadline is None else deadline - time.monotonic()
+            wait = None if deadline is None else min(deadline - time.monotonic(), MAX_TIME_LIMIT)
             if wait is not None and wait <= 0:
                 raise _Timeout
             if not sel.select(wait):
@@ -64,8 +87,11 @@ def _read_exact(fd: int, n: int, deadline: float | None) -> bytes:
     return bytes(buf)
 
 
-def read_frame(fd: int, deadline: float | None = None) -> Any:
+def read_frame(fd: int, deadline: float | None = None, most: int | None = None) -> Any:
+    """One length-prefixed pickle; a frame longer than ``most`` bytes is refused unread (``_TooBig``)."""
     (n,) = _HEADER.unpack(_read_exact(fd, _HEADER.size, deadline))
+    if most is not None and n > most:
+        raise _TooBig(n)
     return pickle.loads(_read_exact(fd, n, deadline))
 
 
@@ -100,21 +126,119 @@ def compare_fingerprints(parent: dict[str, Any], child: dict[str, Any]) -> str |
     return None
 
 
+class _Forked:
+    """The parent's handle on a keeper forked from this process: the part of ``subprocess.Popen`` the sandbox uses."""
+
+    def __init__(self, pid: int, stdin, stdout) -> None:
+        self.pid, self.stdin, self.stdout = pid, stdin, stdout
+        self.returncode: int | None = None
+
+    def poll(self) -> int | None:
+        if self.returncode is None:
+            try:
+                pid, status = os.waitpid(self.pid, os.WNOHANG)
+            except ChildProcessError:
+                self.returncode = -signal.SIGKILL
+                return self.returncode
+            if pid:
+                self.returncode = os.waitstatus_to_exitcode(status)
+        return self.returncode
+
+    def wait(self, timeout: float | None = None) -> int:
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while self.returncode is None:
+            if deadline is None:
+                try:
+                    _, status = os.waitpid(self.pid, 0)
+                    self.returncode = os.waitstatus_to_exitcode(status)
+                except ChildProcessError:
+                    self.returncode = -signal.SIGKILL
+            elif self.poll() is None:
+                if time.monotonic() > deadline:
+                    raise subprocess.TimeoutExpired(f"pid {self.pid}", timeout)
+                time.sleep(0.005)
+        return self.returncode
+
+    def kill(self) -> None:
+        try:
+            os.kill(self.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
+def can_fork() -> bool:
+    """Whether a sandbox may be forked from this process (one thread only, POSIX, not switched off)."""
+    return (hasattr(os, "fork") and threading.active_count() == 1 and os.environ.get(SPAWN_VAR) != "1"
+            and threading.current_thread() is threading.main_thread())
+
+
+def _fork_keeper(errlog_fd: int, watch_r: int) -> _Forked:
+    """Fork the sandbox's keeper from this (single-threaded) process; its worker inherits every imported module."""
+    to_r, to_w = os.pipe()
+    from_r, from_w = os.pipe()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()  # nothing buffered here may be written twice by the child
+        except (OSError, ValueError):
+            pass
+    parent = os.getpid()
+    pid = os.fork()
+    if pid == 0:  # the keeper: nothing of the parent's may run here (no atexit, no finally), only os._exit
+        code = 1
+        try:
+            os.dup2(to_r, 0)
+            os.dup2(from_w, 1)
+            os.dup2(errlog_fd, 2)
+            os.dup2(watch_r, 3)
+            os.closerange(4, _max_fd())  # the other sandboxes' pipes must not be held open by this one
+            os.setsid()
+            os.environ.update({"PLANBENCH_SANDBOX": "1", WATCH_VAR: "3", FORKED_VAR: "1", PARENT_VAR: str(parent)})
+            sys.stdin = open(0, "rb", buffering=0, closefd=False)
+            main()
+            code = 0
+        except BaseException:
+            try:
+                import traceback
+
+                traceback.print_exc()
+            except BaseException:
+                pass
+        finally:
+            os._exit(code)
+    for fd in (to_r, from_w):
+        os.close(fd)
+    return _Forked(pid, os.fdopen(to_w, "wb"), os.fdopen(from_r, "rb"))
+
+
+def _max_fd() -> int:
+    try:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_NOFILE)[0]
+        return soft if 0 < soft < 1 << 20 else 1 << 16
+    except (ImportError, ValueError, OSError):
+        return 1 << 16
+
+
 class Sandbox:
     """One worker child process; ``execute`` never raises for what the task does.
 
     ``expect`` is the parent's plugin fingerprint: a child that loaded other plugins raises
-    HarnessError from ``start``/``execute`` (the harness's fault, not the run's).
+    HarnessError from ``start``/``execute`` (the harness's fault, not the run's). ``fork`` (default: when
+    this process has one thread) starts the child as a fork of this process rather than a fresh interpreter.
     """
 
-    def __init__(self, expect: dict[str, Any] | None = None) -> None:
+    def __init__(self, expect: dict[str, Any] | None = None, fork: bool | None = None) -> None:
         self.watch: int | None = None
-        self.proc: subprocess.Popen | None = None
+        self.proc: subprocess.Popen | _Forked | None = None
         self.errlog = None
         self.started = 0
         self.expect = expect
+        self.fork = fork
         self.hello: dict[str, Any] = {}
         self.last_output = ""
+        self.warmed: set[tuple] = set()  # planner configurations warmed up in the current child
+        self.cold: set[tuple] = set()  # whose warm-up timed out or crashed: not tried again
 
     def start(self) -> None:
         """Start the child (if it is not running) and check what it loaded."""
@@ -122,14 +246,18 @@ class Sandbox:
             return
         self._discard()
         self.errlog = tempfile.TemporaryFile()
-        watch_r, self.watch = os.pipe()  # only this process holds the write end: its death is the reaper's EOF
+        watch_r, self.watch = os.pipe()  # only this process holds the write end: its death is the keeper's EOF
+        forked = self.fork if self.fork is not None else can_fork()
         try:
-            self.proc = subprocess.Popen(
-                child_command(module="planbench.harness.sandbox"),
-                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self.errlog,
-                env=child_env({"PLANBENCH_SANDBOX": "1", WATCH_VAR: str(watch_r)}),
-                close_fds=True, pass_fds=(watch_r,), start_new_session=True,
-            )
+            if forked:
+                self.proc = _fork_keeper(self.errlog.fileno(), watch_r)
+            else:
+                self.proc = subprocess.Popen(
+                    child_command(module="planbench.harness.sandbox"),
+                    stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self.errlog,
+                    env=child_env({"PLANBENCH_SANDBOX": "1", WATCH_VAR: str(watch_r)}),
+                    close_fds=True, pass_fds=(watch_r,), start_new_session=True,
+                )
         finally:
             os.close(watch_r)
         self.started += 1
@@ -157,8 +285,13 @@ class Sandbox:
 
     def _discard(self) -> None:
         if self.watch is not None:
-            os.close(self.watch)  # the reaper wakes and ends whatever is left of the child's process group
+            os.close(self.watch)  # the keeper wakes and kills the worker and everything it started
             self.watch = None
+            if self.proc is not None and self.proc.poll() is None:
+                try:
+                    self.proc.wait(timeout=5)  # let it finish the sweep before its group is killed
+                except subprocess.TimeoutExpired:
+                    pass
         if self.proc is not None:
             kill_group(self.proc)
             for s in (self.proc.stdin, self.proc.stdout):
@@ -170,31 +303,60 @@ class Sandbox:
             self.errlog.close()
         self.proc = None
         self.errlog = None
+        self.warmed.clear()
 
-    def execute(self, task: Task, time_limit: float | None = None) -> dict[str, Any]:
-        """Run one task in the child; a timeout or a dead child is a failure record, a broken child a HarnessError."""
-        limit = task.time_limit if time_limit is None else time_limit
+    def request(self, message: Any, limit: float) -> tuple[str, Any]:
+        """Send one message and wait up to ``limit`` s: ("ok", reply), ("timeout", None), ("crashed", reason)
+        or ("too-big", bytes). The child is discarded after anything but "ok"."""
         self.start()
         self.errlog.seek(0, os.SEEK_END)
         since = self.errlog.tell()
-        t0 = time.monotonic()
         try:
-            write_frame(self.proc.stdin, task)
-            record = read_frame(self.proc.stdout.fileno(), t0 + limit)
+            write_frame(self.proc.stdin, message)
+            reply = read_frame(self.proc.stdout.fileno(), time.monotonic() + min(limit, MAX_TIME_LIMIT), MAX_REPLY_BYTES)
         except _Timeout:
             self._discard()
-            return failure_record(task, "timeout", f"killed after the {limit:g} s time limit", time.monotonic() - t0)
+            return "timeout", None
+        except _TooBig as exc:
+            self._discard()
+            return "too-big", exc.size
         except (_Closed, BrokenPipeError, EOFError, pickle.UnpicklingError):
             code = self.proc.wait() if self.proc is not None else None
             tail = self._stderr_tail(since)
             self._discard()
             how = signal_name(code) if code is not None and code < 0 else f"exit status {code}"
-            reason = f"worker process died ({how})" + (f": {tail}" if tail else "")
-            return failure_record(task, "crashed", reason, time.monotonic() - t0)
+            return "crashed", f"worker process died ({how})" + (f": {tail}" if tail else "")
         self.last_output = self._output_since(since)
         if not self.reusable():
             self._discard()
-        return record
+        return "ok", reply
+
+    def warm(self, task: Task, limit: float) -> None:
+        """Warm the task's planner up in the child before its run's clock starts (once per child and configuration)."""
+        key = (task.planner, repr(sorted(task.params.items())))
+        if key in self.warmed or key in self.cold:
+            return
+        kind, _ = self.request(("warm", task), limit)
+        if kind == "ok":
+            self.warmed.add(key)
+        else:  # a warm-up that hangs or crashes would do so again: the runs themselves will show it
+            self.cold.add(key)
+
+    def execute(self, task: Task, time_limit: float | None = None) -> dict[str, Any]:
+        """Run one task in the child; a timeout or a dead child is a failure record, a broken child a HarnessError."""
+        limit = min(task.time_limit if time_limit is None else time_limit, MAX_TIME_LIMIT)
+        self.warm(task, limit)
+        t0 = time.monotonic()
+        kind, reply = self.request(task, limit)
+        wall = time.monotonic() - t0
+        if kind == "timeout":
+            return failure_record(task, "timeout", f"killed after the {limit:g} s time limit", wall)
+        if kind == "crashed":
+            return failure_record(task, "crashed", reply, wall)
+        if kind == "too-big":
+            return failure_record(task, "invalid", f"harness: the worker's reply is {reply / 2**20:.0f} MiB, more than the "
+                                  f"{MAX_REPLY_BYTES // 2**20} MiB a run may return", wall)
+        return reply
 
     def _output_since(self, since: int, limit: int = 65536) -> str:
         self.errlog.seek(0, os.SEEK_END)
@@ -203,7 +365,7 @@ class Sandbox:
         return self.errlog.read().decode("utf-8", "replace")
 
     def reusable(self) -> bool:
-        """Whether the child may run another task (it is alive and left no extra threads or children behind)."""
+        """Whether the child may run another task (it is alive)."""
         return self.proc is not None and self.proc.poll() is None
 
     def close(self) -> None:
@@ -230,9 +392,11 @@ def limit_memory(mib: float | None) -> None:
     if mib is None:
         resource.setrlimit(resource.RLIMIT_AS, (hard, hard))
         return
-    want = _address_space() + int(mib * 2**20)
+    want = _address_space() + int(min(mib, 2.0**44) * 2**20)
     if hard != resource.RLIM_INFINITY:
         want = min(want, hard)
+    if want >= 2**63:  # more than the kernel can represent: no limit at all
+        want = hard
     resource.setrlimit(resource.RLIMIT_AS, (want, hard))
 
 
@@ -249,53 +413,156 @@ def _warm_referee() -> None:
     check_path(Path(np.array([[0.5, 0.5], [2.5, 2.5]])), problem)
 
 
-def _start_reaper() -> None:
-    """Fork a tiny process that kills this child's whole process group once the parent is gone.
+def _become_keeper() -> None:
+    """Fork the worker and stay behind as its keeper; returns only in the worker.
 
-    PDEATHSIG ends the child itself, but not what a plugin started (a grandchild of the campaign);
-    the reaper blocks on a pipe whose only writer is the parent, so the kernel wakes it when the
-    parent dies (even by SIGKILL) or discards the child, and it then kills the group, itself included.
-    Forked first thing, before any thread or plugin exists."""
+    The keeper is a child subreaper (so every orphan of the run, ``setsid`` or double-forked, becomes its
+    child) and blocks on three things: the watch pipe, whose only writer is the parent (EOF: the parent
+    died, even by SIGKILL, or discarded the sandbox), a request pipe from the worker (kill every orphan now:
+    the end of a request), and the worker's own exit. It then kills what is left below it and exits with
+    the worker's status, so the parent reads the worker's signal or exit code as before. Forked first
+    thing, before any thread or plugin exists."""
+    import selectors as sels
+
     fd = os.environ.get(WATCH_VAR, "")
-    if not fd.isdigit():
+    watch = int(fd) if fd.isdigit() else None
+    become_subreaper()
+    ctl_r, ctl_w = os.pipe()
+    ack_r, ack_w = os.pipe()
+    os.environ[PARENT_VAR] = str(os.getpid())  # the worker's parent is this keeper (die_with_parent)
+    worker = os.fork()
+    if worker == 0:
+        os.close(ctl_r)
+        os.close(ack_w)
+        if watch is not None:
+            os.close(watch)
+        os.environ[KEEPER_VAR] = f"{ctl_w},{ack_r}"
         return
-    fd = int(fd)
-    if os.fork() == 0:
+    os.close(ctl_w)
+    os.close(ack_r)
+    for std in (0, 1):  # the parent must see EOF on the protocol pipes when the worker dies
+        os.close(std)
+    sel = sels.DefaultSelector()
+    pidfd = os.pidfd_open(worker) if hasattr(os, "pidfd_open") else None
+    if pidfd is not None:
+        sel.register(pidfd, sels.EVENT_READ, "worker")
+    sel.register(ctl_r, sels.EVENT_READ, "request")
+    if watch is not None:
+        sel.register(watch, sels.EVENT_READ, "watch")
+    status = None
+    try:
+        while status is None:
+            for key, _ in sel.select(None if pidfd is not None else 0.2):
+                if key.data == "request":
+                    data = os.read(ctl_r, 64)
+                    if not data:
+                        sel.unregister(ctl_r)
+                        continue
+                    kill_children(keep=(worker,))
+                    os.write(ack_w, b"k" * len(data))
+                elif key.data == "watch":
+                    if not os.read(watch, 1):
+                        kill_children()  # the worker first among them
+                        os._exit(0)
+            got, st = os.waitpid(worker, os.WNOHANG)
+            if got:
+                status = st
+    finally:
+        kill_children(keep=() if status is not None else (worker,))
+    code = os.waitstatus_to_exitcode(status)
+    if code < 0:
         try:
-            for std in (0, 1):  # the parent must still see EOF on the protocol pipes when the child dies
-                os.close(std)
-            while os.read(fd, 1):
-                pass
-        finally:
-            os.killpg(os.getpgrp(), signal.SIGKILL)
-            os._exit(0)
-    os.close(fd)
+            signal.signal(-code, signal.SIG_DFL)
+        except (OSError, ValueError):
+            pass
+        os.kill(os.getpid(), -code)
+    os._exit(code if code >= 0 else 128 - code)
+
+
+def _sweep() -> None:
+    """In the worker, after each request: kill this process's children, then ask the keeper to kill the orphans."""
+    kill_children()
+    fds = os.environ.get(KEEPER_VAR, "")
+    if "," in fds:
+        ctl_w, ack_r = (int(x) for x in fds.split(","))
+        try:
+            os.write(ctl_w, b"c")
+            os.read(ack_r, 1)
+        except OSError:
+            pass
+
+
+MAX_PATH_POINTS = 250_000  # points a returned path (or smoothed path) may have; more is an invalid run
+
+
+def bound_outcome(record: dict[str, Any]) -> dict[str, Any]:
+    """A record whose path or smoothed path exceeds ``MAX_PATH_POINTS`` becomes an invalid run without them."""
+    out = record.get("outcome")
+    if out is None:
+        return record
+    sm = out.smoothed.get("path") if isinstance(out.smoothed, dict) else None
+    for what, pts in (("path", out.path), ("smoothed path", sm)):
+        n = len(pts) if isinstance(pts, (list, tuple)) else 0
+        if n > MAX_PATH_POINTS:
+            return {"key": record.get("key"), "worker": record.get("worker"), "wall_s": record.get("wall_s"),
+                    "status": "invalid", "reason": f"harness: the returned {what} has {n} points, more than the "
+                    f"{MAX_PATH_POINTS} a run may return"}
+    return record
+
+
+def _reply(proto, record: Any) -> None:
+    """Write one reply; one that would exceed MAX_REPLY_BYTES is replaced by a short invalid record."""
+    data = pickle.dumps(record, protocol=pickle.HIGHEST_PROTOCOL)
+    if len(data) > MAX_REPLY_BYTES and isinstance(record, dict):
+        small = {"key": record.get("key"), "worker": record.get("worker"), "wall_s": record.get("wall_s"), "status": "invalid",
+                 "reason": f"harness: the worker's reply is {len(data) / 2**20:.0f} MiB, more than the "
+                           f"{MAX_REPLY_BYTES // 2**20} MiB a run may return"}
+        data = pickle.dumps(small, protocol=pickle.HIGHEST_PROTOCOL)
+    proto.write(_HEADER.pack(len(data)) + data)
+    proto.flush()
+
+
+def _handle(message: Any) -> Any:
+    """One request in the worker: a task to run, a planner to warm up, or a plugin metric to compute."""
+    from planbench.harness.execute import execute_task, plugin_metric, warm_planner
+
+    if isinstance(message, Task):
+        return bound_outcome(execute_task(message, warm=False))
+    op = message[0]
+    if op == "warm":
+        return {"warmed": True, "error": warm_planner(message[1])}
+    if op == "metric":
+        return plugin_metric(*message[1:])
+    return {"error": f"unknown request {op!r}"}
 
 
 def main() -> None:
-    _start_reaper()
+    _become_keeper()
     die_with_parent()
     proto = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)  # whatever a plugin prints goes to stderr, not into the protocol
     sys.stdout = sys.stderr
-    from planbench.harness.execute import execute_task
     from planbench.registry import registry
 
     _warm_referee()
-    write_frame(proto, {"ready": True, "pid": os.getpid(), "plugins": plugin_fingerprint(registry())})
+    hello = {"ready": True, "pid": os.getpid(), "plugins": plugin_fingerprint(registry()),
+             "forked": os.environ.get(FORKED_VAR) == "1"}
+    write_frame(proto, hello)
     fd = sys.stdin.fileno()
     while True:
         try:
-            task = read_frame(fd)
+            message = read_frame(fd)
         except (_Closed, EOFError):
             sys.stderr.flush()
             os._exit(0)  # a plugin's leftover non-daemon thread must not keep the child alive
-        limit_memory(task.memory_limit)
+        task = message if isinstance(message, Task) else message[1]
+        limit_memory(getattr(task, "memory_limit", None))
         try:
-            record = execute_task(task)
+            record = _handle(message)
         finally:
             limit_memory(None)
-        write_frame(proto, record)
+            _sweep()
+        _reply(proto, record)
 
 
 if __name__ == "__main__":

@@ -9,6 +9,7 @@ experiment keeps its own copy so every table is computed from its own rows. The 
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import sqlite3
@@ -249,3 +250,48 @@ class Store:
         if campaign is None:
             return self.db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
         return self.db.execute("SELECT COUNT(*) FROM runs WHERE campaign = ?", (campaign,)).fetchone()[0]
+
+
+_held: dict[str, list] = {}  # lock file -> [open file, depth]: one process may nest (a tune's rounds)
+
+
+@contextlib.contextmanager
+def store_lock(path: str | FsPath):
+    """Hold ``PATH.lock`` (an flock, released by the kernel even on kill -9) while a campaign or tune writes the store.
+
+    Two writers of one store would each compute every run and keep half; the second is told the store is busy."""
+    import fcntl
+    import os
+
+    lock = FsPath(str(path) + ".lock")
+    key = str(lock.resolve())
+    if key in _held:
+        _held[key][1] += 1
+        try:
+            yield
+        finally:
+            _held[key][1] -= 1
+        return
+    try:
+        lock.parent.mkdir(parents=True, exist_ok=True)
+        f = open(lock, "a+")
+    except OSError as exc:
+        raise StoreError(f"{path}: cannot open the store ({exc.strerror or exc})") from None
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.seek(0)
+        who = f.read().strip()[:80]
+        f.close()
+        raise StoreError(f"{path}: the store is busy: another planbench run or tune is writing it"
+                         + (f" ({who})" if who else "") + "; wait for it to finish, or give another --store") from None
+    f.seek(0)
+    f.truncate()
+    f.write(f"pid {os.getpid()}")
+    f.flush()
+    _held[key] = [f, 1]
+    try:
+        yield
+    finally:
+        del _held[key]
+        f.close()

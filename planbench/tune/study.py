@@ -61,11 +61,9 @@ class KeepAlivePool:
         self.done: queue.Queue = queue.Queue()
         self.threads: list[threading.Thread] = []
 
-    def _work(self) -> None:
+    def _work(self, box) -> None:
         from planbench.harness.execute import failure_record
-        from planbench.harness.sandbox import Sandbox
 
-        box = Sandbox()
         try:
             while True:
                 t = self.todo.get()
@@ -80,9 +78,18 @@ class KeepAlivePool:
             box.close()
 
     def map(self, tasks):
+        from planbench.harness.sandbox import Sandbox, can_fork
+
         tasks = list(tasks)
-        while len(self.threads) < min(self.workers, len(tasks)):
-            th = threading.Thread(target=self._work, daemon=True)
+        boxes = [Sandbox() for _ in range(min(self.workers, len(tasks)) - len(self.threads))]
+        for box in boxes:
+            if can_fork():  # started while this is the only thread: a fork that reuses what this process imported
+                try:
+                    box.start()
+                except Exception:
+                    pass  # the worker thread tries again and records the failure
+        for box in boxes:
+            th = threading.Thread(target=self._work, args=(box,), daemon=True)
             th.start()
             self.threads.append(th)
         for t in tasks:
