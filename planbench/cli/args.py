@@ -68,6 +68,30 @@ def positive_seconds(text: str) -> float:
     return v
 
 
+def time_limit_seconds(text: str) -> float:
+    """argparse type: a time limit, 0 < seconds <= MAX_TIME_LIMIT (what the operating system's timers hold)."""
+    from planbench.processes import MAX_TIME_LIMIT
+
+    v = positive_seconds(text)
+    if v > MAX_TIME_LIMIT:
+        raise argparse.ArgumentTypeError(f"{text!r} is more than the {MAX_TIME_LIMIT:g} s (about "
+                                         f"{MAX_TIME_LIMIT / 86400:.1f} days) a time limit may be")
+    return v
+
+
+def mebibytes(text: str) -> float:
+    """argparse type: a memory limit in MiB, 0 < MiB <= MAX_MEMORY_LIMIT."""
+    from planbench.processes import MAX_MEMORY_LIMIT
+
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of MiB") from None
+    if not math.isfinite(v) or not 0 < v <= MAX_MEMORY_LIMIT:
+        raise argparse.ArgumentTypeError(f"must be a number of MiB in (0, {MAX_MEMORY_LIMIT:g}], got {text!r}")
+    return v
+
+
 def run_seed(text: str) -> int:
     """argparse type: a run seed, a whole number in 0..2**63-1 (used whole, never reduced)."""
     try:

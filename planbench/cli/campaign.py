@@ -120,7 +120,9 @@ def add_commands(sub) -> None:
     s.add_argument("--store", help="SQLite file (default: the spec's name with .sqlite)")
     s.add_argument("--workers", type=_workers, default=None, help="worker processes, >= 1 (default: one per core)")
     s.add_argument("--dask", metavar="ADDR", help="tcp://HOST:PORT of a Dask scheduler, or 'local' for an embedded cluster")
-    s.add_argument("--serial", action="store_true", help="run in this process (no isolation; for debugging)")
+    s.add_argument("--serial", action="store_true",
+                   help="run in this process, for debugging: no isolation, time_limit and memory_limit are NOT enforced "
+                        "(a plugin's os._exit is the run's error; a hang or segfault stops the campaign)")
     s.add_argument("--quiet", action="store_true", help="no progress output")
     s.add_argument("--retry-failed", action="store_true",
                    help="also recompute stored runs that ended in error, timeout, crash, memory or an invalid path")

@@ -5,7 +5,8 @@ import math
 import sys
 from pathlib import Path as FsPath
 
-from planbench.cli.args import parse_cell, parse_params, positive_seconds, run_seed, strict_json
+from planbench.cli.args import (mebibytes, parse_cell, parse_params, positive_seconds, run_seed, strict_json,
+                                time_limit_seconds)
 from planbench.errors import PlanbenchError, ProblemError
 
 DEFAULT_TIME_LIMIT = 300.0
@@ -44,6 +45,8 @@ def _plan_in_sandbox(args, reg, problem, smoother_name):
         optimum=problem.optimum if problem.optimum is not None else math.nan, start_heading=problem.start_heading,
         goal_heading=problem.goal_heading, memory_limit=args.memory_limit,
     )
+    from planbench.harness.campaign import close_metric_sandbox
+
     box = Sandbox(plugin_fingerprint(reg))
     try:
         record = box.execute(task)
@@ -53,7 +56,10 @@ def _plan_in_sandbox(args, reg, problem, smoother_name):
     if record.get("outcome") is None:
         reason = record.get("reason") or record.get("error", "")
         return RunOutcome(record.get("status", "error"), False, reason)
-    referee_again(task, record, reg.metrics)
+    try:
+        referee_again(task, record, reg.metrics)
+    finally:
+        close_metric_sandbox()
     return record["outcome"]
 
 
@@ -146,9 +152,10 @@ def add_commands(sub) -> None:
     s.add_argument("--param", action="append", metavar="K=V", help="planner parameter (repeatable)")
     s.add_argument("--seed", type=run_seed, default=0, help="run seed, 0..2**63-1")
     s.add_argument("--budget", type=positive_seconds, default=None, help="time budget in seconds (the planner stops when it is spent)")
-    s.add_argument("--time-limit", type=positive_seconds, default=DEFAULT_TIME_LIMIT,
-                   help=f"seconds after which the planner's process is killed (default {DEFAULT_TIME_LIMIT:g})")
-    s.add_argument("--memory-limit", type=positive_seconds, default=None, metavar="MIB",
+    s.add_argument("--time-limit", type=time_limit_seconds, default=DEFAULT_TIME_LIMIT,
+                   help=f"seconds after which the planner's process and every process it started are killed "
+                        f"(default {DEFAULT_TIME_LIMIT:g}, at most 1e6)")
+    s.add_argument("--memory-limit", type=mebibytes, default=None, metavar="MIB",
                    help="MiB of memory the planner may allocate (a run over it ends with status 'memory')")
     s.add_argument("--corner", choices=("cut", "no-cut"), default=None, help="corner-cutting rule (default: the map's)")
     s.add_argument("--smoother", help="smoother to apply ('none' to skip a planner's default, e.g. NMS-EACO's bezier)")

@@ -40,6 +40,6 @@ def add_commands(sub) -> None:
     g = s.add_mutually_exclusive_group()
     g.add_argument("--workers", type=int, default=None, help="sandboxed worker processes (default: one per core)")
     g.add_argument("--dask", metavar="ADDR", help="tcp://HOST:PORT of a Dask scheduler, or 'local'")
-    s.add_argument("--serial", action="store_true", help="run in this process (no isolation; for debugging)")
+    s.add_argument("--serial", action="store_true", help="run in this process, for debugging: no isolation, no time or memory limit")
     s.add_argument("--quiet", action="store_true", help="no progress output")
     s.set_defaults(func=_cmd_tune)

@@ -116,7 +116,20 @@ def objective(runs, penalty: float) -> float:
     return float(np.mean(per_problem)) if per_problem else float(penalty)
 
 
-def _targets(spec: CampaignSpec, registry) -> list[_Target]:
+def study_identity(spec: CampaignSpec, ex: Experiment, pe: PlannerEntry, dims: list[Dimension], seed: int,
+                   penalty: float) -> str:
+    """A digest of everything a study's trials depend on: the entry (planner, fixed parameters such as ants and
+    iterations, search space), its problems, runs, seeds and budget, the time limit, the TPE seed and the penalty.
+    A study is reused only under the same settings; other settings get a study of their own."""
+    import hashlib
+
+    what = repr((pe.name, sorted(pe.params.items()), sorted((k, repr(v)) for k, v in pe.tune.items()),
+                 [(d.name, repr(d.distribution())) for d in dims], ex.maps, ex.runs, ex.seed, ex.budget,
+                 spec.time_limit, spec.memory_limit, int(seed), float(penalty)))
+    return hashlib.sha256(what.encode()).hexdigest()[:12]
+
+
+def _targets(spec: CampaignSpec, registry, seed: int = 0, penalty: float = 100.0) -> list[_Target]:
     out = []
     for ex in spec.experiments:
         for pe in ex.planners:
@@ -125,7 +138,8 @@ def _targets(spec: CampaignSpec, registry) -> list[_Target]:
             dims = search_space(cls.Params, cls.configure(pe.params).params, pe.tune, owner)
             if not dims:
                 raise SpecError(f"{owner}: nothing to tune (no parameter of {pe.name!r} declares a search space; add tune = {{...}})")
-            out.append(_Target(ex, pe, f"{spec.name}/{ex.name}/{pe.label}", dims))
+            ident = study_identity(spec, ex, pe, dims, seed, penalty)
+            out.append(_Target(ex, pe, f"{spec.name}/{ex.name}/{pe.label}#{ident}", dims))
     labels = [t.entry.label for t in out]
     dup = sorted({x for x in labels if labels.count(x) > 1})
     if dup:
@@ -154,10 +168,6 @@ def tune_spec(spec: CampaignSpec, store_path: str | FsPath, executor, registry, 
               penalty: float = 100.0, log: Callable[[str], None] | None = None) -> TuneSummary:
     """Tune every planner entry of ``spec`` with ``trials`` TPE trials each; the store keeps studies and runs."""
     import optuna
-    from optuna.samplers import TPESampler
-
-    from planbench.harness.campaign import run_campaign
-    from planbench.harness.results import load_runs
 
     if trials < 1:
         raise PlanbenchError("--trials must be >= 1")
@@ -165,7 +175,19 @@ def tune_spec(spec: CampaignSpec, store_path: str | FsPath, executor, registry, 
     t0 = time.perf_counter()
     store_path = FsPath(store_path).resolve()
     store_path.parent.mkdir(parents=True, exist_ok=True)
-    targets = _targets(spec, registry)
+    targets = _targets(spec, registry, seed, penalty)
+    from planbench.harness.store import store_lock
+
+    with store_lock(store_path):  # one writer per store: a second tune or run of it is told it is busy
+        return _tune(spec, store_path, executor, registry, targets, trials, seed, penalty, log, t0)
+
+
+def _tune(spec, store_path, executor, registry, targets, trials, seed, penalty, log, t0) -> TuneSummary:
+    import optuna
+    from optuna.samplers import TPESampler
+
+    from planbench.harness.campaign import run_campaign
+    from planbench.harness.results import load_runs
     from planbench.harness.store import Store
 
     Store(store_path).close()  # our tables first: the file is then a planbench store that also holds the studies

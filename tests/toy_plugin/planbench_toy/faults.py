@@ -15,6 +15,7 @@ import planbench as pb
 class FaultParams:
     seconds: float = field(default=30.0, metadata={"doc": "how long a sleeping toy sleeps"})
     mib: int = field(default=4096, metadata={"doc": "how much memory toy-hog asks for"})
+    points: int = field(default=1_000_000, metadata={"doc": "how many cells toy-bounce's path has"})
 
 
 def _bfs(problem, seed=0):
@@ -140,4 +141,56 @@ class RaisesBase(_Fault):
 
 
 
-ALL = (Prints, BigIterations, Exits, Lingers, SolvedNoPath, FailedWithPath, Tampers, Hogs, Spawns, RaisesBase)
+def _record_pid(pid: int) -> None:
+    with open(os.environ.get("TOY_SPAWN_PIDFILE", os.devnull), "a") as f:
+        f.write(f"{pid}\n")
+
+
+class SpawnsSessions(_Fault):
+    """Starts 3 `sleep`s in sessions of their own (``setsid``), then sleeps ``seconds`` (0: returns at once, solved)."""
+
+    name = "toy-setsid"
+
+    def plan(self, problem, *, seed=0, budget=None):
+        for _ in range(3):
+            _record_pid(subprocess.Popen(["sleep", "10000"], start_new_session=True).pid)
+        time.sleep(self.params.seconds)
+        return _bfs(problem, seed)
+
+
+class DoubleForks(_Fault):
+    """Starts a `sleep` through a shell that exits at once (a double fork: the sleep is orphaned), then succeeds."""
+
+    name = "toy-doublefork"
+
+    def plan(self, problem, *, seed=0, budget=None):
+        out = subprocess.run(["sh", "-c", "sleep 10000 > /dev/null 2>&1 & echo $!"], capture_output=True, text=True)
+        _record_pid(int(out.stdout.strip()))
+        return _bfs(problem, seed)
+
+
+class Bounces(_Fault):
+    """A legal path of ``points`` cells that bounces between its first two cells before going on."""
+
+    name = "toy-bounce"
+
+    def plan(self, problem, *, seed=0, budget=None):
+        cells = list(_bfs(problem, seed).path.cells)
+        a, b = tuple(cells[0]), tuple(cells[1])
+        n = max(0, self.params.points - len(cells)) // 2 * 2
+        path = pb.Path.from_cells([a, b] * (n // 2) + [tuple(c) for c in cells])
+        return pb.PlanResult(path, "solved", [path.length], 1)
+
+
+class SlowWarm(pb.Planner):
+    """Plans in ``seconds`` with the default ``warm_up`` (which plans once): warming up must not cost a run its limit."""
+
+    name = "toy-slowwarm"
+    Params = FaultParams
+
+    def plan(self, problem, *, seed=0, budget=None):
+        time.sleep(self.params.seconds)
+        return _bfs(problem, seed)
+
+
+ALL = (SpawnsSessions, DoubleForks, Bounces, SlowWarm, Prints, BigIterations, Exits, Lingers, SolvedNoPath, FailedWithPath, Tampers, Hogs, Spawns, RaisesBase)
