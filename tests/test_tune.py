@@ -162,3 +162,26 @@ def test_tune_errors_are_one_line(tmp_path):
     spec = write_spec(tmp_path, PLANNERS.replace("tune = { beta = [1, 10]", "tune = { beta = [10, 1]"))
     r = cli("tune", spec, "-o", tmp_path / "x.toml", "--trials", 2, "--serial")
     assert r.returncode == 2 and "low < high" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_a_study_belongs_to_its_settings(tmp_path):
+    """Another --penalty, --seed, or ants/iterations reused the old study ("0 trials computed") and wrote its results."""
+    spec = write_spec(tmp_path, PLANNERS)
+    store = tmp_path / "s.sqlite"
+
+    def tune(out, *extra):
+        r = cli("tune", spec, "-o", tmp_path / out, "--trials", 2, "--store", store, "--serial", "--quiet", *extra)
+        assert r.returncode == 0, r.stderr
+        return r.stdout
+
+    assert "4 trials computed, 0 already in" in tune("a.toml")
+    assert "0 trials computed, 4 already in" in tune("a2.toml")  # the same settings resume the same studies
+    assert "4 trials computed, 0 already in" in tune("b.toml", "--penalty", "50")
+    assert "4 trials computed, 0 already in" in tune("c.toml", "--seed", "7")
+    spec.write_text(spec.read_text().replace("iterations = 4", "iterations = 5"))
+    assert "4 trials computed, 0 already in" in tune("d.toml")
+    assert (tmp_path / "a.toml").read_text() == (tmp_path / "a2.toml").read_text()
+    assert tomllib.loads((tmp_path / "d.toml").read_text())["MMAS"]["params"]["iterations"] == 5
+    with sqlite3.connect(store) as db:
+        names = [r[0] for r in db.execute("SELECT study_name FROM studies ORDER BY study_id")]
+    assert len(names) == 8 and len(set(names)) == 8 and all("#" in n for n in names)
