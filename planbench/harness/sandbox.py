@@ -13,10 +13,10 @@ from the parent's (a plugin that fails to import there) is a ``HarnessError`` be
 stored result. A run with a ``memory_limit`` gets it as RLIMIT_AS headroom over the child's current
 address space, so running out is a recorded ``memory`` run instead of a machine brought to its knees.
 
-The process the parent starts is a *keeper*: a Linux child subreaper that forks the worker and then only
-waits. Every process a run starts stays below the keeper, even one that calls ``setsid`` or forks twice, so
-after each request (a successful run too) the worker kills its own children and the keeper every orphan,
-and a discarded or orphaned sandbox (timeout, parent gone) takes all of them with it. When the parent has
+The process the parent starts is a *keeper* that forks the worker and then only waits; both are Linux child
+subreapers, so every process a run starts stays below them, even one that calls ``setsid`` or forks twice.
+After each request (a successful run too) the worker kills every child it has left, and a discarded or
+orphaned sandbox (timeout, parent gone) has its keeper kill the worker and all of them. When the parent has
 one thread only (``plan``, a pool being set up), the keeper is forked from it instead of started afresh, so
 the worker reuses every module the parent imported (the registry and the planner's compiled code) instead of
 importing them again; from a threaded process (pool restarts, Dask workers) it starts as a fresh interpreter.
@@ -46,7 +46,6 @@ from planbench.processes import (MAX_TIME_LIMIT, PARENT_VAR, become_subreaper, c
 
 _HEADER = struct.Struct("!Q")
 WATCH_VAR = "PLANBENCH_WATCH_FD"
-KEEPER_VAR = "PLANBENCH_KEEPER_FDS"
 FORKED_VAR = "PLANBENCH_FORKED"
 SPAWN_VAR = "PLANBENCH_SANDBOX_SPAWN"  # set to 1: always start workers as fresh interpreters (no fork)
 STARTUP_LIMIT = 180.0
@@ -416,59 +415,42 @@ def _warm_referee() -> None:
 def _become_keeper() -> None:
     """Fork the worker and stay behind as its keeper; returns only in the worker.
 
-    The keeper is a child subreaper (so every orphan of the run, ``setsid`` or double-forked, becomes its
-    child) and blocks on three things: the watch pipe, whose only writer is the parent (EOF: the parent
-    died, even by SIGKILL, or discarded the sandbox), a request pipe from the worker (kill every orphan now:
-    the end of a request), and the worker's own exit. It then kills what is left below it and exits with
-    the worker's status, so the parent reads the worker's signal or exit code as before. Forked first
-    thing, before any thread or plugin exists."""
+    Keeper and worker are both child subreapers, so an orphan of the run (``setsid`` or double-forked)
+    becomes the worker's child, or the keeper's once the worker is gone. The keeper blocks on the watch
+    pipe, whose only writer is the parent (EOF: the parent died, even by SIGKILL, or discarded the sandbox
+    after a timeout), and on the worker's exit; it then kills what is left below it and exits with the
+    worker's status, so the parent reads the worker's signal or exit code as before. Forked first thing,
+    before any thread or plugin exists."""
     import selectors as sels
 
     fd = os.environ.get(WATCH_VAR, "")
     watch = int(fd) if fd.isdigit() else None
     become_subreaper()
-    ctl_r, ctl_w = os.pipe()
-    ack_r, ack_w = os.pipe()
     os.environ[PARENT_VAR] = str(os.getpid())  # the worker's parent is this keeper (die_with_parent)
     worker = os.fork()
     if worker == 0:
-        os.close(ctl_r)
-        os.close(ack_w)
         if watch is not None:
             os.close(watch)
-        os.environ[KEEPER_VAR] = f"{ctl_w},{ack_r}"
+        become_subreaper()
         return
-    os.close(ctl_w)
-    os.close(ack_r)
     for std in (0, 1):  # the parent must see EOF on the protocol pipes when the worker dies
         os.close(std)
     sel = sels.DefaultSelector()
     pidfd = os.pidfd_open(worker) if hasattr(os, "pidfd_open") else None
     if pidfd is not None:
         sel.register(pidfd, sels.EVENT_READ, "worker")
-    sel.register(ctl_r, sels.EVENT_READ, "request")
     if watch is not None:
         sel.register(watch, sels.EVENT_READ, "watch")
     status = None
-    try:
-        while status is None:
-            for key, _ in sel.select(None if pidfd is not None else 0.2):
-                if key.data == "request":
-                    data = os.read(ctl_r, 64)
-                    if not data:
-                        sel.unregister(ctl_r)
-                        continue
-                    kill_children(keep=(worker,))
-                    os.write(ack_w, b"k" * len(data))
-                elif key.data == "watch":
-                    if not os.read(watch, 1):
-                        kill_children()  # the worker first among them
-                        os._exit(0)
-            got, st = os.waitpid(worker, os.WNOHANG)
-            if got:
-                status = st
-    finally:
-        kill_children(keep=() if status is not None else (worker,))
+    while status is None:
+        for key, _ in sel.select(None if pidfd is not None else 0.2):
+            if key.data == "watch" and not os.read(watch, 1):
+                kill_children()  # the worker first among them, then what it left to us
+                os._exit(0)
+        got, st = os.waitpid(worker, os.WNOHANG)
+        if got:
+            status = st
+    kill_children()
     code = os.waitstatus_to_exitcode(status)
     if code < 0:
         try:
@@ -480,16 +462,12 @@ def _become_keeper() -> None:
 
 
 def _sweep() -> None:
-    """In the worker, after each request: kill this process's children, then ask the keeper to kill the orphans."""
+    """In the worker, after each request: kill every process the request left (all are our children: subreaper)."""
+    try:
+        os.waitid(os.P_ALL, 0, os.WEXITED | os.WNOHANG | os.WNOWAIT)
+    except ChildProcessError:
+        return  # no child at all, so no descendant either: the cheap common case
     kill_children()
-    fds = os.environ.get(KEEPER_VAR, "")
-    if "," in fds:
-        ctl_w, ack_r = (int(x) for x in fds.split(","))
-        try:
-            os.write(ctl_w, b"c")
-            os.read(ack_r, 1)
-        except OSError:
-            pass
 
 
 MAX_PATH_POINTS = 250_000  # points a returned path (or smoothed path) may have; more is an invalid run
