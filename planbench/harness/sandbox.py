@@ -247,6 +247,8 @@ class Sandbox:
         self.errlog = tempfile.TemporaryFile()
         watch_r, self.watch = os.pipe()  # only this process holds the write end: its death is the keeper's EOF
         forked = self.fork if self.fork is not None else can_fork()
+        if forked:
+            _warm_referee()  # here, once: every forked child then holds the referee's compiled code already
         try:
             if forked:
                 self.proc = _fork_keeper(self.errlog.fileno(), watch_r)
@@ -399,8 +401,15 @@ def limit_memory(mib: float | None) -> None:
     resource.setrlimit(resource.RLIMIT_AS, (want, hard))
 
 
+_referee_warm = False
+
+
 def _warm_referee() -> None:
-    """Load the referee's compiled code before the first run, so no run's time limit pays for it."""
+    """Load the referee's compiled code before the first run, so no run's time limit pays for it (once per process)."""
+    global _referee_warm
+    if _referee_warm:
+        return
+    _referee_warm = True
     import numpy as np
 
     from planbench.core.gridmap import GridMap
