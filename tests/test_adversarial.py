@@ -114,6 +114,7 @@ def test_a_failing_metric_is_recorded_and_the_campaign_goes_on(toy_site, tmp_pat
     spec = _spec(tmp_path, [("toy-bfs", {})], campaign="time_limit = 2", runs=2)
     r = _cli("run", spec, "--workers", "1", "--quiet", env=dict(toy_env(toy_site), TOY_METRIC=how))
     assert r.returncode == 0 and "2 runs" in r.stdout and "0 failed" in r.stdout, (r.stdout, r.stderr)
+    assert "metric 'toy-bad' failed on 2 runs" in r.stdout and needle in r.stdout
     rows = _rows(tmp_path / "spec.sqlite", "status, valid, length, info")
     assert [x[:3] for x in rows] == [("solved", 1, pytest.approx(6.0))] * 2
     for row in rows:

@@ -36,6 +36,7 @@ class CampaignSummary:
     retried: int = 0
     failures: dict[tuple[str, str], list] = field(default_factory=dict)  # (status, reason shape) -> [count, example]
     stored_failures: int = 0  # failed runs of the campaign left in the store after this call
+    metric_failures: dict[str, list] = field(default_factory=dict)  # plugin metric -> [runs it failed on, example]
 
     def lines(self, name: str, spec_file: str | None = None) -> list[str]:
         """The closing lines of `planbench run`: totals, one line per kind of failure, and how to retry."""
@@ -43,6 +44,8 @@ class CampaignSummary:
                + (f" ({self.retried} retried)" if self.retried else "") + f", {self.failed} failed or invalid"]
         for (status, _), (count, example) in sorted(self.failures.items(), key=lambda kv: -kv[1][0]):
             out.append(f"  {count} {status}: {example}")
+        for name, (count, example) in sorted(self.metric_failures.items()):
+            out.append(f"  metric {name!r} failed on {count} runs (stored as null, the runs kept): {example}")
         if self.stored_failures:
             how = f"planbench run {spec_file} --retry-failed" if spec_file else "--retry-failed"
             out.append(f"{self.stored_failures} stored runs ended in {'/'.join(RETRY_STATUSES)}; "
@@ -288,6 +291,11 @@ def _run(spec: CampaignSpec, tasks: list[Task], store_path, executor, registry, 
         try:
             for task, record in executor.map(todo):
                 referee_again(task, record, registry.metrics)
+                out = record.get("outcome")
+                for k, why in (out.info.items() if out is not None else ()):
+                    if k.startswith("metric_error:"):
+                        entry = summary.metric_failures.setdefault(k.split(":", 1)[1], [0, why])
+                        entry[0] += 1
                 bad = is_failure(record)
                 if bad:
                     summary.failed += 1
