@@ -159,12 +159,12 @@ class SpawnsSessions(_Fault):
 
 
 class DoubleForks(_Fault):
-    """Starts a `sleep` through a shell that exits at once (a double fork: the sleep is orphaned), then succeeds."""
+    """Daemonises a `sleep` the classic way (a shell that exits at once, the sleep in a session of its own), then succeeds."""
 
     name = "toy-doublefork"
 
     def plan(self, problem, *, seed=0, budget=None):
-        out = subprocess.run(["sh", "-c", "sleep 10000 > /dev/null 2>&1 & echo $!"], capture_output=True, text=True)
+        out = subprocess.run(["sh", "-c", "setsid sleep 10000 > /dev/null 2>&1 & echo $!"], capture_output=True, text=True)
         _record_pid(int(out.stdout.strip()))
         return _bfs(problem, seed)
 
