@@ -1,32 +1,42 @@
-"""planbench: a plugin framework for fair, reproducible comparisons of path planners on grid maps."""
-from planbench.core import CORNER_RULES, GridMap, NoParams, Path, PlanResult, Planner, Problem, Smoother, make_params
-from planbench.errors import (
-    HarnessError,
-    MapFormatError,
-    ParameterError,
-    PlanbenchError,
-    PlannerCheckError,
-    PluginError,
-    ProblemError,
-    ReportError,
-    SpecError,
-    StoreError,
-    UnknownPluginError,
-)
-from planbench.evaluate import RunOutcome, run_once
-from planbench.formats import MapFormat, Metric, ScenarioLine, read_map
-from planbench.hookspecs import hookimpl
-from planbench.metrics import Aggregate, aggregate, convergence_generation
-from planbench.referee import Verdict, check_path
-from planbench.processes import child_command, child_env, die_with_parent, kill_group, signal_name
+"""planbench: a plugin framework for fair, reproducible comparisons of path planners on grid maps.
+
+Every public name is loaded on first use (PEP 562), so ``import planbench`` costs nothing and a
+command, a worker or a plugin pays only for what it touches. Plugins import from ``planbench`` itself
+or from the documented public modules in ``PUBLIC_MODULES``.
+"""
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+# Bound now (it is cheap): the function `registry`, not the submodule of the same name, is `planbench.registry`.
 from planbench.registry import Registry, registry
-from planbench.seeds import SEED_MAX, generator_seed
 
 __version__ = "0.1.0"
 
-# Campaign, report and export functions pull in pandas, SQLite and matplotlib: loaded on first use so
-# that `import planbench` (and every worker process) stays quick.
-_LAZY = {
+# Modules a plugin may import by name besides ``planbench``: the data model and interfaces, map formats and
+# metrics, the hooks and errors. Anything else (harness, report, cli, ...) is internal.
+PUBLIC_MODULES = (
+    "planbench", "planbench.core", "planbench.core.gridmap", "planbench.core.interfaces", "planbench.core.model",
+    "planbench.errors", "planbench.formats", "planbench.hookspecs", "planbench.metrics", "planbench.seeds",
+)
+
+_ERRORS = ("HarnessError", "MapFormatError", "ParameterError", "PlanbenchError", "PlannerCheckError", "PluginError",
+           "ProblemError", "ReportError", "SpecError", "StoreError", "UnknownPluginError")
+
+_LAZY: dict[str, str] = {
+    **{n: "planbench.core" for n in ("CORNER_RULES", "GridMap", "NoParams", "Path", "PlanResult", "Planner", "Problem",
+                                     "Smoother", "make_params")},
+    **{n: "planbench.errors" for n in _ERRORS},
+    "RunOutcome": "planbench.evaluate", "run_once": "planbench.evaluate",
+    "MapFormat": "planbench.formats", "Metric": "planbench.formats", "ScenarioLine": "planbench.formats",
+    "read_map": "planbench.formats",
+    "hookimpl": "planbench.hookspecs",
+    "Aggregate": "planbench.metrics", "aggregate": "planbench.metrics", "convergence_generation": "planbench.metrics",
+    "Verdict": "planbench.referee", "check_path": "planbench.referee",
+    **{n: "planbench.processes" for n in ("child_command", "child_env", "die_with_parent", "kill_group", "signal_name")},
+    "SEED_MAX": "planbench.seeds", "generator_seed": "planbench.seeds",
+    # campaigns, reports and export pull in pandas, SQLite and matplotlib
     "load_spec": "planbench.harness", "run_campaign": "planbench.harness", "make_executor": "planbench.harness",
     "load_runs": "planbench.harness", "aggregate_table": "planbench.harness", "build_report": "planbench.report",
     "write_ompl_logs": "planbench.export_ompl", "check_planner": "planbench.testing",
@@ -34,19 +44,15 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> Any:
     if name in _LAZY:
-        import importlib
-
-        return getattr(importlib.import_module(_LAZY[name]), name)
+        value = globals()[name] = getattr(importlib.import_module(_LAZY[name]), name)
+        return value
     raise AttributeError(f"module 'planbench' has no attribute {name!r}")
 
-__all__ = [
-    "Aggregate", "CORNER_RULES", "HarnessError", "SEED_MAX", "child_command", "child_env", "die_with_parent", "generator_seed",
-    "kill_group", "signal_name", "GridMap", "MapFormat", "MapFormatError", "Metric", "NoParams", "ParameterError",
-    "Path", "PlanResult", "PlanbenchError", "Planner", "PlannerCheckError", "PluginError", "Problem", "ProblemError",
-    "Registry", "ReportError",
-    "RunOutcome", "ScenarioLine", "Smoother", "SpecError", "StoreError", "UnknownPluginError", "Verdict",
-    "aggregate", "check_path", "convergence_generation", "hookimpl", "make_params", "read_map", "registry", "run_once",
-    *_LAZY,
-]
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
+
+__all__ = sorted([*_LAZY, "Registry", "registry"])

@@ -4,7 +4,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from pathlib import Path as FsPath
-from typing import Callable, ClassVar
+from typing import Callable, ClassVar, Mapping
 
 from planbench.core.gridmap import GridMap
 from planbench.errors import MapFormatError, PluginError
@@ -59,8 +59,13 @@ def format_for(path: FsPath, formats: dict[str, MapFormat]) -> MapFormat:
     raise MapFormatError(f"{path}: no map format reads {suffix or 'files without a suffix'!r}; known suffixes: {', '.join(known)}")
 
 
-def read_map(path: str | FsPath, formats: dict[str, MapFormat], diagonal: str | None = None) -> GridMap:
-    """Load a map file with the format its suffix names; ``diagonal`` overrides the file's corner rule."""
+def read_map(path: str | FsPath, formats: Mapping[str, MapFormat] | None = None, diagonal: str | None = None) -> GridMap:
+    """Load a map file with the format its suffix names (the installed formats by default); ``diagonal`` overrides
+    the file's corner rule."""
+    if formats is None:
+        from planbench.registry import registry
+
+        formats = registry().formats
     p = FsPath(path)
     if not p.is_file():
         raise MapFormatError(f"{p}: no such map file")

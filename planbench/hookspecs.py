@@ -1,4 +1,7 @@
-"""The hooks a planbench plugin implements, each handed a ``register`` callable (pluggy)."""
+"""The hooks a planbench plugin implements, each handed a ``register`` callable (pluggy).
+
+``register(obj)`` registers an object at once; ``register.lazy(name, "module:Attribute")`` declares it
+so that its module is imported only when the name is asked for (see ``planbench.registry``)."""
 from __future__ import annotations
 
 from typing import Callable
@@ -11,12 +14,12 @@ hookimpl = pluggy.HookimplMarker("planbench")
 
 @hookspec
 def register_planners(register: Callable) -> None:
-    """Call ``register(PlannerClass)`` for each planner the plugin provides."""
+    """Call ``register(PlannerClass)`` (or ``register.lazy(name, "module:Class")``) for each planner provided."""
 
 
 @hookspec
 def register_smoothers(register: Callable) -> None:
-    """Call ``register(SmootherClass)`` for each path smoother."""
+    """Call ``register(SmootherClass)`` (or ``register.lazy(name, "module:Class")``) for each path smoother."""
 
 
 @hookspec

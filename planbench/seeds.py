@@ -6,8 +6,6 @@ SeedSequence, which reads every bit of it.
 """
 from __future__ import annotations
 
-import numpy as np
-
 INT64_MAX = 2**63 - 1  # SQLite's integers: every count and seed the harness stores fits
 SEED_MAX = INT64_MAX
 
@@ -17,5 +15,7 @@ def generator_seed(seed: int, size: int = 2**32) -> int:
     seed = int(seed)
     if 0 <= seed < size:
         return seed
+    import numpy as np  # here, not at the top: the command line reads SEED_MAX without loading numpy
+
     state = np.random.SeedSequence(abs(seed), spawn_key=(1,) if seed < 0 else ()).generate_state(2, np.uint64)
     return int((int(state[0]) << 64 | int(state[1])) % size)

@@ -1,12 +1,16 @@
 """`planbench generate KIND -o DIR`: write a generated map family as Moving AI .map + .scen files to share it."""
 from __future__ import annotations
 
-from planbench.generate.family import DEFAULT_PROBLEMS, KINDS
+# Each family's shape key and default, repeated here so that building the parser imports no numpy (a test
+# checks they agree with planbench.generate.family.KINDS and DEFAULT_PROBLEMS).
+SHAPES: dict[str, tuple[str, float]] = {"random": ("density", 0.2), "maze": ("corridor", 1), "rooms": ("room", 8)}
+DEFAULT_PROBLEMS = 10
 
 
 def _cmd_generate(args) -> int:
     from planbench.errors import SpecError
     from planbench.generate import Family, write_family
+    from planbench.generate.family import KINDS
 
     shape_key, _, _, default = KINDS[args.kind]
     given = {k: getattr(args, k) for k in ("density", "corridor", "room") if getattr(args, k) is not None}
@@ -28,13 +32,13 @@ def add_command(sub) -> None:
     from planbench.cli.args import run_seed
 
     s = sub.add_parser("generate", help="write a generated map family (random, maze, rooms) as Moving AI .map + .scen files")
-    s.add_argument("kind", choices=tuple(KINDS))
+    s.add_argument("kind", choices=tuple(SHAPES))
     s.add_argument("-o", "--output", required=True, help="folder for NAME-i.map, NAME-i.scen and NAME.family.toml")
     s.add_argument("--name", help="family name (default KIND-WxH); map i is NAME-i")
     s.add_argument("--size", type=int, nargs=2, metavar=("W", "H"), default=(32, 32), help="map size in cells (default 32 32)")
-    s.add_argument("--density", type=float, help=f"random: obstacle share (default {KINDS['random'][3]:g})")
-    s.add_argument("--corridor", type=int, help=f"maze: corridor width in cells (default {KINDS['maze'][3]:g})")
-    s.add_argument("--room", type=int, help=f"rooms: room size in cells (default {KINDS['rooms'][3]:g})")
+    s.add_argument("--density", type=float, help=f"random: obstacle share (default {SHAPES['random'][1]:g})")
+    s.add_argument("--corridor", type=int, help=f"maze: corridor width in cells (default {SHAPES['maze'][1]:g})")
+    s.add_argument("--room", type=int, help=f"rooms: room size in cells (default {SHAPES['rooms'][1]:g})")
     s.add_argument("--count", type=int, default=1, help="maps (default 1)")
     s.add_argument("--problems", type=int, default=DEFAULT_PROBLEMS,
                    help=f"start/goal pairs per map, spread over length buckets (default {DEFAULT_PROBLEMS})")

@@ -94,13 +94,24 @@ def _cmd_plan(args) -> int:
         print(f"  status {out.status}, valid {out.valid}" + (f" ({out.reason})" if out.reason else ""))
         if out.valid:
             m = out.metrics
-            print(f"  length {m['length']:.4f}, turns {m['turns']:.0f}, max curvature {m['max_curvature']:.3f}, "
-                  f"min clearance {m['min_clearance']:.3f}")
-        print(f"  iterations {out.iterations}, convergence generation {out.convergence_generation}, time {out.time_s * 1e3:.1f} ms")
+            print(f"  length {_num(m.get('length'), 4)}, turns {_num(m.get('turns'), 0)}, "
+                  f"max curvature {_num(m.get('max_curvature'), 3)}, min clearance {_num(m.get('min_clearance'), 3)}")
+        print(f"  iterations {out.iterations}, convergence generation {_num(out.convergence_generation, 0)}, "
+              f"time {out.time_s * 1e3:.1f} ms")
         if out.smoothed:
             s = out.smoothed
-            print(f"  smoothed by {s['smoother']}: valid {s['valid']}, length {s.get('length')}, max curvature {s.get('max_curvature')}")
+            print(f"  smoothed by {s['smoother']}: valid {s['valid']}, length {_num(s.get('length'), 4)}, "
+                  f"max curvature {_num(s.get('max_curvature'), 3)}")
     return 0 if out.status == "solved" and out.valid else 1
+
+
+def _num(v, digits: int) -> str:
+    """A metric rounded for reading: fixed decimals, 'inf'/'n/a' for an infinite or missing value."""
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "n/a"
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    return f"{v:.{digits}f}"
 
 
 PLOT_SUFFIXES = (".png", ".svg", ".pdf", ".jpg", ".jpeg")

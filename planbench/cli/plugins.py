@@ -3,26 +3,52 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 from typing import Any
 
 KINDS = ("planners", "smoothers", "formats", "metrics")
 
 
+_SENTENCE_END = re.compile(r"(?<=[.!?])\s+(?=[A-Z(`\"'])")
+
+
+def first_sentence(obj: Any) -> str:
+    """The first whole sentence of a docstring, even when it runs over several lines (never cut mid-sentence)."""
+    doc = (getattr(obj, "__doc__", None) or "").strip()
+    paragraph = " ".join(line.strip() for line in doc.split("\n\n", 1)[0].splitlines())
+    return _SENTENCE_END.split(paragraph, 1)[0] if paragraph else ""
+
+
+def _load(reg, kind: str, table, name: str) -> Any:
+    """The plugin object, or None with the load error kept in ``reg.broken`` (a listing shows the others)."""
+    from planbench.errors import PluginError
+
+    try:
+        return table[name]
+    except PluginError as exc:
+        reg.broken[f"{kind}:{name}"] = str(exc)
+        return None
+
+
 def _entries(reg) -> list[dict[str, Any]]:
-    """Every registered plugin as a plain dict: kind, name, one-line doc, distribution, and its details."""
-    from planbench.core.interfaces import describe_params, first_doc_line
+    """Every registered plugin as a plain dict: kind, name, first sentence of its doc, distribution, details."""
+    from planbench.core.interfaces import describe_params
 
     out: list[dict[str, Any]] = []
     for kind, table in (("planners", reg.planners), ("smoothers", reg.smoothers)):
         for name in sorted(table):
-            cls = table[name]
+            cls = _load(reg, kind[:-1], table, name)
+            if cls is None:
+                continue
             params = [{"name": p, "type": t, "default": d, "doc": doc} for p, t, d, doc in describe_params(cls.Params)]
-            out.append({"kind": kind, "name": name, "doc": first_doc_line(cls),
+            out.append({"kind": kind, "name": name, "doc": first_sentence(cls),
                         "distribution": reg.origins.get(f"{kind[:-1]}:{name}", ""), "params": params})
     for name in sorted(reg.formats):
-        fmt = reg.formats[name]
-        out.append({"kind": "formats", "name": name, "doc": first_doc_line(type(fmt)),
+        fmt = _load(reg, "format", reg.formats, name)
+        if fmt is None:
+            continue
+        out.append({"kind": "formats", "name": name, "doc": first_sentence(type(fmt)),
                     "distribution": reg.origins.get(f"format:{name}", ""), "suffixes": list(fmt.suffixes),
                     "writable": bool(fmt.writable)})
     for name in sorted(reg.metrics):

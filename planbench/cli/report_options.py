@@ -3,7 +3,9 @@ from __future__ import annotations
 
 import argparse
 
-from planbench.report.output import FORMATS, ReportOptions, parse_formats
+# The figure formats, repeated so that `--help` imports no report code (a test checks them against
+# planbench.report.output.FORMATS).
+FORMATS = ("png", "svg", "pdf")
 
 
 def add_report_options(parser: argparse.ArgumentParser) -> None:
@@ -16,7 +18,9 @@ def add_report_options(parser: argparse.ArgumentParser) -> None:
                         help="write into a non-empty folder that holds no earlier report (its files are kept)")
 
 
-def report_options(args: argparse.Namespace) -> ReportOptions:
+def report_options(args: argparse.Namespace):
     """The ReportOptions the command line asked for (a bad format or dpi is a ReportError: one line, exit 2)."""
+    from planbench.report.output import ReportOptions, parse_formats
+
     formats = tuple(f for text in (args.format or ["png"]) for f in parse_formats(text))
     return ReportOptions(formats, args.dpi, args.force)

@@ -77,11 +77,7 @@ def write_frame(stream, obj: Any) -> None:
 
 def plugin_fingerprint(reg) -> dict[str, Any]:
     """What a process loaded: planner and smoother names with versions, and the plugins that failed."""
-    return {
-        "planners": {n: c.version for n, c in sorted(reg.planners.items())},
-        "smoothers": {n: c.version for n, c in sorted(reg.smoothers.items())},
-        "broken": dict(sorted(reg.broken.items())),
-    }
+    return reg.fingerprint()  # a declared (lazy) plugin is identified without importing it
 
 
 def compare_fingerprints(parent: dict[str, Any], child: dict[str, Any]) -> str | None:

@@ -1,5 +1,5 @@
 """Built-in map formats: 0/1 text matrices, Moving AI .map/.scen, PNG/PGM images, ROS map_server YAML."""
-from planbench.hookspecs import hookimpl
+from planbench import hookimpl
 
 from planbench_formats.image import ImageFormat
 from planbench_formats.movingai import MovingAIMap, MovingAIScen

@@ -3,21 +3,29 @@
 Reeds-Shepp and Dubins curves are computed here (``curves.py``, compiled with numba); collision is
 checked for the same disc robot as the OMPL plugin, every ``sample_step`` along each motion, so the
 referee's exact check of the returned samples always agrees. Both claim headings and a turning radius,
-which the referee verifies.
+which the referee verifies. Declared lazily: nothing compiled is imported until one of them is asked for.
 """
-from planbench.hookspecs import hookimpl
+from importlib import import_module
 
-from planbench_kinematic.planners import HybridAStar, HybridParams
-from planbench_kinematic.smoother import RsShortcut, RsShortcutParams
+from planbench import hookimpl
 
-__all__ = ["HybridAStar", "HybridParams", "RsShortcut", "RsShortcutParams"]
+_EXPORTS = {"HybridAStar": "planbench_kinematic.planners", "HybridParams": "planbench_kinematic.planners",
+            "RsShortcut": "planbench_kinematic.smoother", "RsShortcutParams": "planbench_kinematic.smoother"}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(import_module(_EXPORTS[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @hookimpl
 def register_planners(register):
-    register(HybridAStar)
+    register.lazy("hybrid-astar", "planbench_kinematic.planners:HybridAStar")
 
 
 @hookimpl
 def register_smoothers(register):
-    register(RsShortcut)
+    register.lazy("rs-shortcut", "planbench_kinematic.smoother:RsShortcut")

@@ -3,7 +3,7 @@ import math
 
 from planbench import metrics as m
 from planbench.formats import Metric
-from planbench.hookspecs import hookimpl
+from planbench import hookimpl
 
 
 def _radius(path, problem) -> float:
