@@ -4,13 +4,24 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test test-all report tune bench clean
+.PHONY: setup warm test test-all report tune bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(MAKE) --no-print-directory warm
 	touch $(STAMP)
+
+# Compile (and cache) numba's kernels once, with the README's first commands, so that they answer at once later.
+# `plan` exits 1 when a capped ACO run finds no path: that still compiled everything it needed.
+WARM_PLAN := $(BIN)/planbench plan maps/map2.txt --start 0,0 --goal 39,39
+warm:
+	@echo "compiling planbench's kernels (first run only, about a minute)"
+	@$(BIN)/planbench check-map maps/map2.txt --start 0,0 --goal 39,39 > /dev/null
+	@for p in astar thetastar; do $(WARM_PLAN) --planner $$p --json > /dev/null || exit 1; done
+	@$(WARM_PLAN) --planner nms-eaco --param iterations=2 --json > /dev/null || test $$? -eq 1
+	@$(BIN)/planbench plan maps/movingai/map3.scen --planner acs --param iterations=2 --json > /dev/null || test $$? -eq 1
 
 setup: $(STAMP)
 

@@ -194,3 +194,25 @@ def test_parser_constants_agree_with_their_sources():
     assert generate.SHAPES == {k: (v[0], v[3]) for k, v in KINDS.items()}
     assert generate.DEFAULT_PROBLEMS == DEFAULT_PROBLEMS
     assert report_options.FORMATS == FORMATS
+
+
+def test_first_run_note_when_numba_has_no_cache(tmp_path):
+    """With an empty numba cache the note is printed; once a module's kernel is cached that module no longer counts."""
+    code = textwrap.dedent("""
+        import io, os, pathlib
+        from planbench.cli.firstrun import NOTE, note_compiling, uncompiled_modules
+        from planbench_search import kernels
+        import planbench.core.raycast
+        err = io.StringIO()
+        print(note_compiling(err), err.getvalue().strip() == NOTE)
+        before = uncompiled_modules()
+        index = pathlib.Path(kernels.astar._cache._cache_file._index_path)
+        index.parent.mkdir(parents=True, exist_ok=True)
+        index.touch()
+        print('planbench_search.kernels' in before, 'planbench_search.kernels' in uncompiled_modules(),
+              'planbench.core.raycast' in uncompiled_modules())
+    """)
+    env = {**__import__("os").environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["True", "True", "True", "False", "True"]

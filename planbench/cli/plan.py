@@ -77,6 +77,9 @@ def _cmd_plan(args) -> int:
     require_reachable(problem)
     if args.plot:
         check_plot_target(args.plot)
+    from planbench.cli.firstrun import note_compiling
+
+    note_compiling()
     out = _plan_in_sandbox(args, reg, problem, smoother_name)
     if args.plot:
         from planbench.plot import save_path_plot
