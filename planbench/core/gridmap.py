@@ -131,15 +131,12 @@ class GridMap:
     def centre_distance(self) -> np.ndarray:
         """float [H, W]: distance from each cell centre to the nearest occupied cell centre (inf without any).
 
-        One Euclidean distance transform per map (scipy.ndimage), so ``min_clearance`` bounds every
-        point in O(1) and measures exactly only the few that can hold the minimum.
+        One exact Euclidean distance transform per map (planbench.core.edt, compiled: no scipy in the referee),
+        so ``min_clearance`` bounds every point in O(1) and measures exactly only the few that can hold the minimum.
         """
-        if not self.occupied.any():
-            dist = np.full(self.occupied.shape, np.inf)
-        else:
-            from scipy.ndimage import distance_transform_edt  # not at import time: workers start quicker
+        from planbench.core.edt import centre_distance
 
-            dist = np.ascontiguousarray(distance_transform_edt(~self.occupied), dtype=np.float64)
+        dist = centre_distance(self.occupied)
         dist.setflags(write=False)
         return dist
 

@@ -8,8 +8,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components, dijkstra
 
 from planbench.core.gridmap import MOVE_COST, MOVES, GridMap
 
@@ -21,8 +19,10 @@ def bucket_of(optimum: float) -> int:
     return int(math.floor(optimum / BUCKET_WIDTH)) if math.isfinite(optimum) else -1
 
 
-def move_graph(grid: GridMap) -> csr_matrix:
+def move_graph(grid: GridMap):
     """The legal 8-connected moves of the map under its corner rule, as a sparse graph over cells y * W + x."""
+    from scipy.sparse import csr_matrix  # here, not at import: `plan` and the harness's workers never need scipy
+
     h, w = grid.occupied.shape
     mask = grid.move_mask
     src, dst, cost = [], [], []
@@ -38,6 +38,8 @@ def move_graph(grid: GridMap) -> csr_matrix:
 def pick_problems(grid: GridMap, count: int, rng: np.random.Generator) -> list[tuple[tuple[int, int], tuple[int, int]]]:
     """``count`` distinct (start, goal) cell pairs, each goal reachable from its start, problem k aimed at the
     (k + 0.5) / count quantile of the bucket range its start offers; [] when no two free cells are connected."""
+    from scipy.sparse.csgraph import connected_components, dijkstra
+
     h, w = grid.occupied.shape
     graph = move_graph(grid)
     _, label = connected_components(graph, directed=False)

@@ -15,7 +15,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import BSpline
 
 from planbench.core.interfaces import Smoother
 from planbench.core.model import Path, Problem
@@ -43,6 +42,8 @@ class BsplineParams:
 def clamped_bspline(ctrl: np.ndarray, samples: int, with_headings: bool = False):
     """Points of the clamped uniform B-spline over ``ctrl`` and, per point, the span it lies on (and, when
     asked, the tangent heading at each point)."""
+    from scipy.interpolate import BSpline  # here: listing the plugins need not load scipy
+
     n = len(ctrl)
     k = min(DEGREE, n - 1)
     spans = n - k
