@@ -190,16 +190,38 @@ def centres_collide(occ, x0, y0, x1, y1, closed) -> bool:
             if occ[y0 + sy * j, x0]:
                 return True
         return False
+    # Column i's row range is a floor or ceiling of N / 2a where N grows by 2b per column: both are kept as a
+    # quotient and remainder stepped like a DDA (no division inside the loop); the end columns are fixed:
+    # rows from 0 in the first column, up to b in the last, under either rule.
     two_a = 2 * a
+    step_q, step_r = divmod(2 * b, two_a)
+    lo_q, lo_r = divmod(b - a, two_a)  # N = b (2i - 1) - a for the lower edge of column i >= 1
+    hi_q, hi_r = divmod(b + a, two_a)  # N = b (2i + 1) + a for the upper edge of column i < a
     for i in range(a + 1):
-        lo2 = 2 * i - 1 if i > 0 else 0
-        hi2 = 2 * i + 1 if i < a else two_a
-        if closed:  # rows j with a(2j + 1) >= b lo2 and a(2j - 1) <= b hi2
-            j_lo = -((a - b * lo2) // two_a)
-            j_hi = (b * hi2 + a) // two_a
-        else:  # the same with strict inequalities: the interior must be entered
-            j_lo = (b * lo2 - a) // two_a + 1
-            j_hi = -((-(b * hi2 + a)) // two_a) - 1
+        if i == 0:
+            j_lo = 0
+        else:
+            if closed:  # rows j with a(2j + 1) >= b lo2: j >= ceil(N / 2a)
+                j_lo = lo_q + (1 if lo_r > 0 else 0)
+            else:  # the interior must be entered: j > floor(N / 2a)
+                j_lo = lo_q + 1
+            lo_q += step_q
+            lo_r += step_r
+            if lo_r >= two_a:
+                lo_r -= two_a
+                lo_q += 1
+        if i == a:
+            j_hi = b
+        else:
+            if closed:  # a(2j - 1) <= b hi2: j <= floor(N / 2a)
+                j_hi = hi_q
+            else:  # j < ceil(N / 2a)
+                j_hi = hi_q + (1 if hi_r > 0 else 0) - 1
+            hi_q += step_q
+            hi_r += step_r
+            if hi_r >= two_a:
+                hi_r -= two_a
+                hi_q += 1
         x = x0 + i
         for j in range(j_lo, j_hi + 1):
             if occ[y0 + sy * j, x]:
