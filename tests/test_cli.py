@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from tests.conftest import shared_map
+from tests.conftest import ROOT, shared_map
 
 
 def run_cli(*args, cwd=None):
@@ -112,3 +112,24 @@ def test_missing_map_and_usage_errors(tmp_path):
     assert r.returncode == 2 and "no such map file" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     r = run_cli("plan", tmp_path / "none.txt")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--planner" in r.stderr
+
+
+def test_dask_local_says_which_cluster_and_stores_every_run(tmp_path):
+    """`run --dask local` names its cluster in one stderr line and stores the same runs as the pool."""
+    spec = tmp_path / "tiny.toml"
+    spec.write_text('[campaign]\nname = "tiny"\nruns = 3\n[[maps]]\nfile = "%s"\nstart = [0, 0]\ngoal = [39, 39]\n'
+                    '[[planners]]\nname = "astar"\n[[planners]]\nname = "thetastar"\n' % (ROOT / "maps" / "map2.txt"))
+    r = run_cli("run", spec, "--dask", "local", "--workers", "2", "--store", tmp_path / "d.sqlite")
+    assert r.returncode == 0, r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if ln.startswith("dask: ")]
+    assert len(lines) == 1 and "local cluster, scheduler inproc://" in lines[0] and "2 in-process workers" in lines[0]
+    r2 = run_cli("run", spec, "--workers", "2", "--store", tmp_path / "p.sqlite")
+    assert r2.returncode == 0, r2.stderr
+    import sqlite3
+
+    def runs(p):
+        with sqlite3.connect(p) as db:
+            return sorted(db.execute("SELECT key, status, length FROM runs").fetchall())
+
+    assert len(runs(tmp_path / "d.sqlite")) == 6
+    assert runs(tmp_path / "d.sqlite") == runs(tmp_path / "p.sqlite")

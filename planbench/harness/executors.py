@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 import queue
+import sys
 import threading
 from typing import Iterable, Iterator
 
@@ -116,13 +117,25 @@ class PoolExecutor:
 
 
 _local = threading.local()
+_opened: list[Sandbox] = []  # every sandbox a Dask worker thread of this process opened (closed with a local cluster)
+_opened_lock = threading.Lock()
 
 
 def _thread_sandbox() -> Sandbox:
     box = getattr(_local, "sandbox", None)
     if box is None:
         box = _local.sandbox = Sandbox()
+        with _opened_lock:
+            _opened.append(box)
     return box
+
+
+def _close_local_sandboxes() -> None:
+    """Close the sandboxes that in-process Dask workers opened here (their threads are gone with the cluster)."""
+    with _opened_lock:
+        boxes, _opened[:] = list(_opened), []
+    for box in boxes:
+        box.close()
 
 
 def dask_plugins() -> dict:
@@ -212,8 +225,11 @@ class DaskExecutor:
         cluster = None
         try:
             if self.address == "local":
-                cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, silence_logs=40)
+                # Workers in this process (threads), each feeding its own sandboxed child: the sandbox is what
+                # isolates a run, so worker processes of their own would only add start-up (an interpreter that
+                # imports dask and planbench, then starts the sandbox) and one more hop per batch.
+                cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=False,
+                                       dashboard_address=_dashboard_address(), silence_logs=40)
                 client = Client(cluster)
             else:
                 probe_scheduler(self.address, DASK_CONNECT_TIMEOUT)
@@ -243,6 +259,7 @@ class DaskExecutor:
                 if diff:
                     raise HarnessError(f"Dask worker {w}: {diff}")
             n_workers = len(workers)
+            print(describe_cluster(client, cluster is not None), file=sys.stderr, flush=True)
             futures = {client.submit(dask_execute, c, key=f"planbench-runs-{c[0].key}-{len(c)}", pure=False, retries=0): c
                        for c in chunks(tasks, n_workers)}
             for fut in as_completed(futures):
@@ -259,6 +276,29 @@ class DaskExecutor:
             client.close()
             if cluster is not None:
                 cluster.close()
+                _close_local_sandboxes()
+
+
+def _dashboard_address() -> str | None:
+    """':0' (any free port) when Dask's dashboard can run (it needs bokeh), else None: no dashboard."""
+    import importlib.util
+
+    return ":0" if importlib.util.find_spec("bokeh") is not None else None
+
+
+def describe_cluster(client, local: bool) -> str:
+    """One line naming the cluster a campaign runs on: scheduler address, workers, dashboard."""
+    info = client.scheduler_info()
+    addresses = sorted(info.get("workers", {}))
+    threads = sum(w.get("nthreads", 1) for w in info.get("workers", {}).values())
+    served = "dashboard" in info.get("services", {}) and (not local or _dashboard_address() is not None)
+    link = client.dashboard_link if served else None
+    dash = f"dashboard {link}" if link else "no dashboard (it needs bokeh)"
+    if local:
+        return (f"dask: local cluster, scheduler {info.get('address', '?')}, {len(addresses)} in-process workers x 1 thread, "
+                f"each run in a sandboxed child process; {dash}")
+    shown = ", ".join(addresses[:4]) + (f", ... ({len(addresses)} in all)" if len(addresses) > 4 else "")
+    return f"dask: scheduler {info.get('address', '?')}, {len(addresses)} workers ({threads} threads): {shown}; {dash}"
 
 
 def make_executor(workers: int | None, dask: str | None, serial: bool = False):
