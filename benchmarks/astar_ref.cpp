@@ -3,9 +3,10 @@
 // tolerance 1e-9), same stale-entry skip, so it expands the same nodes up to ties in both f and g.
 //
 // stdin (binary, little-endian): int64 w, h, queries, repeats; uint8 mask[w*h]; int64 sx sy gx gy per query.
-// stdout: one line per query: "length expansions best_ns" (best of `repeats` timed runs).
+// stdout: one line per query: "length expansions best_ns" (best of `repeats` runs, CPU time of this thread, so a
+// loaded machine's preemption is not counted).
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -37,6 +38,12 @@ double octile(int64_t x0, int64_t y0, int64_t x1, int64_t y1) {
     return dx + dy + (SQRT2 - 2.0) * std::min(dx, dy);
 }
 
+int64_t thread_ns() {
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (int64_t)ts.tv_sec * 1000000000LL + ts.tv_nsec;
+}
+
 void read_all(void* dst, size_t n) {
     if (std::fread(dst, 1, n, stdin) != n) {
         std::fprintf(stderr, "astar_ref: short input\n");
@@ -66,7 +73,7 @@ int main() {
         int64_t expanded = 0;
         int64_t best = std::numeric_limits<int64_t>::max();
         for (int64_t r = 0; r < repeats; ++r) {
-            auto t0 = std::chrono::steady_clock::now();
+            const int64_t t0 = thread_ns();
             std::fill(g.begin(), g.end(), std::numeric_limits<double>::infinity());
             open.clear();
             const int64_t s = sy * w + sx, goal = gy * w + gx;
@@ -95,7 +102,7 @@ int main() {
                 }
             }
             length = g[goal];
-            auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count();
+            const int64_t ns = thread_ns() - t0;
             if (ns < best) best = ns;
         }
         std::printf("%.9f %lld %lld\n", length, (long long)expanded, (long long)best);

@@ -2,7 +2,7 @@
 
 512x512 map, 20 % random obstacles, no corner cutting. Both search the same move mask with the same costs and
 order, so they return the same lengths; expansions agree up to ties in both f and g (printed). Each query is
-timed as the best of REPEATS runs, the two implementations alternating per round so machine load hits both;
+timed as the best of REPEATS runs in CPU time of the thread (preemption on a loaded machine is not counted), the two implementations alternating per round so machine load hits both;
 prints the median time per query, ns per expansion and the ratio (target <= 1.3x). Skipped, with the reason,
 when g++ is absent.
 """
@@ -47,9 +47,9 @@ def run_ours(grid: GridMap, qs) -> list[tuple[float, int, float]]:
     for sx, sy, gx, gy in qs:
         best = math.inf
         for _ in range(REPEATS):
-            t0 = time.perf_counter()
+            t0 = time.thread_time()
             length, expanded, ws.heap = kernels.astar(mask, w, sx, sy, gx, gy, kernels.H_OCTILE, ws.g, ws.parent, ws.heap)
-            best = min(best, time.perf_counter() - t0)
+            best = min(best, time.thread_time() - t0)
         out.append((float(length), int(expanded), best))
     return out
 

@@ -10,6 +10,7 @@ import math
 
 import numba
 import numpy as np
+from numba import uint64 as U
 
 
 SQRT2 = math.sqrt(2.0)
@@ -39,19 +40,24 @@ def _grow(heap):
 
 @numba.njit(cache=True, inline="always")
 def _sift_up(heap, i, f, g, v):
-    """Move the hole at ``i`` up past every parent that (f, g) goes before, then fill it."""
+    """Move the hole at ``i`` up past every parent that (f, g) goes before, then fill it.
+
+    Rows are indexed as unsigned integers (U): numba then emits no negative-index wraparound test per access."""
     while i > 0:
         p = (i - 1) >> 2
-        if _before(f, g, heap[p, 0], heap[p, 1]):
-            heap[i, 0] = heap[p, 0]
-            heap[i, 1] = heap[p, 1]
-            heap[i, 2] = heap[p, 2]
+        pu = U(p)
+        if _before(f, g, heap[pu, U(0)], heap[pu, U(1)]):
+            iu = U(i)
+            heap[iu, U(0)] = heap[pu, U(0)]
+            heap[iu, U(1)] = heap[pu, U(1)]
+            heap[iu, U(2)] = heap[pu, U(2)]
             i = p
         else:
             break
-    heap[i, 0] = f
-    heap[i, 1] = g
-    heap[i, 2] = v
+    iu = U(i)
+    heap[iu, U(0)] = f
+    heap[iu, U(1)] = g
+    heap[iu, U(2)] = v
 
 
 @numba.njit(cache=True, inline="always")
@@ -80,13 +86,16 @@ def _pop(heap, n):
             break
         c = first
         for k in range(first + 1, min(first + 4, n)):
-            if _before(heap[k, 0], heap[k, 1], heap[c, 0], heap[c, 1]):
+            ku, cu = U(k), U(c)
+            if _before(heap[ku, U(0)], heap[ku, U(1)], heap[cu, U(0)], heap[cu, U(1)]):
                 c = k
-        heap[i, 0] = heap[c, 0]
-        heap[i, 1] = heap[c, 1]
-        heap[i, 2] = heap[c, 2]
+        iu, cu = U(i), U(c)
+        heap[iu, U(0)] = heap[cu, U(0)]
+        heap[iu, U(1)] = heap[cu, U(1)]
+        heap[iu, U(2)] = heap[cu, U(2)]
         i = c
-    _sift_up(heap, i, heap[n, 0], heap[n, 1], heap[n, 2])
+    nu = U(n)
+    _sift_up(heap, i, heap[nu, U(0)], heap[nu, U(1)], heap[nu, U(2)])
     return n
 
 
@@ -113,24 +122,25 @@ def astar(mask, w, sx, sy, gx, gy, heuristic, g, parent, heap):
         u = int(heap[0, 2])
         gu = heap[0, 1]
         n = _pop(heap, n)
-        if gu > g[u]:  # a stale entry: u was reached more cheaply since (the heuristic is consistent,
-            continue   # so the one entry with gu == g[u] is popped once and no closed set is needed)
+        if gu > g[U(u)]:  # a stale entry: u was reached more cheaply since (the heuristic is consistent,
+            continue      # so the one entry with gu == g[u] is popped once and no closed set is needed)
         expanded += 1
         if u == goal:
             break
         ux = u % w
         uy = u // w
-        moves = mask[u]
+        moves = mask[U(u)]
         for d in range(8):
             if not (moves >> d) & 1:
                 continue
             vx = ux + DX[d]
             vy = uy + DY[d]
             v = vy * w + vx
+            vu = U(v)  # cells are never negative: unsigned indices skip numba's wraparound test
             nd = gu + COST[d]
-            if nd < g[v]:
-                g[v] = nd
-                parent[v] = u
+            if nd < g[vu]:
+                g[vu] = nd
+                parent[vu] = u
                 if n == heap.shape[0]:
                     heap = _grow(heap)
                 n = _push(heap, n, nd + heuristic * _octile(vx, vy, gx, gy), nd, v)
