@@ -1,7 +1,8 @@
 """Campaign throughput with 1 and 2 workers (process pool and Dask LocalCluster) on a CPU-bound ACO campaign,
 and the harness overhead per run beyond the planner's own time.
 
-Targets: overhead <= 5 ms per run; 2 workers >= 1.7x one worker. Worker start-up (a fresh interpreter
+Targets: overhead <= 5 ms per run; 2 workers >= 1.7x one worker; `--dask local` with 2 workers at least as fast
+as the pool with 2 (whole campaign, start-up included). Worker start-up (a fresh interpreter
 that imports planbench and loads the compiled kernels) is measured separately and reported apart.
 """
 from __future__ import annotations
@@ -63,16 +64,21 @@ def main() -> None:
         el, rate, cycle, plan, n = timed(big, d / "serial.sqlite", SerialExecutor())
         print(f"serial (in-process): {el:6.2f} s, {rate:6.1f} runs/s; per run {1e3 / rate:6.2f} ms of which planner "
               f"{plan * 1e3:6.2f} ms (median) -> harness overhead {(1 / rate - plan) * 1e3:5.2f} ms/run")
+        elapsed = {}
         for name, ex in (("pool", PoolExecutor), ("dask local", lambda n: DaskExecutor("local", n))):
             rates = {}
             for workers in (1, 2):
                 el, rate, cycle, plan, n = timed(big, d / f"{name}{workers}.sqlite", ex(workers))
                 rates[workers] = rate
+                elapsed[name, workers] = el
                 over = (workers / rate - plan) * 1e3
                 extra = f", overhead {over:5.2f} ms/run beyond the planner's median {plan * 1e3:.2f} ms"
                 print(f"{name:<10} {workers} worker{'s' if workers > 1 else ' '}: {el:6.2f} s in all (start-up included), "
                       f"steady {rate:6.1f} runs/s{extra}")
             print(f"{name:<10} speed-up 2 vs 1 workers (steady state): {rates[2] / rates[1]:.2f}x")
+        ratio = elapsed["pool", 2] / elapsed["dask local", 2]
+        print(f"dask local 2 workers against pool 2 workers, whole campaign: {ratio:.2f}x as fast "
+              f"(target >= 1: {'met' if ratio >= 1 else 'MISSED'})")
 
 
 if __name__ == "__main__":
