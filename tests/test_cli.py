@@ -133,3 +133,32 @@ def test_dask_local_says_which_cluster_and_stores_every_run(tmp_path):
 
     assert len(runs(tmp_path / "d.sqlite")) == 6
     assert runs(tmp_path / "d.sqlite") == runs(tmp_path / "p.sqlite")
+
+
+def test_plugins_descriptions_are_whole_first_sentences():
+    """A docstring whose first sentence runs over two lines is shown whole; abbreviations do not end it."""
+    from planbench.cli.plugins import first_sentence
+
+    class Doc:
+        """Greedy pruning (see Eq. 15, e.g. the paper's
+        Fig. 3): jump to the farthest waypoint in sight. Then more.
+
+        Details."""
+
+    assert first_sentence(Doc) == ("Greedy pruning (see Eq. 15, e.g. the paper's Fig. 3): jump to the farthest "
+                                   "waypoint in sight.")
+    r = run_cli("plugins", "--kind", "planners")
+    assert r.returncode == 0, r.stderr
+    rows = {ln.split()[0]: ln.split(None, 1)[1] for ln in r.stdout.splitlines() if ln.startswith("  ")}
+    assert all(doc.rstrip().endswith((".", ")", "!")) for doc in rows.values()), rows
+
+
+def test_plan_text_output_is_rounded():
+    r = run_cli("plan", ROOT / "maps" / "map2.txt", "--start", "0,0", "--goal", "39,39", "--planner", "thetastar",
+                "--smoother", "bspline")
+    assert r.returncode == 0, r.stderr
+    import re
+
+    numbers = re.findall(r"\d+\.\d+", r.stdout)
+    assert numbers and all(len(n.split(".")[1]) <= 4 for n in numbers), r.stdout
+    assert "length " in r.stdout and "smoothed by bspline" in r.stdout
