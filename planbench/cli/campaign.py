@@ -27,6 +27,10 @@ def _cmd_run(args) -> int:
     reg = registry()
     executor = make_executor(args.workers, args.dask, serial=args.serial)
     spec = load_spec(args.spec, reg, tuned=args.tuned)
+    if not args.quiet:
+        from planbench.cli.firstrun import note_compiling
+
+        note_compiling()  # the spec's planners are loaded now: say so if their kernels have never been compiled
     store = args.store or str(FsPath(args.spec).with_suffix(".sqlite"))
     s = run_campaign(spec, store, executor, reg, quiet=args.quiet, retry_failed=args.retry_failed)
     print("\n".join(s.lines(spec.name, args.spec)))
