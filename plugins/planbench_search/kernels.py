@@ -10,6 +10,7 @@ import math
 
 import numba
 import numpy as np
+from numba import uint64 as U
 
 
 SQRT2 = math.sqrt(2.0)
@@ -39,19 +40,24 @@ def _grow(heap):
 
 @numba.njit(cache=True, inline="always")
 def _sift_up(heap, i, f, g, v):
-    """Move the hole at ``i`` up past every parent that (f, g) goes before, then fill it."""
+    """Move the hole at ``i`` up past every parent that (f, g) goes before, then fill it.
+
+    Rows are indexed as unsigned integers (U): numba then emits no negative-index wraparound test per access."""
     while i > 0:
         p = (i - 1) >> 2
-        if _before(f, g, heap[p, 0], heap[p, 1]):
-            heap[i, 0] = heap[p, 0]
-            heap[i, 1] = heap[p, 1]
-            heap[i, 2] = heap[p, 2]
+        pu = U(p)
+        if _before(f, g, heap[pu, U(0)], heap[pu, U(1)]):
+            iu = U(i)
+            heap[iu, U(0)] = heap[pu, U(0)]
+            heap[iu, U(1)] = heap[pu, U(1)]
+            heap[iu, U(2)] = heap[pu, U(2)]
             i = p
         else:
             break
-    heap[i, 0] = f
-    heap[i, 1] = g
-    heap[i, 2] = v
+    iu = U(i)
+    heap[iu, U(0)] = f
+    heap[iu, U(1)] = g
+    heap[iu, U(2)] = v
 
 
 @numba.njit(cache=True, inline="always")
@@ -80,13 +86,16 @@ def _pop(heap, n):
             break
         c = first
         for k in range(first + 1, min(first + 4, n)):
-            if _before(heap[k, 0], heap[k, 1], heap[c, 0], heap[c, 1]):
+            ku, cu = U(k), U(c)
+            if _before(heap[ku, U(0)], heap[ku, U(1)], heap[cu, U(0)], heap[cu, U(1)]):
                 c = k
-        heap[i, 0] = heap[c, 0]
-        heap[i, 1] = heap[c, 1]
-        heap[i, 2] = heap[c, 2]
+        iu, cu = U(i), U(c)
+        heap[iu, U(0)] = heap[cu, U(0)]
+        heap[iu, U(1)] = heap[cu, U(1)]
+        heap[iu, U(2)] = heap[cu, U(2)]
         i = c
-    _sift_up(heap, i, heap[n, 0], heap[n, 1], heap[n, 2])
+    nu = U(n)
+    _sift_up(heap, i, heap[nu, U(0)], heap[nu, U(1)], heap[nu, U(2)])
     return n
 
 
@@ -113,24 +122,25 @@ def astar(mask, w, sx, sy, gx, gy, heuristic, g, parent, heap):
         u = int(heap[0, 2])
         gu = heap[0, 1]
         n = _pop(heap, n)
-        if gu > g[u]:  # a stale entry: u was reached more cheaply since (the heuristic is consistent,
-            continue   # so the one entry with gu == g[u] is popped once and no closed set is needed)
+        if gu > g[U(u)]:  # a stale entry: u was reached more cheaply since (the heuristic is consistent,
+            continue      # so the one entry with gu == g[u] is popped once and no closed set is needed)
         expanded += 1
         if u == goal:
             break
         ux = u % w
         uy = u // w
-        moves = mask[u]
+        moves = mask[U(u)]
         for d in range(8):
             if not (moves >> d) & 1:
                 continue
             vx = ux + DX[d]
             vy = uy + DY[d]
             v = vy * w + vx
+            vu = U(v)  # cells are never negative: unsigned indices skip numba's wraparound test
             nd = gu + COST[d]
-            if nd < g[v]:
-                g[v] = nd
-                parent[v] = u
+            if nd < g[vu]:
+                g[vu] = nd
+                parent[vu] = u
                 if n == heap.shape[0]:
                     heap = _grow(heap)
                 n = _push(heap, n, nd + heuristic * _octile(vx, vy, gx, gy), nd, v)
@@ -190,16 +200,38 @@ def centres_collide(occ, x0, y0, x1, y1, closed) -> bool:
             if occ[y0 + sy * j, x0]:
                 return True
         return False
+    # Column i's row range is a floor or ceiling of N / 2a where N grows by 2b per column: both are kept as a
+    # quotient and remainder stepped like a DDA (no division inside the loop); the end columns are fixed:
+    # rows from 0 in the first column, up to b in the last, under either rule.
     two_a = 2 * a
+    step_q, step_r = divmod(2 * b, two_a)
+    lo_q, lo_r = divmod(b - a, two_a)  # N = b (2i - 1) - a for the lower edge of column i >= 1
+    hi_q, hi_r = divmod(b + a, two_a)  # N = b (2i + 1) + a for the upper edge of column i < a
     for i in range(a + 1):
-        lo2 = 2 * i - 1 if i > 0 else 0
-        hi2 = 2 * i + 1 if i < a else two_a
-        if closed:  # rows j with a(2j + 1) >= b lo2 and a(2j - 1) <= b hi2
-            j_lo = -((a - b * lo2) // two_a)
-            j_hi = (b * hi2 + a) // two_a
-        else:  # the same with strict inequalities: the interior must be entered
-            j_lo = (b * lo2 - a) // two_a + 1
-            j_hi = -((-(b * hi2 + a)) // two_a) - 1
+        if i == 0:
+            j_lo = 0
+        else:
+            if closed:  # rows j with a(2j + 1) >= b lo2: j >= ceil(N / 2a)
+                j_lo = lo_q + (1 if lo_r > 0 else 0)
+            else:  # the interior must be entered: j > floor(N / 2a)
+                j_lo = lo_q + 1
+            lo_q += step_q
+            lo_r += step_r
+            if lo_r >= two_a:
+                lo_r -= two_a
+                lo_q += 1
+        if i == a:
+            j_hi = b
+        else:
+            if closed:  # a(2j - 1) <= b hi2: j <= floor(N / 2a)
+                j_hi = hi_q
+            else:  # j < ceil(N / 2a)
+                j_hi = hi_q + (1 if hi_r > 0 else 0) - 1
+            hi_q += step_q
+            hi_r += step_r
+            if hi_r >= two_a:
+                hi_r -= two_a
+                hi_q += 1
         x = x0 + i
         for j in range(j_lo, j_hi + 1):
             if occ[y0 + sy * j, x]:
