@@ -132,14 +132,16 @@ def smooth_and_measure(smoother: Smoother, path: Path, problem: Problem, metrics
     try:
         sp = smoother.smooth(path, problem)
     except Exception as exc:
-        return {"smoother": smoother.name, "valid": False, "reason": f"smoother {smoother.name!r} raised {type(exc).__name__}: {exc}"}
+        return {"smoother": smoother.name, "valid": False, "reason": f"smoother {smoother.name!r} raised {type(exc).__name__}: {exc}",
+                "time_s": time.perf_counter() - t0}
+    smoothing_s = time.perf_counter() - t0  # the smoother alone: refereeing and metrics are the harness's, not its cost
     valid, reason, values = _measure(sp, problem, metrics)
     return {
         "smoother": smoother.name,
         "valid": valid,
         "reason": reason,
         **smoothed_values(values),
-        "time_s": time.perf_counter() - t0,
+        "time_s": smoothing_s,
         "path": sp.as_cell_coords(),
         # The smoother's claims, kept apart from the measured min_turn_radius so the harness can re-check them.
         "headings": None if sp.headings is None else [float(v) for v in sp.headings],

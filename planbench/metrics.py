@@ -31,8 +31,13 @@ Definitions (documented once, used everywhere; every path is refereed before it 
 - min clearance: smallest distance from the polyline, sampled every 0.05 cell, to an obstacle square
   (or the map edge). Exact: the map's distance transform only skips samples that cannot be the minimum.
 - std dev: sample standard deviation (ddof = 1) of the runs' best lengths.
-- gap to optimum: a run's gap is 100 * (length / its own problem's exact A* optimum - 1); an entry's is the mean
-  of its runs' gaps, i.e. 100 * (mean length - optimum) / optimum for an entry of one problem.
+- gap to optimum: a run's gap is 100 * (length / its own problem's exact A* optimum - 1). An entry's *mean gap* is
+  problem-weighted: the mean over the problems it solved of each problem's mean run gap (for one problem:
+  100 * (mean length - optimum) / optimum). Its *best gap* is the mean over the same problems of each problem's best
+  run gap, so best gap <= mean gap by construction; its *gap std* the mean over them of each problem's run spread.
+  One definition (gap_summary) for the metrics table, ``results``, ``results --suite``, figures and sentences.
+- ties: two values within ``TIE_RTOL`` (relative, 1e-6) of each other are equal (``tied``): no winner is named by
+  floating-point noise (two optimal paths summed in another order).
 """
 from __future__ import annotations
 
@@ -50,6 +55,7 @@ DRIVABLE_SLACK = CURVATURE_SLACK
 CONVERGENCE_TOL = 1e-9
 CLEARANCE_STEP = 0.05
 STD_DDOF = 1
+TIE_RTOL = 1e-6
 
 
 def _segments(path: Path) -> np.ndarray:
@@ -216,3 +222,34 @@ def aggregate(lengths, turn_counts, convergence, runs: int, optimum: float | Non
         success_rate=n / runs if runs else nan,
         gap_to_optimum=100.0 * (mean - optimum) / optimum if (n and optimum and math.isfinite(optimum)) else nan,
     )
+
+
+def tied(a: float, b: float, rtol: float = TIE_RTOL) -> bool:
+    """Whether two measurements are equal within the stated relative tolerance (both NaN: not a tie)."""
+    return bool(np.isfinite(a) and np.isfinite(b) and abs(a - b) <= rtol * max(abs(a), abs(b), 1.0))
+
+
+@dataclass(frozen=True)
+class GapSummary:
+    """An entry's gaps, problem-weighted (see the module doc): mean, best and spread over the problems it solved."""
+
+    mean_gap: float
+    best_gap: float
+    std_gap: float
+    median_gap: float
+    problems_solved: int
+
+
+def gap_summary(gaps, problems) -> GapSummary:
+    """The one definition of mean / best gap: per problem the runs' mean, best and std (ddof 1), then the mean over
+    the problems with at least one gap. ``gaps`` per run (NaN for a failed run), ``problems`` the run's problem id."""
+    import pandas as pd
+
+    g = pd.Series(np.asarray(gaps, dtype=float)).dropna()
+    pid = pd.Series(np.asarray(problems, dtype=object)).loc[g.index]
+    if g.empty:
+        return GapSummary(math.nan, math.nan, math.nan, math.nan, 0)
+    per = g.groupby(pid.to_numpy(), sort=False)
+    mean, best, spread = per.mean(), per.min(), per.std(ddof=STD_DDOF)
+    return GapSummary(float(mean.mean()), float(best.mean()), float(spread.mean()) if spread.notna().any() else math.nan,
+                      float(mean.median()), int(len(mean)))

@@ -36,7 +36,7 @@ def _cmd_run(args) -> int:
 def _fmt(v) -> str:
     from planbench.report.numbers import fmt_value
 
-    return "nan" if isinstance(v, float) and v != v else fmt_value(v, decimals=3)
+    return "-" if isinstance(v, float) and v != v else fmt_value(v, decimals=3)  # empty, as in the reports
 
 
 def _cmd_results(args) -> int:

@@ -11,6 +11,7 @@ import numpy as np
 
 from planbench.core.model import Path
 from planbench.evaluate import smoothed_values
+from planbench.harness import provenance
 from planbench.metrics import convergence_generation, path_metrics
 from planbench.seeds import INT64_MAX
 
@@ -201,6 +202,8 @@ def run_campaign(spec: CampaignSpec, store_path: str | FsPath, executor, registr
                 done.add(k)
                 todo.append(t)
         retried = sum((t.experiment, t.key) in retry for t in todo)
+        if todo:  # what runs now and where, for the report's disclosure
+            provenance.record(store.db, spec.name, todo, executor, registry)
         summary = CampaignSummary(total=len(tasks), skipped=len(tasks) - len(todo), ran=len(todo), failed=0,
                                   store=FsPath(store_path), retried=retried)
         progress = Progress(len(todo), label=spec.name, quiet=quiet)

@@ -10,12 +10,12 @@ import pandas as pd
 
 from planbench.errors import StoreError
 from planbench.harness.store import Store
-from planbench.metrics import STD_DDOF
+from planbench.metrics import STD_DDOF, gap_summary
 
 AGG_COLUMNS = ["experiment", "map", "planner", "label", "runs", "success_rate", "best_length", "mean_length", "mean_turns",
                "mean_convergence_generation", "std_length", "gap_to_optimum", "median_time_s", "optimum",
                "smoothed_mean_length", "smoothed_max_curvature", "smoothed_valid_rate", "median_first_solution_s",
-               "deadlock_rate", "problems", "best_gap_pct", "std_gap_pct"]
+               "deadlock_rate", "problems", "best_gap_pct", "std_gap_pct", "median_smoother_time_s"]
 
 # What makes two runs the same problem within a map entry: the stored map (one per entry, or map i of a generated
 # family), the corner rule, start and goal.
@@ -42,7 +42,7 @@ def load_runs(path: str | FsPath, campaign: str | None = None) -> pd.DataFrame:
                          f"{path}: the store holds no runs yet (run a campaign into it: planbench run SPEC --store {path})")
     from planbench.harness.store import KINEMATIC_COLUMNS
 
-    for col in KINEMATIC_COLUMNS:  # a store from before these metrics, opened read-only (so not migrated)
+    for col in (*KINEMATIC_COLUMNS, "smoothed_time_s"):  # a store from before these metrics, opened read-only
         if col not in df:
             df[col] = np.nan
     df["grid"] = df["grid"].fillna(df["map"]) if "grid" in df else df["map"]  # before families: the entry's own map
@@ -111,18 +111,17 @@ def run_gaps(runs: pd.DataFrame) -> pd.Series:
     return (100.0 * (runs["length"].astype(float) / opt.where(usable) - 1.0)).where(usable)
 
 
-def _per_problem_gaps(ok: pd.DataFrame) -> tuple[float, float]:
-    """Mean over problems of the best run's gap and of the runs' gap standard deviation (ddof 1; NaN with one run)."""
-    per = ok.groupby("_pid", sort=False)["_gap"]
-    best, spread = per.min(), per.std(ddof=STD_DDOF)
-    return (float(best.mean()) if best.notna().any() else np.nan,
-            float(spread.mean()) if spread.notna().any() else np.nan)
+def _final_time_s(runs: pd.DataFrame) -> pd.Series:
+    """A run's final-path seconds: the planner's plus, where a smoother ran, the smoother's (both timed in the worker;
+    NaN for a smoothed run from a store that did not record the smoother's time)."""
+    smoothed = runs["smoother"].fillna("").astype(bool)
+    return runs["time_s"].astype(float) + runs["smoothed_time_s"].astype(float).where(smoothed, 0.0)
 
 
 def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
     """The paper's five metrics plus success rate, gap to optimum, median time and time to a first path, per map and label.
 
-    The gap is normalised per problem first (the mean of the runs' own gaps), so a map entry holding many
+    The gap is normalised per problem first and problem-weighted (planbench.metrics.gap_summary), so a map entry holding many
     problems (a .scen selection, a generated family) never measures one problem's path against another's
     optimum. Such an entry has no single ``optimum``, and no best, mean or std length (they would pool
     different problems): NaN there, with ``problems`` saying how many it holds and ``best_gap_pct`` /
@@ -135,7 +134,7 @@ def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
         n = len(ok)
         problems = g["_pid"].nunique()
         single = problems == 1
-        best_gap, std_gap = _per_problem_gaps(ok) if n else (np.nan, np.nan)
+        gaps = gap_summary(ok["_gap"], ok["_pid"])
         sm = ok[ok["smoothed_valid"] == 1] if "smoothed_valid" in ok else ok.iloc[0:0]
         out.append({
             "experiment": ex, "map": m, "planner": g["planner"].iloc[0], "label": label, "runs": len(g),
@@ -144,13 +143,15 @@ def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
             "mean_turns": ok["turns"].mean() if n else np.nan,
             "mean_convergence_generation": ok["convergence_generation"].mean() if n else np.nan,
             "std_length": (ok["length"].std(ddof=STD_DDOF) if n > 1 else (0.0 if n else np.nan)) if single else np.nan,
-            "gap_to_optimum": ok["_gap"].mean() if n else np.nan,
-            "median_time_s": g["time_s"].median(), "optimum": g["optimum"].iloc[0] if single else np.nan,
+            "gap_to_optimum": gaps.mean_gap,
+            "median_time_s": _final_time_s(g).median(), "optimum": g["optimum"].iloc[0] if single else np.nan,
             "median_first_solution_s": median_first_solution_s(ok),
             "smoothed_mean_length": sm["smoothed_length"].mean() if len(sm) and single else np.nan,
             "smoothed_max_curvature": sm["smoothed_max_curvature"].max() if len(sm) else np.nan,
             "smoothed_valid_rate": len(sm) / n if n and g["smoother"].notna().any() else np.nan,
-            "deadlock_rate": deadlock_rate(g), "problems": problems, "best_gap_pct": best_gap, "std_gap_pct": std_gap,
+            "deadlock_rate": deadlock_rate(g), "problems": problems, "best_gap_pct": gaps.best_gap, "std_gap_pct": gaps.std_gap,
+            "median_smoother_time_s": g["smoothed_time_s"].astype(float).median() if g["smoother"].fillna("").astype(bool).any()
+            else np.nan,
         })
     return pd.DataFrame(out, columns=AGG_COLUMNS)
 
@@ -192,14 +193,13 @@ def suite_table(runs: pd.DataFrame) -> pd.DataFrame:
     for ex, g in runs.groupby("experiment", sort=False):
         labels = list(dict.fromkeys(g["label"]))
         ranks = mean_length_matrix(g).fillna(np.inf).rank(axis=1, method="average")
-        per_gap = g.groupby(["label", "_pid"], sort=False)["_gap"].mean()
         for label in labels:
             r = g[g["label"] == label]
-            gaps = per_gap.loc[label].dropna() if label in per_gap.index.get_level_values(0) else pd.Series(dtype=float)
+            gaps = gap_summary(r["_gap"], r["_pid"])
             out.append({
                 "experiment": ex, "label": label, "problems": r["_pid"].nunique(), "runs": len(r),
-                "success_rate": float(r["valid"].mean()), "mean_gap_pct": float(gaps.mean()) if len(gaps) else np.nan,
-                "median_gap_pct": float(gaps.median()) if len(gaps) else np.nan, "mean_rank": float(ranks[label].mean()),
+                "success_rate": float(r["valid"].mean()), "mean_gap_pct": gaps.mean_gap,
+                "median_gap_pct": gaps.median_gap, "mean_rank": float(ranks[label].mean()),
                 "median_time_s": float(r["time_s"].median()),
             })
     return pd.DataFrame(out, columns=SUITE_COLUMNS)

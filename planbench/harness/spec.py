@@ -28,7 +28,7 @@ PLANNER_KEYS = {"name": str, "label": str, "params": dict, "smoother": str, "smo
 TOP_KEYS = {"campaign": dict, "maps": list, "planners": list, "experiments": list}
 EXPERIMENT_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "maps": list, "planners": list,
                    "description": str, "paper_table": str, "turning_radius": (int, float), "tuned": str,
-                   "tuning_budget": str, "summary": bool, "reference": str, "rivals": list}
+                   "tuning_budget": str, "summary": bool, "reference": str, "rivals": list, "show": dict}
 DEFAULT_TIME_LIMIT = 300.0
 MAX_RUNS = 1_000_000
 

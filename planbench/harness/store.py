@@ -18,6 +18,7 @@ from typing import Any, Iterable
 
 from planbench.errors import StoreError
 from planbench.seeds import INT64_MAX
+from planbench.harness.provenance import SCHEMA as PROVENANCE_SCHEMA
 from planbench.harness.tasks import Task
 
 SCHEMA = """
@@ -34,7 +35,7 @@ CREATE TABLE IF NOT EXISTS runs (
     smoothed_valid INTEGER, smoothed_length REAL, smoothed_max_curvature REAL, smoothed_min_clearance REAL,
     smoothed_reason TEXT, path TEXT, smoothed_path TEXT, history TEXT, history_time TEXT, info TEXT,
     worker TEXT, finished REAL, min_turn_radius REAL, heading_change REAL, aol REAL,
-    smoothed_turns REAL, smoothed_min_turn_radius REAL, smoothed_heading_change REAL, grid TEXT,
+    smoothed_turns REAL, smoothed_min_turn_radius REAL, smoothed_heading_change REAL, grid TEXT, smoothed_time_s REAL,
     PRIMARY KEY (campaign, experiment, key)
 );
 CREATE TABLE IF NOT EXISTS maps (
@@ -52,14 +53,14 @@ KINEMATIC_COLUMNS = ("min_turn_radius", "heading_change", "aol", "smoothed_turns
                      "smoothed_heading_change")
 # Added with generated map families: the stored map a run was on (a family entry holds several); older stores gain
 # it on open, and readers take the entry's name where it is missing (one map per entry then).
-ADDED_COLUMNS = {**{c: "REAL" for c in KINEMATIC_COLUMNS}, "grid": "TEXT"}
+ADDED_COLUMNS = {**{c: "REAL" for c in KINEMATIC_COLUMNS}, "grid": "TEXT", "smoothed_time_s": "REAL"}
 COLUMNS = (
     "key", "campaign", "experiment", "map", "problem", "corner", "start_x", "start_y", "goal_x", "goal_y", "optimum",
     "planner", "planner_version", "label", "params", "smoother", "seed", "budget", "status", "valid", "reason",
     "length", "turns", "max_curvature", "min_clearance", "convergence_generation", "iterations", "time_s",
     "wall_s", "smoothed_valid", "smoothed_length", "smoothed_max_curvature", "smoothed_min_clearance",
     "smoothed_reason", "path", "smoothed_path", "history", "history_time", "info", "worker", "finished",
-    *KINEMATIC_COLUMNS, "grid",
+    *KINEMATIC_COLUMNS, "grid", "smoothed_time_s",
 )
 
 
@@ -106,6 +107,7 @@ class Store:
                 self.db.execute("PRAGMA journal_mode=WAL")
                 self.db.execute("PRAGMA synchronous=NORMAL")
                 self.db.executescript(SCHEMA)
+                self.db.execute(PROVENANCE_SCHEMA)  # what ran and where (planbench.harness.provenance)
                 have = {r[1] for r in self.db.execute("PRAGMA table_info(runs)")}
                 for col, kind in ADDED_COLUMNS.items():  # stores written before these columns existed
                     if col not in have:
@@ -214,6 +216,7 @@ class Store:
                 smoothed_max_curvature=_curvature(s.get("max_curvature")), smoothed_min_clearance=_num(s.get("min_clearance")),
                 smoothed_turns=_num(s.get("turns")), smoothed_min_turn_radius=_num(s.get("min_turn_radius")),
                 smoothed_heading_change=_num(s.get("heading_change")), smoothed_reason=s.get("reason", ""), smoothed_path=json.dumps(s.get("path")) if s.get("path") else None,
+                smoothed_time_s=_num(s.get("time_s")),
             )
         return row
 

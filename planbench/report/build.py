@@ -11,7 +11,7 @@ from pathlib import Path as FsPath
 import numpy as np
 import pandas as pd
 
-from planbench.errors import StoreError
+from planbench.errors import ReportError, StoreError
 from planbench.harness.results import aggregate_table, load_histories, load_runs, run_gaps, suite_table
 from planbench.harness.store import Store
 from planbench.report import figures, tables
@@ -55,6 +55,11 @@ def md_table(df: pd.DataFrame) -> str:
     rows = ["| " + " | ".join(fmt_value(v, str(c)).replace("|", "/") for c, v in zip(df.columns, r)) + " |"
             for r in df.itertuples(index=False)]
     return "\n".join([head, rule, *rows])
+
+
+def inline_html(text: str) -> str:
+    """Escaped prose with Markdown code spans (`x`) as <code>: the page shows what report.md renders."""
+    return re.sub(r"`([^`]+)`", r"<code>\1</code>", html.escape(text))
 
 
 def html_table(df: pd.DataFrame) -> str:
@@ -103,7 +108,8 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
         sections = [_overview(campaign, camp_doc, runs, intro)]
         for ex in dict.fromkeys(runs["experiment"]):
             sections += _experiment_sections(ex, meta.get(ex, {}), runs[runs["experiment"] == ex], hist[hist["experiment"] == ex],
-                                             agg[agg["experiment"] == ex], grids, _FigureSink(folder, style))
+                                             agg[agg["experiment"] == ex], grids, _FigureSink(folder, style),
+                                             options.show)
         sections.append(_failures(runs))
         title = f"planbench report: {campaign}"
         _write_markdown(folder, title, sections)
@@ -156,23 +162,59 @@ def _reference(meta: dict, runs) -> str | None:
     return next((l for l in listed if l in labels), labels[0] if labels else None)
 
 
-def _showcase(runs, hist, grids, s: Section):
-    """An entry of several problems: describe them, and keep the runs and histories of its longest problem, whose
-    figures stand for the entry (one problem's start and goal under its own paths only)."""
+def shown_problem(runs: pd.DataFrame, pick: str | None = None) -> tuple[str, str]:
+    """The problem a multi-problem entry's figures show, and why: ``pick`` when given (a spec's ``show`` or
+    ``--show``), else the longest problem every planner solved, else (none is) the longest one."""
+    problems = list(dict.fromkeys(runs["problem"]))
+    if pick is not None:
+        if pick not in problems:
+            raise ReportError(f"show = {pick!r}: no such problem in this entry; it holds {', '.join(problems[:6])}"
+                              + (", ..." if len(problems) > 6 else ""))
+        return pick, "chosen in the spec or with --show"
+    labels = set(runs["label"])
+    solved = runs[runs["valid"]].groupby("problem")["label"].agg(lambda x: set(x) >= labels)
+    optimum = runs.groupby("problem")["optimum"].first()
+    everyone = [p for p in problems if bool(solved.get(p, False))]
+    if everyone:
+        best = max(everyone, key=lambda p: optimum[p])
+        return best, "the longest problem every planner solved"
+    return str(optimum.idxmax()), "the longest problem (no problem was solved by every planner)"
+
+
+def _pick(meta: dict, entry: str, show: tuple[str, ...]) -> str | None:
+    """The problem to show for a map entry: a --show naming one of the entry's problems (``entry#..`` or
+    ``entry-i#..``), else the experiment's ``show = { entry = "problem" }``, else None (the default rule)."""
+    for p in show:
+        if p.split("#")[0] == entry or p.split("#")[0].rsplit("-", 1)[0] == entry:
+            return p
+    return (meta.get("show") or {}).get(entry)
+
+
+def _absent_note(runs: pd.DataFrame) -> str:
+    """Names the planners with no valid run on the problem a figure shows (the legend names them too)."""
+    absent = [l for l in dict.fromkeys(runs["label"]) if not runs.loc[runs["label"] == l, "valid"].any()]
+    return f" No valid path on this problem: {', '.join(absent)}." if absent else ""
+
+
+def _showcase(runs, hist, grids, s: Section, pick: str | None = None):
+    """An entry of several problems: describe them, and keep the runs and histories of the problem its figures show
+    (see shown_problem), one problem's start and goal under its own paths only."""
     maps = [grids[g] for g in dict.fromkeys(runs["grid"])]
     opt = runs.drop_duplicates("problem")["optimum"]
     sizes = sorted({f"{g.width}x{g.height}" for g in maps})
     rules = ", ".join(f"`{r}`" for r in dict.fromkeys(runs["corner"]))
-    longest = runs.loc[runs["optimum"].idxmax(), "problem"]
+    shown, why = shown_problem(runs, pick)
+    shown_opt = float(runs.loc[runs["problem"] == shown, "optimum"].iloc[0])
     s.text(f"{runs['problem'].nunique()} problems on {len(maps)} map{'s' if len(maps) > 1 else ''} ({', '.join(sizes)}, "
            f"{np.mean([g.obstacle_ratio for g in maps]):.1%} obstacles on average), corner rule {rules}; exact A* optima "
-           f"from {opt.min():.3f} to {opt.max():.3f}. Gaps are per problem; the figures show the longest problem, "
-           f"{longest} (optimum {opt.max():.3f}).")
-    shown = runs[runs["problem"] == longest]
-    return shown, hist[hist["key"].isin(shown["key"])], grids[shown["grid"].iloc[0]], longest
+           f"from {opt.min():.3f} to {opt.max():.3f}. Gaps are per problem; the figures show {why}, "
+           f"{shown} (optimum {shown_opt:.3f}).")
+    rows = runs[runs["problem"] == shown]
+    return rows, hist[hist["key"].isin(rows["key"])], grids[rows["grid"].iloc[0]], shown
 
 
-def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _FigureSink) -> list[Section]:
+def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _FigureSink,
+                         show: tuple[str, ...] = ()) -> list[Section]:
     paper_table = meta.get("paper_table", "")
     head = Section(f"Experiment: {ex}")
     if meta.get("description"):
@@ -192,7 +234,7 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                 s.figure(figures.entry_maps(r_m, grids, f"{m}: the maps (obstacle share) and their problems (start o, "
                                             "goal *)", **fig(f"{slug}-maps")),
                          "The entry's maps as the campaign drew and stored them, each problem's start joined to its goal.")
-            r_m, h_m, grid, shown = _showcase(r_m, h_m, grids, s)
+            r_m, h_m, grid, shown = _showcase(r_m, h_m, grids, s, _pick(meta, m, show))
         else:
             grid = grids[r_m["grid"].iloc[0]]
             s.text(f"{grid.width}x{grid.height}, {grid.obstacle_ratio:.1%} obstacles, corner rule `{r_m['corner'].iloc[0]}`, "
@@ -201,7 +243,8 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                 "own gaps (each to its problem's optimum; a problem with more valid runs weighs more), best gap % (each "
                 "problem's best run) and gap std (spread of a problem's runs) are per problem, averaged over the problems "
                 "solved; success rate, turns, convergence generation and median time are over all the entry's runs; and "
-                if several else "Five metrics of the paper plus success rate, gap to the optimum, median time, ")
+                if several else ("Five metrics of the paper" if paper_table else "Best, mean and std length, turns, "
+                                  "convergence generation") + " plus success rate, gap to the optimum, median time, ")
                 + "where a smoother ran the smoothed path's mean length and largest curvature (inf: it has kinks), and for "
                 "ACO planners the deadlock rate (share of launched ants that got stuck, over all runs). The convergence "
                 "generation counts each planner's own iterations (an ACO generation, an OMPL iteration): compare it only "
@@ -218,22 +261,34 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
         s.table(f"{slug}-medians", tables.medians(entry, first), ("Medians over all runs of the entry, gap % per run to "
                 "its own problem's optimum, with" if several else "Medians with") + " percentile-bootstrap 95% confidence "
                 "intervals.")
-        if ref is not None and len(set(entry["label"])) > 1:
+        if ref is not None and len(set(entry["label"])) > 1 and several:
+            paired = suite_stats.wilcoxon_table(entry, ref)
+            s.table(f"{slug}-tests", paired, f"{ref} against each algorithm over this entry's problems, paired by problem "
+                    "(runs of different problems are never pooled): two-sided Wilcoxon signed-rank test, Holm-corrected per "
+                    "metric and question; the direction is read from the signed-rank sums (R+: problems where "
+                    f"{ref} is lower, weighted by rank). Both solved: the problems both solved; failures penalised: every "
+                    "problem, one only one of the two solved counting for the solver. min p (Holm): the smallest corrected "
+                    "p this many problems allow.")
+            s.items(suite_stats.wilcoxon_sentences(paired, ref))
+        elif ref is not None and len(set(entry["label"])) > 1:
             s.table(f"{slug}-tests", tables.comparisons(entry, ref, first[0], over_problems=suite),
-                    f"Two-sided Mann-Whitney U of {ref} against each algorithm "
-                    + ("over the runs' gaps (each to its own problem's optimum)" if several else "(successful runs)")
-                    + f", Holm-corrected per metric; A12 < 0.5 means {ref}'s values are lower."
-                    + (" Paired tests over problems are in the across-problems section." if several and suite else ""))
+                    f"Two-sided Mann-Whitney U of {ref} against each algorithm over this problem's successful runs, "
+                    f"Holm-corrected per metric; A12 < 0.5 means {ref}'s values are lower. Turns and convergence "
+                    "generation are compared within one planner family only, heading change (radians) across families; "
+                    "where success rates differ the verdict says how many runs each solved. min p (Holm): the smallest "
+                    "corrected p these run counts allow.")
         title = f"{m}, problem {shown}" if several else m
         s.figure(figures.best_paths(r_m, grid, f"{title}: best path of each algorithm", **fig(f"{slug}-paths")),
-                 "Best path of each algorithm (the paper's Figs. 5a-8a).")
+                 "Best path of each algorithm" + (" (the paper's Figs. 5a-8a)." if paper_table else ".")
+                 + _absent_note(r_m))
         clocked = tables._clocked(r_m)
         h_iter = h_m  # OMPL iterations are not ACO generations: per-iteration curves of one family
         if len(set(clocked.values())) > 1:
             h_iter = h_m[h_m["label"].isin([l for l, c in clocked.items() if not c])]
         if not h_iter.empty:
             s.figure(figures.convergence(h_iter, f"{title}: convergence (median, IQR band)", **fig(f"{slug}-convergence")),
-                     "Best length so far per iteration: median over runs with the interquartile band (Figs. 5b-8b).")
+                     "Best length so far per iteration: median over runs with the interquartile band"
+                     + (" (the paper's Figs. 5b-8b)." if paper_table else "."))
         if r_m["history_time"].notna().any():
             s.figure(figures.convergence_time(h_m, f"{title}: best length against time (median, IQR band)",
                                               **fig(f"{slug}-convergence-time")),
@@ -246,14 +301,16 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
             s.table(f"{slug}-final", tables.drivability(r_m, None),
                     "The final path of each algorithm (smoothed where a smoother ran, else the planner's own): length, "
                     "min turn radius (0 at a polyline kink), turning stretches, total heading change and angle over length "
-                    "(Bench-MR's AOL), time to a first path and median time (the planner's; smoothing not included).")
+                    "(Bench-MR's AOL), time to a first path and the final path's median time: the planner's plus the smoother's, "
+                    "both measured in the worker (refereeing and metrics excluded), the smoother's share in its own column.")
         if radius:
             s.table(f"{slug}-drivability", tables.drivability(r_m, float(radius)),
                     f"The path a car would drive (smoothed where a smoother ran, else the planner's own): its length, its "
                     f"min turn radius (0 at a polyline kink; the arc radius of a curve whose headings and radius the referee "
                     f"verified), turning stretches, and the share of runs whose min turn radius is at least {radius:g} "
-                    f"(2 % slack), i.e. drivable by the Ackermann car of turning radius {radius:g}. Times are the planner's; "
-                    f"smoothing is not included.")
+                    f"(2 % slack), i.e. drivable by the Ackermann car of turning radius {radius:g}. Median ms is the final "
+                    f"path's time: the planner's plus the smoother's, both measured in the worker (refereeing and metrics "
+                    f"excluded), with the smoother's share in its own column.")
             s.figure(figures.best_paths(tables.final_paths(r_m), grid, f"{title}: shortest final path of each algorithm",
                                         path_col="final_path", length_col="final_length", valid_col="final_valid",
                                         **fig(f"{slug}-final-paths")),
@@ -263,7 +320,8 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
             best = sm.loc[sm["length"].idxmin()]
             s.figure(figures.smoothed_path(best, grid, f"{title}: NMS-EACO best path, Bezier-smoothed (Eq. 15)",
                                            **fig(f"{slug}-bezier")),
-                     "The paper's Fig. 9: the cubic Bezier smoothing of NMS-EACO's best path, coloured by curvature.")
+                     ("The paper's Fig. 9: the" if paper_table else "The") + " cubic Bezier smoothing of NMS-EACO's best "
+                     "path, coloured by curvature.")
         sections.append(s)
     if suite:
         sections.append(_across_problems(ex, runs, matrix, ref, meta.get("rivals"), fig))
@@ -300,18 +358,21 @@ def _across_problems(ex: str, runs, matrix, ref: str | None, rivals: list[str] |
     sentences += [suite_stats.wilcoxon_sentence(paired, ref)] if paired is not None else []
     s.items([x for x in sentences if x] + [profiles.profile_sentence(lengths, times, ref)])
     suite_rows = suite_table(runs).drop(columns=["experiment"])
-    s.table(f"{slug}-suite", suite_rows.assign(median_time_ms=suite_rows["median_time_s"] * 1e3),
+    s.table(f"{slug}-suite", tables.suite_rows(suite_rows),
             "Per planner over all problems: gaps normalised per problem, mean rank per problem by mean length. Gaps and "
             "ranks use valid runs (a problem a planner never solved ranks it last); success_rate is the share of all its "
             "runs with an accepted path, so read the two together.")
     if paired is not None:
         s.table(f"{slug}-wilcoxon", paired, f"{ref} against each planner over problems, paired by problem: two-sided "
-                "Wilcoxon signed-rank test (scipy; zero differences dropped), Holm-corrected per metric. Length: each "
-                "planner's mean valid length per problem; a problem only one of the two solved counts as a difference "
-                "larger than any between two paths, in the solver's favour; a problem neither solved is left out. Time: "
-                "median seconds over the planner's runs of the problem (failed runs included), and the same rule for a "
-                f"problem only one solved. Median difference: other - {ref} (cells; ms for time), over the problems both solved (positive: "
-                f"{ref} lower). Deterministic planners (1 run per problem) are compared here.")
+                "Wilcoxon signed-rank test (scipy; zero differences dropped), Holm-corrected per metric and question, the "
+                f"direction read from the signed-rank sums (R+: problems where {ref} is lower, weighted by rank; R-: "
+                "where it is higher), never from counts. Two questions, reported apart: both solved (each planner's mean "
+                "valid length, or median seconds, per problem, over the problems both solved: the quality of their paths) "
+                "and failures penalised (every problem either solved; one only one of the two solved counts as a "
+                "difference larger than any between two paths, in the solver's favour). Hodges-Lehmann: the estimated "
+                f"shift other - {ref} on the problems both solved (cells; ms for time; positive: {ref} lower). min p "
+                "(Holm): the smallest corrected p the exact test can give with this many problems and comparisons. "
+                "Deterministic planners (1 run per problem) are compared here.")
     if result is not None:
         s.figure(suite_stats.critical_difference(result, f"{ex}: critical differences (Nemenyi, alpha {ALPHA:g})",
                                                  **fig(f"{slug}-critical-difference")),
@@ -375,7 +436,7 @@ def _write_markdown(folder: ReportFolder, title: str, sections: list[Section]) -
 CSS = """body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:.6em 0;font-size:13px}th,td{border:1px solid #ccc;padding:3px 7px;text-align:right}
 th{background:#eef3f8}td:first-child,th:first-child{text-align:left}figure{margin:1em 0}img{max-width:100%}
-figcaption,.caption{color:#555;font-size:13px}"""
+figcaption,.caption{color:#555;font-size:13px}code{background:#f3f3f3;padding:0 3px;border-radius:3px}"""
 
 # Records, in the page itself, whether every figure decoded: a browser check reads data-images.
 CHECK = """<script>window.addEventListener('load',function(){var i=[].slice.call(document.images);
@@ -390,20 +451,20 @@ def _write_html(folder: ReportFolder, title: str, sections: list[Section]) -> No
         parts.append(f"<h{s.level}>{html.escape(s.title)}</h{s.level}>")
         for b in s.blocks:
             if b[0] == "text":
-                parts.append(f"<p>{html.escape(b[1])}</p>")
+                parts.append(f"<p>{inline_html(b[1])}</p>")
             elif b[0] == "list":
-                parts.append("<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in b[1]) + "</ul>")
+                parts.append("<ul>" + "".join(f"<li>{inline_html(x)}</li>" for x in b[1]) + "</ul>")
             elif b[0] == "table":
-                parts.append(html_table(b[2]) + (f"<p class='caption'>{html.escape(b[3])}</p>" if b[3] else ""))
+                parts.append(html_table(b[2]) + (f"<p class='caption'>{inline_html(b[3])}</p>" if b[3] else ""))
             elif b[0] == "figure":
                 shown = _shown(b[1])
                 if shown is None:  # PDF only: a browser page cannot inline it, so link the files
                     links = " ".join(f"<a href='figures/{p.name}'>{p.name}</a>" for p in b[1])
-                    parts.append(f"<p>{links}</p><p class='caption'>{html.escape(b[2])}</p>")
+                    parts.append(f"<p>{links}</p><p class='caption'>{inline_html(b[2])}</p>")
                     continue
                 mime = "image/png" if shown.suffix == ".png" else "image/svg+xml"
                 data = base64.b64encode(shown.read_bytes()).decode()
-                parts.append(f"<figure><img alt='{html.escape(b[2])}' src='data:{mime};base64,{data}'>"
-                             f"<figcaption>{html.escape(b[2])}</figcaption></figure>")
+                parts.append(f"<figure><img alt='{html.escape(b[2].replace('`', ''))}' src='data:{mime};base64,{data}'>"
+                             f"<figcaption>{inline_html(b[2])}</figcaption></figure>")
     parts.append("</body></html>")
     folder.claim("index.html").write_text("\n".join(parts), encoding="utf-8")

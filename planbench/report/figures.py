@@ -130,7 +130,8 @@ def best_paths(runs: pd.DataFrame, grid, title: str, out: FsPath, path_col: str 
     drawn: list[tuple[str, np.ndarray, float]] = []
     for label in labels:
         ok = runs[(runs["label"] == label) & runs["valid"] & runs[valid_col].astype(bool)]
-        if ok.empty:
+        if ok.empty:  # never hidden: named in the legend with no line
+            ax.plot([], [], ls="none", marker="x", color=style.color(label), label=wrap(f"{label}: no valid path here", 34))
             continue
         best = ok.loc[ok[length_col].idxmin()]
         drawn.append((label, _points(best[path_col]), float(best[length_col])))
@@ -175,7 +176,8 @@ def convergence(hist: pd.DataFrame, title: str, out: FsPath, style: FigureStyle 
         # drawn only once half the runs have a path (quantiles over the solved runs alone jump about).
         g = h.assign(best=h["best"].fillna(np.inf)).groupby("iteration")["best"]
         q = g.quantile([0.25, 0.5, 0.75]).unstack().replace(np.inf, np.nan)
-        if q.empty or q[0.5].isna().all():
+        if q.empty or q[0.5].isna().all():  # never hidden: named in the legend with no line
+            ax.plot([], [], ls="none", marker="x", color=color, label=wrap(f"{label}: no path in half its runs"))
             continue
         ls, marker, twin = repeats.style(label, q[0.5].to_numpy())
         text = _legend_text(label, runs, twin)
@@ -227,7 +229,8 @@ def convergence_time(hist: pd.DataFrame, title: str, out: FsPath, style: FigureS
         none = 1e300  # "no path yet" as a finite sentinel, so quantiles need no inf arithmetic
         q = np.quantile(np.minimum(curves[label], none), [0.25, 0.5, 0.75], axis=0)
         q[q >= none / 2] = np.nan
-        if np.isnan(q[1]).all():
+        if np.isnan(q[1]).all():  # never hidden: named in the legend with no line
+            ax.plot([], [], ls="none", marker="x", color=color, label=wrap(f"{label}: no path in half its runs"))
             continue
         ls, marker, twin = repeats.style(label, q[1])
         single = runs.get(label, 0) == 1

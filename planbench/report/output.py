@@ -26,6 +26,7 @@ class ReportOptions:
     formats: tuple[str, ...] = ("png",)
     dpi: int = 100
     force: bool = False
+    show: tuple[str, ...] = ()  # problems a multi-problem entry's figures show (its problem names), over the spec's
 
     def __post_init__(self) -> None:
         fmts = tuple(dict.fromkeys(f.strip().lower().lstrip(".") for f in self.formats if f.strip()))

@@ -84,7 +84,8 @@ class Comparison:
         if not np.isfinite(self.p_holm):
             return "not comparable (too few successful runs)"
         words = {"length": ("shorter", "longer"), "gap_pct": ("shorter", "longer"), "turns": ("fewer turns", "more turns"),
-                 "convergence_generation": ("converges earlier", "converges later")}
+                 "convergence_generation": ("converges earlier", "converges later"),
+                 "heading_change": ("turns less in total", "turns more in total")}
         better, worse = words.get(self.metric, ("lower", "higher"))
         if self.a12 == 0.5:
             direction = "no difference"

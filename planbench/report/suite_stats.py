@@ -118,72 +118,151 @@ def wilcoxon(d: np.ndarray) -> tuple[float, float]:
     return (float(r.statistic), float(r.pvalue))
 
 
-def _verdict(ref: str, metric: str, lower: int, higher: int, n: int, p_holm: float, ref_failed: int = 0,
+QUESTIONS = {
+    "both solved": "on the problems both solved",
+    "failures penalised": "over all problems, a problem only one of the two solved counting for the solver",
+}
+
+
+@dataclass(frozen=True)
+class SignedRanks:
+    """The signed-rank sums of paired differences (other - reference): r_plus where the reference is lower, r_minus
+    where it is higher, over the non-zero differences (average ranks for ties), and the Hodges-Lehmann estimate."""
+
+    n: int
+    r_plus: float
+    r_minus: float
+    hodges_lehmann: float
+
+    @property
+    def direction(self) -> int:
+        """+1: the reference is lower, -1: higher, 0: neither (equal rank sums); from the ranks, never from counts."""
+        return int(np.sign(self.r_plus - self.r_minus))
+
+
+def signed_ranks(d: np.ndarray) -> SignedRanks:
+    """Rank sums of |d| over non-zero differences (the Wilcoxon statistic's two halves) and the Hodges-Lehmann
+    estimate of the shift, the median of the Walsh averages (d_i + d_j) / 2 over i <= j (zeros included)."""
+    from scipy import stats
+
+    d = np.asarray(d, dtype=float)
+    nz = d[d != 0]
+    ranks = stats.rankdata(np.abs(nz)) if len(nz) else np.zeros(0)
+    i, j = np.triu_indices(len(d))
+    hl = float(np.median((d[i] + d[j]) / 2.0)) if len(d) else np.nan
+    return SignedRanks(len(nz), float(ranks[nz > 0].sum()), float(ranks[nz < 0].sum()), hl)
+
+
+def min_two_sided_p(n: int) -> float:
+    """The smallest two-sided p the exact signed-rank test can give with n non-zero differences: all one way."""
+    return min(1.0, 2.0 ** (1 - n)) if n > 0 else 1.0
+
+
+def _verdict(ref: str, metric: str, question: str, ranks: SignedRanks, p_holm: float, ref_failed: int = 0,
              other_failed: int = 0) -> str:
-    """The direction over problems, saying how many of the wins are the loser's failures (an unsolved problem counts
-    as the largest difference), so "longer" is never read as "its paths are longer" when it means "it failed"."""
+    """The direction from the signed-rank sums (R+: problems where the reference is lower, weighted by rank), the
+    question it answers, and how many problems each side failed, so "longer" never hides "it failed"."""
     better, worse = WILCOXON_METRICS[metric]
     if not np.isfinite(p_holm):
-        return f"{ref}: no problem solved by either"
-    if lower == higher:
-        direction = "equal on every problem" if lower == 0 else f"{better} on as many problems as {worse}"
-    elif lower > higher:
-        direction = f"{better} on {lower} of {n} problems" + (f" ({other_failed} of them unsolved by the other)"
-                                                              if other_failed else "")
+        return f"{ref}: not tested (no problem {'solved by both' if question == 'both solved' else 'solved by either'})"
+    sums = f"R+ = {ranks.r_plus:g}, R- = {ranks.r_minus:g}"
+    if ranks.n == 0:
+        direction = "equal on every problem"
+    elif ranks.direction == 0:
+        direction = f"neither {better} nor {worse} ({sums})"
     else:
-        direction = f"{worse} on {higher} of {n} problems" + (f" ({ref_failed} of them unsolved by {ref})"
-                                                             if ref_failed else "")
-    return f"{ref}: {direction}, {'significant' if p_holm < ALPHA else 'not significant'}"
+        direction = f"{better if ranks.direction > 0 else worse} ({sums})"
+    failed = []
+    if question == "failures penalised" and ref_failed:
+        failed.append(f"{ref_failed} unsolved by {ref}")
+    if question == "failures penalised" and other_failed:
+        failed.append(f"{other_failed} unsolved by the other")
+    tail = f" ({', '.join(failed)})" if failed else ""
+    return f"{ref}: {direction} {QUESTIONS[question]}{tail}, {'significant' if p_holm < ALPHA else 'not significant'}"
+
+
+WILCOXON_COLUMNS = ["metric", "question", "against", "problems", "solved by both", "only reference solved",
+                    "only other solved", "reference lower", "ties", "other lower", "R+", "R-", "Hodges-Lehmann", "W", "p",
+                    "p (Holm)", "min p (Holm)", "verdict"]
 
 
 def wilcoxon_table(runs: pd.DataFrame, ref: str) -> pd.DataFrame:
-    """The reference against every other planner over problems, paired by problem: per-problem mean valid length and
-    median time (see time_matrix), two-sided Wilcoxon signed-rank (scipy), Holm-corrected per metric over the planners;
-    a problem a planner never solved is "no value" in both metrics (see paired_differences)."""
+    """The reference against every other planner over problems, paired by problem, as two questions reported apart:
+    "both solved" (quality: the problems both solved) and "failures penalised" (all problems; one only one of the two
+    solved is a difference larger than any between two paths, see paired_differences). Per-problem mean valid length
+    and median time (see time_matrix), two-sided Wilcoxon signed-rank (scipy), Holm-corrected per metric and question
+    over the planners; the direction comes from the signed-rank sums, ``min p (Holm)`` is the smallest corrected p the
+    test could reach with this many problems and comparisons (its power floor)."""
     matrices = {"length": mean_length_matrix(runs), "time": time_matrix(runs, solved_only=True)}
     rows = []
     for metric, m in matrices.items():
         others = [l for l in m.columns if l != ref]
-        part = []
-        for label in others:
-            a, b = m[ref], m[label]
-            d = paired_differences(a, b)
-            both = np.isfinite(a) & np.isfinite(b)
-            w, p = wilcoxon(d)
-            part.append({"metric": metric, "against": label, "problems": len(d), "solved by both": int(both.sum()),
-                         "only reference solved": int((np.isfinite(a) & ~np.isfinite(b)).sum()),
-                         "only other solved": int((~np.isfinite(a) & np.isfinite(b)).sum()),
-                         "reference lower": int((d > 0).sum()), "ties": int((d == 0).sum()),
-                         "other lower": int((d < 0).sum()),
-                         "median difference": float((b - a)[both].median()) * (1e3 if metric == "time" else 1.0)
-                         if both.any() else np.nan,
-                         "W": w, "p": p})
-        for r, q in zip(part, holm([r["p"] for r in part])):
-            r["p (Holm)"] = float(q)
-            r["verdict"] = _verdict(ref, metric, r["reference lower"], r["other lower"], r["problems"], q,
-                                    r["only other solved"], r["only reference solved"])
-        rows += part
-    cols = ["metric", "against", "problems", "solved by both", "only reference solved", "only other solved",
-            "reference lower", "ties", "other lower", "median difference", "W", "p", "p (Holm)", "verdict"]
-    return pd.DataFrame(rows, columns=cols)
+        for question in QUESTIONS:
+            part = []
+            for label in others:
+                a, b = m[ref], m[label]
+                both = np.isfinite(a) & np.isfinite(b)
+                d = (b - a)[both].to_numpy(dtype=float) if question == "both solved" else paired_differences(a, b)
+                w, p = wilcoxon(d)
+                ranks = signed_ranks(d)
+                scale = 1e3 if metric == "time" else 1.0
+                part.append({"metric": metric, "question": question, "against": label, "problems": len(d),
+                             "solved by both": int(both.sum()),
+                             "only reference solved": int((np.isfinite(a) & ~np.isfinite(b)).sum()),
+                             "only other solved": int((~np.isfinite(a) & np.isfinite(b)).sum()),
+                             "reference lower": int((d > 0).sum()), "ties": int((d == 0).sum()),
+                             "other lower": int((d < 0).sum()), "R+": ranks.r_plus, "R-": ranks.r_minus,
+                             "Hodges-Lehmann": ranks.hodges_lehmann * scale if question == "both solved" else np.nan,
+                             "W": w, "p": p, "_ranks": ranks})
+            tested = sum(np.isfinite(r["p"]) for r in part)
+            for r, q in zip(part, holm([r["p"] for r in part])):
+                r["p (Holm)"] = float(q)
+                r["min p (Holm)"] = min(1.0, tested * min_two_sided_p(r["_ranks"].n)) if np.isfinite(q) else np.nan
+                r["verdict"] = _verdict(ref, metric, question, r.pop("_ranks"), q, r["only other solved"],
+                                        r["only reference solved"])
+            rows += part
+    return pd.DataFrame(rows, columns=WILCOXON_COLUMNS)
+
+
+def _power_note(rows: list[dict]) -> str:
+    """When no comparison of the family can reach ALPHA after Holm: say so, with the floor and why."""
+    floors = [r["min p (Holm)"] for r in rows if np.isfinite(r["min p (Holm)"])]
+    if not floors or min(floors) < ALPHA:
+        return ""
+    n = max(r["problems"] - r["ties"] for r in rows)
+    return (f"with at most {n} non-tied problems and {len(floors)} Holm-corrected comparisons no p-value can fall below "
+            f"{min(floors):.3g} (alpha {ALPHA:g}), so \"not significant\" here says nothing either way")
+
+
+def wilcoxon_sentences(table: pd.DataFrame, ref: str, metric: str = "length") -> list[str]:
+    """One sentence per question on ``metric``: against whom the reference is significantly better or worse, the
+    direction from the signed-rank sums, and the test's power floor when no comparison can reach significance."""
+    better, worse = WILCOXON_METRICS[metric]
+    out = []
+    for question, what in QUESTIONS.items():
+        rows = table[(table["metric"] == metric) & (table["question"] == question)].to_dict("records")
+        if not rows:
+            continue
+        tested = [r for r in rows if np.isfinite(r["p (Holm)"])]
+        sig = [r for r in tested if r["p (Holm)"] < ALPHA and r["R+"] != r["R-"]]
+        name = lambda r: f"{r['against']} (Holm p = {r['p (Holm)']:.2g}, R+ = {r['R+']:g}, R- = {r['R-']:g})"  # noqa: E731
+        low = [name(r) for r in sig if r["R+"] > r["R-"]]
+        high = [name(r) for r in sig if r["R+"] < r["R-"]]
+        same = [r["against"] for r in tested if r not in sig]
+        untested = [r["against"] for r in rows if r not in tested]
+        parts = ([f"significantly {better} than {', '.join(low)}"] if low else []) + \
+                ([f"significantly {worse} than {', '.join(high)}"] if high else []) + \
+                ([f"not significantly different from {', '.join(same)}"] if same else []) + \
+                ([f"not tested against {', '.join(untested)} (no problem to pair)"] if untested else [])
+        power = _power_note(tested)
+        if power:
+            parts.append(power)
+        label = "both solved" if question == "both solved" else "failures penalised"
+        out.append(f"Paired by problem (Wilcoxon signed-rank, Holm; {label}: {metric} {what}): {ref} is "
+                   + "; ".join(parts) + ".")
+    return out
 
 
 def wilcoxon_sentence(table: pd.DataFrame, ref: str) -> str:
-    """One sentence on length: against whom the reference is significantly shorter or longer, paired by problem."""
-    rows = table[table["metric"] == "length"].to_dict("records")
-    sig = [r for r in rows if r["p (Holm)"] < ALPHA]
-    name = lambda r: f"{r['against']} (Holm p = {r['p (Holm)']:.2g})"  # noqa: E731
-    shorter = [name(r) for r in sig if r["reference lower"] > r["other lower"]]
-    longer = [name(r) for r in sig if r["reference lower"] < r["other lower"] and r["only other solved"] < r["other lower"]]
-    failing = [name(r) for r in sig if r["reference lower"] < r["other lower"] and r["only other solved"] >= r["other lower"]]
-    same = [r["against"] for r in rows if r["p (Holm)"] >= ALPHA]
-    untested = [r["against"] for r in rows if not np.isfinite(r["p (Holm)"])]
-    parts = ([f"significantly shorter than {', '.join(shorter)}"] if shorter else []) + \
-            ([f"significantly longer than {', '.join(longer)}"] if longer else []) + \
-            ([f"behind {', '.join(failing)} only through problems it did not solve"] if failing else []) + \
-            ([f"not significantly different from {', '.join(same)}"] if same else []) + \
-            ([f"not tested against {', '.join(untested)} (no problem solved by either)"] if untested else [])
-    n = max((r["problems"] for r in rows), default=0)
-    if n and 2.0 ** (1 - n) >= ALPHA:  # the exact test's smallest two-sided p: every difference one way
-        parts.append(f"with {n} problems no two-sided p-value can fall below {2.0 ** (1 - n):.2g}")
-    return f"Paired by problem (Wilcoxon signed-rank, Holm): {ref} is " + "; ".join(parts) + "." if parts else ""
+    """The length sentences of both questions, one after the other."""
+    return " ".join(wilcoxon_sentences(table, ref, "length"))

@@ -5,15 +5,15 @@ import numpy as np
 import pandas as pd
 
 from planbench.harness.results import median_first_solution_s
-from planbench.metrics import DRIVABLE_SLACK
+from planbench.metrics import DRIVABLE_SLACK, gap_summary, tied
 from planbench.report import paper_numbers as PN
-from planbench.report.stats import compare, median_ci
+from planbench.report.stats import ALPHA, compare, median_ci
 
 MAIN_COLUMNS = {
     "label": "algorithm", "runs": "runs", "success_rate": "success", "best_length": "best", "mean_length": "mean",
     "std_length": "std", "mean_turns": "turns", "mean_convergence_generation": "conv. gen.", "gap_to_optimum": "gap %",
-    "median_time_ms": "median ms", "smoothed_mean_length": "smoothed length", "smoothed_max_curvature": "max curvature",
-    "deadlock_rate": "deadlock rate",
+    "median_time_ms": "median ms", "median_smoother_ms": "smoother ms", "smoothed_mean_length": "smoothed length",
+    "smoothed_max_curvature": "max curvature", "deadlock_rate": "deadlock rate",
 }
 
 
@@ -21,8 +21,8 @@ MAIN_COLUMNS = {
 SUITE_MAIN_COLUMNS = {
     "label": "algorithm", "problems": "problems", "runs": "runs", "success_rate": "success", "best_gap_pct": "best gap %",
     "gap_to_optimum": "gap %", "std_gap_pct": "gap std", "mean_turns": "turns", "mean_convergence_generation": "conv. gen.",
-    "median_time_ms": "median ms", "smoothed_mean_length": "smoothed length", "smoothed_max_curvature": "max curvature",
-    "deadlock_rate": "deadlock rate",
+    "median_time_ms": "median ms", "median_smoother_ms": "smoother ms", "smoothed_mean_length": "smoothed length",
+    "smoothed_max_curvature": "max curvature", "deadlock_rate": "deadlock rate",
 }
 
 
@@ -32,13 +32,27 @@ def main_table(agg: pd.DataFrame) -> pd.DataFrame:
     several problems shows per-problem gaps (best, mean, std) in place of lengths pooled over problems."""
     t = agg.copy()
     t["median_time_ms"] = t["median_time_s"] * 1e3
+    t["median_smoother_ms"] = t["median_smoother_time_s"] * 1e3 if "median_smoother_time_s" in t else np.nan
     columns = SUITE_MAIN_COLUMNS if (t["problems"] > 1).any() else MAIN_COLUMNS
     t = t[list(columns)].rename(columns=columns)
     if t["smoothed length"].isna().all():
         t = t.drop(columns=["smoothed length", "max curvature"])
+    if t["smoother ms"].isna().all():
+        t = t.drop(columns=["smoother ms"])
     if t["deadlock rate"].isna().all():  # no ACO planner in this table
         t = t.drop(columns=["deadlock rate"])
     return t
+
+
+SUITE_TABLE_COLUMNS = {"label": "algorithm", "problems": "problems", "runs": "runs", "success_rate": "success",
+                       "mean_gap_pct": "mean gap %", "median_gap_pct": "median gap %", "mean_rank": "mean rank",
+                       "median_time_ms": "median ms"}
+
+
+def suite_rows(suite: pd.DataFrame) -> pd.DataFrame:
+    """The suite table with readable headers and one time unit (ms), as every other table of the report."""
+    t = suite.assign(median_time_ms=suite["median_time_s"] * 1e3)
+    return t[list(SUITE_TABLE_COLUMNS)].rename(columns=SUITE_TABLE_COLUMNS)
 
 
 def beside_paper(agg: pd.DataFrame, map_name: str, paper_table: str) -> pd.DataFrame | None:
@@ -80,29 +94,59 @@ def medians(runs: pd.DataFrame, first: tuple[str, str] = ("length", "length")) -
 SINGLE_RUN = "{who} has 1 run (deterministic): compared over problems, paired by problem, in the across-problems section"
 
 
-def comparisons(runs: pd.DataFrame, ref: str, first: str = "length", over_problems: bool = False) -> pd.DataFrame:
-    """NMS-EACO against every other algorithm: Mann-Whitney U (Holm per metric), A12 and a verdict; ``first`` is the
-    length column (``gap_pct`` for an entry of several problems, whose lengths are not comparable).
+def mann_whitney_floor(n_x: int, n_y: int) -> float:
+    """The smallest two-sided p Mann-Whitney U can give for samples of n_x and n_y: complete separation, 2 / C(n, n_x)."""
+    from math import comb
 
-    With ``over_problems`` (the experiment has an across-problems section), a pair untestable here because one side
-    is a single run says so and points to the Wilcoxon test over problems, instead of "not comparable"."""
+    return min(1.0, 2.0 / comb(n_x + n_y, n_x)) if n_x and n_y else 1.0
+
+
+def comparisons(runs: pd.DataFrame, ref: str, first: str = "length", over_problems: bool = False) -> pd.DataFrame:
+    """The reference against every other algorithm on one problem's runs: Mann-Whitney U (Holm per metric), A12 and a
+    verdict (never across problems: an entry of several is compared paired by problem, see
+    suite_stats.wilcoxon_table). Valid runs only, so a verdict says how many runs each side solved when the two
+    differ, and ``min p (Holm)`` the smallest corrected p these sample sizes allow.
+
+    Convergence generation compares only within one family (planner_family); turns across families are replaced by
+    the total heading change, which means the same for a grid polyline and a curve. With ``over_problems`` (the
+    experiment has an across-problems section), a pair untestable here because one side is a single run says so and
+    points to the Wilcoxon test over problems, instead of "not comparable"."""
     ok = runs[runs["valid"]]
     total = runs.groupby("label", sort=False).size()
+    solved = ok.groupby("label", sort=False).size()
     x = ok[ok["label"] == ref]
     others = [l for l in dict.fromkeys(runs["label"]) if l != ref]
+    families = planner_families(runs)
     rows = []
-    clocked = _clocked(runs)
-    for col in (first, "turns", "convergence_generation"):
-        # Convergence generations compare only within a family whose iterations mean the same (OMPL vs ACO: no).
-        against = [l for l in others if col != "convergence_generation" or clocked.get(l) == clocked.get(ref)]
-        for c in compare(x[col].to_numpy(), {l: ok.loc[ok["label"] == l, col].to_numpy() for l in against}, col):
+    for col in (first, "turns", "heading_change", "convergence_generation"):
+        if col == "convergence_generation":  # iterations mean the same only within one family (ACO vs OMPL vs A*: no)
+            against = [l for l in others if families.get(l) == families.get(ref)]
+        elif col == "turns":  # turning stretches of a grid polyline and of a curve are not the same count
+            against = [l for l in others if families.get(l) == families.get(ref)]
+        elif col == "heading_change":
+            against = [l for l in others if families.get(l) != families.get(ref)]
+        else:
+            against = others
+        if col not in ok or not against:
+            continue
+        comps = compare(x[col].to_numpy(dtype=float), {l: ok.loc[ok["label"] == l, col].to_numpy(dtype=float)
+                                                       for l in against}, col)
+        m = sum(np.isfinite(c.p) for c in comps)
+        for c in comps:
             verdict = f"{ref}: {c.verdict}"
             single = [l for l, n in ((ref, c.n_x), (c.other, c.n_y)) if n < 2 and total.get(l, 0) == 1]
             if over_problems and not np.isfinite(c.p_holm) and single:
                 verdict = SINGLE_RUN.format(who=" and ".join(single))
+            floor = min(1.0, m * mann_whitney_floor(c.n_x, c.n_y)) if np.isfinite(c.p_holm) else np.nan
+            if np.isfinite(floor) and floor >= ALPHA:
+                verdict += f" (with {c.n_x} and {c.n_y} runs no Holm p can fall below {floor:.3g})"
+            sx, sy = int(solved.get(ref, 0)), int(solved.get(c.other, 0))
+            tx, ty = int(total.get(ref, 0)), int(total.get(c.other, 0))
+            if np.isfinite(c.p_holm) and sx * ty != sy * tx:  # success rates differ: the test saw only valid runs
+                verdict += f"; valid runs only: {ref} solved {sx} of {tx}, {c.other} {sy} of {ty}"
             rows.append({"metric": col.replace("_pct", " %").replace("_", " "), "against": c.other, "n": f"{c.n_x} vs {c.n_y}", "U": c.u,
-                         "p": c.p, "p (Holm)": c.p_holm, "A12": c.a12, "verdict": verdict})
-    return pd.DataFrame(rows)
+                         "p": c.p, "p (Holm)": c.p_holm, "min p (Holm)": floor, "A12": c.a12, "verdict": verdict})
+    return pd.DataFrame(rows, columns=["metric", "against", "n", "U", "p", "p (Holm)", "min p (Holm)", "A12", "verdict"])
 
 
 def table9(agg: pd.DataFrame, ref: str) -> pd.DataFrame:
@@ -122,7 +166,8 @@ def table9(agg: pd.DataFrame, ref: str) -> pd.DataFrame:
 
 
 def orderings(agg: pd.DataFrame, ref: str) -> list[str]:
-    """Which of the paper's claims (NMS-EACO best in mean length, turns, convergence, std) hold per map."""
+    """Which of the paper's claims (NMS-EACO best in mean length, turns, convergence, std) hold per map; values within
+    TIE_RTOL of the best other are a tie, said as one ("ties"), never a win picked by float noise."""
     out = []
     for m, g in agg.groupby("map", sort=False):
         if ref not in set(g["label"]):
@@ -130,13 +175,17 @@ def orderings(agg: pd.DataFrame, ref: str) -> list[str]:
         r = g[g["label"] == ref].iloc[0]
         for col, name in (("mean_length", "mean length"), ("mean_turns", "mean turns"),
                           ("mean_convergence_generation", "mean convergence generation"), ("std_length", "std dev")):
-            others = g[g["label"] != ref]
-            best_other = others.loc[others[col].idxmin()] if others[col].notna().any() else None
-            if best_other is None:
+            others = g[(g["label"] != ref) & g[col].notna()]
+            if others.empty or not np.isfinite(r[col]):
                 continue
-            holds = r[col] <= best_other[col] + 1e-9
-            out.append(f"{m}: NMS-EACO lowest {name}: {'holds' if holds else 'does not hold'} "
-                       f"({r[col]:.2f} vs best other {best_other['label']} {best_other[col]:.2f})")
+            best = others[col].min()
+            level = [l for l, v in zip(others["label"], others[col]) if tied(v, best)]
+            if tied(r[col], best):
+                out.append(f"{m}: {ref} lowest {name}: ties ({r[col]:.2f}, equal to {', '.join(level)})")
+                continue
+            holds = r[col] < best
+            out.append(f"{m}: {ref} lowest {name}: {'holds' if holds else 'does not hold'} "
+                       f"({r[col]:.2f} vs best other {', '.join(level)} {best:.2f})")
     return out
 
 
@@ -152,6 +201,11 @@ def final_paths(runs: pd.DataFrame) -> pd.DataFrame:
     r["final_turns"] = np.where(smoothed, col("smoothed_turns"), r["turns"])
     r["final_heading_change"] = np.where(smoothed, col("smoothed_heading_change"), col("heading_change"))
     r["final_path"] = np.where(smoothed, r["smoothed_path"], r["path"])
+    # The final path's time: the planner's plus the smoother's, both measured in the worker (refereeing excluded);
+    # NaN for a smoothed run whose smoother time was not recorded (a store from before it was).
+    smooth_s = col("smoothed_time_s").astype(float)
+    r["smoother_time_s"] = np.where(smoothed, smooth_s, 0.0)
+    r["final_time_s"] = r["time_s"].astype(float) + r["smoother_time_s"]
     return r
 
 
@@ -163,6 +217,7 @@ def drivability(runs: pd.DataFrame, turning_radius: float | None, slack: float =
     for label in dict.fromkeys(r["label"]):
         g = r[r["label"] == label]
         ok = g[g["valid"] & g["final_valid"]]
+        smoothed_entry = bool(g["smoother"].fillna("").astype(bool).any())
         rad = ok["final_min_turn_radius"].to_numpy(dtype=float)  # NaN: a straight path
         straight_or_wide = np.isnan(rad) | (rad * slack >= (turning_radius or 0.0))
         hc = ok["final_heading_change"].to_numpy(dtype=float)
@@ -178,7 +233,8 @@ def drivability(runs: pd.DataFrame, turning_radius: float | None, slack: float =
             "mean AOL (rad/cell)": float(np.nanmean(hc / ok["final_length"].to_numpy(dtype=float))) if np.isfinite(hc).any() else np.nan,
             "drivable": np.count_nonzero(straight_or_wide) / len(g) if len(g) else np.nan,
             "median first solution ms": median_first_solution_s(ok) * 1e3,
-            "median ms": g["time_s"].median() * 1e3,
+            "median ms": g["final_time_s"].median() * 1e3,
+            "median smoother ms": g["smoother_time_s"].median() * 1e3 if smoothed_entry else 0.0,
         }
         if turning_radius:
             row[f"drivable (r = {turning_radius:g})"] = row.pop("drivable")
@@ -223,12 +279,48 @@ def _clocked(runs: pd.DataFrame) -> dict[str, bool]:
             for label, g in runs.groupby("label", sort=False)}
 
 
+def planner_families(runs: pd.DataFrame) -> dict[str, str]:
+    """Per label: the planner's family, whose iterations and turn counts mean the same thing: its plugin distribution
+    (planbench-aco, planbench-search, ...), from the run's recorded provenance (a ``distribution`` column) or else
+    the installed registry; planners recording a clock per iteration (OMPL's anytime planners) are one family."""
+    from planbench.registry import registry
+
+    origins = registry().origins
+    out = {}
+    for label, g in runs.groupby("label", sort=False):
+        if "history_time" in g and bool(g["history_time"].notna().any()):
+            out[label] = "anytime"
+            continue
+        name = str(g["planner"].iloc[0]) if "planner" in g else str(label)
+        dist = g["distribution"].dropna() if "distribution" in g else pd.Series(dtype=object)
+        out[label] = str(dist.iloc[0]) if len(dist) else origins.get(f"planner:{name}", name)
+    return out
+
+
+def _leaders(values: pd.Series, lowest: bool = True) -> tuple[list[str], float]:
+    """The labels at the best value, ties (within TIE_RTOL) included, and that value."""
+    v = values.dropna()
+    best = float(v.min() if lowest else v.max())
+    return [l for l, x in v.items() if tied(float(x), best) or x == best], best
+
+
+def _ends(values: pd.Series, fmt: str, unit: str = "") -> str:
+    """"A (1.00); highest B 2.00" with ties named together at either end."""
+    low, lo = _leaders(values, True)
+    high, hi = _leaders(values, False)
+    if tied(lo, hi) or lo == hi:
+        return f"{', '.join(low)} (all {format(lo, fmt)}{unit})"
+    return f"{', '.join(low)} ({format(lo, fmt)}{unit}; highest {', '.join(high)} {format(hi, fmt)}{unit})"
+
+
 def summary_sentences(runs: pd.DataFrame, turning_radius: float | None = None) -> list[str]:
-    """One sentence per map: who wins on final length, time and time to a first path (and drivability)."""
+    """One sentence per map: who wins on final length, time and time to a first path (and drivability), every figure
+    taken over valid final paths (smoothed where a smoother ran) and, for a turning radius, drivable ones; a final
+    path's time includes its smoother's; equal values within TIE_RTOL are named together."""
     out = []
     for m in dict.fromkeys(runs["map"]):
         r = final_paths(runs[runs["map"] == m])
-        ok = r[r["valid"] & r["final_valid"]]
+        ok = r[r["valid"] & r["final_valid"].astype(bool)]
         if ok.empty:
             out.append(f"{m}: no planner returned an accepted path.")
             continue
@@ -237,32 +329,41 @@ def summary_sentences(runs: pd.DataFrame, turning_radius: float | None = None) -
             rad = ok["final_min_turn_radius"].to_numpy(dtype=float)
             ok = ok.assign(drivable=np.isnan(rad) | (rad * DRIVABLE_SLACK >= turning_radius))
             share = ok.groupby("label", sort=False)["drivable"].sum() / r.groupby("label", sort=False).size()
-            best = share.max()
-            leaders = [l for l, v in share.items() if v == best]
+            leaders, best = _leaders(share.fillna(0.0), lowest=False)
             parts.append(f"drivable in the most runs: {', '.join(leaders)} ({best:.0%})")
-            d = ok[ok["drivable"]]
-            if not d.empty:
-                mean = d.groupby("label", sort=False)["final_length"].mean()
-                parts.append(f"shortest drivable mean length: {mean.idxmin()} ({mean.min():.2f})")
-            else:
+            ok = ok[ok["drivable"]]
+            if ok.empty:
                 parts.append("no drivable path at all")
-        elif r["problem"].nunique() > 1:  # lengths of different problems are not pooled: gaps to each one's optimum
-            gap = (100.0 * (ok["final_length"] / ok["optimum"] - 1.0)).groupby(ok["label"], sort=False).mean()
-            parts.append(f"lowest mean gap to each problem's optimum: {gap.idxmin()} ({gap.min():.2f} %; highest "
-                         f"{gap.idxmax()} {gap.max():.2f} %)")
+                out.append(f"{m}: " + "; ".join(parts) + ".")
+                continue
+            what = "drivable "
+        else:
+            what = ""
+        if r["problem"].nunique() > 1:  # lengths of different problems are not pooled: gaps to each one's optimum
+            gap = pd.Series({l: gap_summary(100.0 * (g["final_length"] / g["optimum"] - 1.0), g["problem"]).mean_gap
+                             for l, g in ok.groupby("label", sort=False)})
+            parts.append(f"lowest mean gap of the {what}final paths to each problem's optimum: {_ends(gap, '.2f', ' %')}")
         else:
             mean = ok.groupby("label", sort=False)["final_length"].mean()
-            parts.append(f"shortest mean length: {mean.idxmin()} ({mean.min():.2f}; longest {mean.idxmax()} {mean.max():.2f})")
+            parts.append(f"shortest {what}final mean length: {_ends(mean, '.2f')}")
         succ = (r["valid"] & r["final_valid"].astype(bool)).groupby(r["label"], sort=False).mean()
         if succ.min() < 1:
-            parts.append(f"lowest success: {succ.idxmin()} ({succ.min():.0%})")
-        t = r.groupby("label", sort=False)["time_s"].median() * 1e3
-        parts.append(f"fastest: {t.idxmin()} ({t.min():.1f} ms median; slowest {t.idxmax()} {t.max():.0f} ms)")
+            low, v = _leaders(succ, True)
+            parts.append(f"lowest success: {', '.join(low)} ({v:.0%})")
+        turns = ok.groupby("label", sort=False)["final_turns"].mean()
+        if turns.notna().any():
+            parts.append(f"fewest turns of the {what}final paths: {_ends(turns, '.1f')}")
+        t = ok.groupby("label", sort=False)["final_time_s"].median() * 1e3
+        missing = [l for l, v in t.items() if not np.isfinite(v)]
+        if t.notna().any():
+            parts.append(f"fastest to a {what}final path (smoother included): {_ends(t, '.1f', ' ms median')}")
+        if missing:
+            parts.append(f"not timed (smoother time not recorded): {', '.join(missing)}")
         first = {l: median_first_solution_s(g) * 1e3 for l, g in ok.groupby("label", sort=False)}
         clocked = _clocked(r)
-        anytime = {l: v for l, v in first.items() if clocked.get(l) and np.isfinite(v)}
-        if anytime:
-            l = min(anytime, key=anytime.get)
-            parts.append(f"first path soonest among the OMPL planners: {l} ({anytime[l]:.0f} ms median)")
+        anytime = pd.Series({l: v for l, v in first.items() if clocked.get(l) and np.isfinite(v)}, dtype=float)
+        if len(anytime):
+            low, v = _leaders(anytime, True)
+            parts.append(f"first path soonest among the OMPL planners: {', '.join(low)} ({v:.0f} ms median)")
         out.append(f"{m}: " + "; ".join(parts) + ".")
     return out

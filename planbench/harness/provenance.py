@@ -1,0 +1,124 @@
+"""What ran and where: the software, machine, executor and each entry's effective parameters, recorded in the store
+when a campaign runs (not read from the machine that renders the report)."""
+from __future__ import annotations
+
+import dataclasses
+import importlib.metadata
+import json
+import os
+import platform
+import sqlite3
+import subprocess
+import time
+from dataclasses import dataclass, field
+from pathlib import Path as FsPath
+from typing import Any
+
+PACKAGES = ("planbench", "numpy", "numba", "scipy", "pandas", "ompl")
+
+SCHEMA = """CREATE TABLE IF NOT EXISTS provenance (
+    campaign TEXT NOT NULL, recorded REAL NOT NULL, environment TEXT NOT NULL, entries TEXT NOT NULL
+)"""
+
+
+@dataclass(frozen=True)
+class Session:
+    """One `planbench run` of a campaign: when, on what software and machine, with which executor and entries."""
+
+    recorded: float
+    environment: dict[str, Any]
+    entries: list[dict[str, Any]] = field(default_factory=list)
+
+
+def _version(package: str) -> str:
+    try:
+        return importlib.metadata.version(package)
+    except importlib.metadata.PackageNotFoundError:
+        return "not installed"
+
+
+def git_commit() -> str | None:
+    """The checkout's commit (with "+dirty" for uncommitted changes) when planbench runs from a git checkout."""
+    root = FsPath(__file__).resolve().parents[2]
+    if not (root / ".git").exists():
+        return None
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5)
+        if head.returncode != 0:
+            return None
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=5)
+        return head.stdout.strip()[:12] + ("+dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def processor() -> str:
+    """The processor's model name (Linux /proc/cpuinfo, else platform's word for it)."""
+    try:
+        for line in FsPath("/proc/cpuinfo").read_text().splitlines():
+            if line.lower().startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine() or "unknown"
+
+
+def describe_executor(executor) -> str:
+    """serial, pool (N workers) or dask ADDRESS (N workers)."""
+    name = getattr(executor, "name", type(executor).__name__)
+    workers = getattr(executor, "workers", None)
+    address = getattr(executor, "address", None)
+    return " ".join(str(x) for x in (name, address) if x) + (f" ({workers} workers)" if workers else "")
+
+
+def environment(executor) -> dict[str, Any]:
+    """The software and machine of this process, and the executor that runs the campaign's tasks."""
+    versions = {p: _version(p) for p in PACKAGES}
+    return {"planbench": versions.pop("planbench"), "git commit": git_commit(), "python": platform.python_version(),
+            **versions, "processor": processor(), "cores": os.cpu_count(), "os": platform.platform(),
+            "executor": describe_executor(executor)}
+
+
+def entries(tasks, registry) -> list[dict[str, Any]]:
+    """Per experiment and label: the planner, its distribution and versions, and its effective parameters (defaults,
+    presets, tuned values and the spec's overrides, as the planner's Params resolve them), the smoother's too."""
+    out: dict[tuple[str, str], dict[str, Any]] = {}
+    for t in tasks:
+        if (t.experiment, t.label) in out:
+            continue
+        cls = registry.planner(t.planner)
+        dist = registry.origins.get(f"planner:{t.planner}", "")
+        row = {"experiment": t.experiment, "label": t.label, "planner": t.planner, "distribution": dist,
+               "distribution version": _version(dist) if dist else "", "planner version": cls.version,
+               "params": _plain(dataclasses.asdict(cls.configure(t.params).params)), "smoother": t.smoother or "",
+               "smoother params": {}}
+        if t.smoother:
+            sm = registry.smoother(t.smoother)
+            row["smoother params"] = _plain(dataclasses.asdict(sm.configure(t.smoother_params).params))
+        out[(t.experiment, t.label)] = row
+    return list(out.values())
+
+
+def _plain(values: dict[str, Any]) -> dict[str, Any]:
+    """JSON-safe values (tuples as lists, other objects as their text)."""
+    return json.loads(json.dumps(values, default=str))
+
+
+def record(db: sqlite3.Connection, campaign: str, tasks, executor, registry) -> Session:
+    """Store one session's provenance (one row per `planbench run`, in the store's own transaction)."""
+    s = Session(time.time(), environment(executor), entries(tasks, registry))
+    with db:
+        db.execute("INSERT INTO provenance VALUES (?, ?, ?, ?)",
+                   (campaign, s.recorded, json.dumps(s.environment, sort_keys=True), json.dumps(s.entries)))
+    return s
+
+
+def sessions(db: sqlite3.Connection, campaign: str) -> list[Session]:
+    """The campaign's recorded sessions, oldest first; empty for a store from before provenance was recorded."""
+    try:
+        rows = db.execute("SELECT recorded, environment, entries FROM provenance WHERE campaign = ? ORDER BY recorded",
+                          (campaign,)).fetchall()
+    except sqlite3.OperationalError:  # no such table: an older store, opened read-only
+        return []
+    return [Session(float(r[0]), json.loads(r[1]), json.loads(r[2])) for r in rows]
