@@ -124,18 +124,23 @@ def test_wilcoxon_equals_scipy_on_the_same_pairs():
     lengths = pd.DataFrame({"ref": base, "worse": base + rng.uniform(0.1, 3.0, 10), "mixed": base + rng.normal(0, 1, 10),
                             "same": base})
     runs = _runs(lengths)
-    t = suite_stats.wilcoxon_table(runs, "ref")
+    full = suite_stats.wilcoxon_table(runs, "ref")
+    t = full[full["question"] == "failures penalised"]  # every problem solved by both: the two questions agree
     length = t[t["metric"] == "length"].set_index("against")
+    both = full[(full["question"] == "both solved") & (full["metric"] == "length")].set_index("against")
+    assert both[["W", "p", "p (Holm)"]].equals(length[["W", "p", "p (Holm)"]])
     ps = []
     for label in ("worse", "mixed", "same"):
         d = lengths[label].round(9) - lengths["ref"].round(9)
         w, p = (stats.wilcoxon(d).statistic, stats.wilcoxon(d).pvalue) if (d != 0).any() else (0.0, 1.0)  # scipy: 1 too
         assert length.loc[label, "W"] == pytest.approx(w) and length.loc[label, "p"] == pytest.approx(p)
-        assert length.loc[label, "median difference"] == pytest.approx(np.median(d))
+        walsh = [(a + b) / 2 for i, a in enumerate(d) for b in d.iloc[i:]]
+        assert both.loc[label, "Hodges-Lehmann"] == pytest.approx(np.median(walsh))
         ps.append(p)
     assert length["p (Holm)"].tolist() == pytest.approx(holm(ps).tolist())
     assert length.loc["worse", "reference lower"] == 10 and length.loc["same", "ties"] == 10
-    assert length.loc["worse", "verdict"] == "ref: shorter on 10 of 10 problems, significant"
+    assert length.loc["worse", "verdict"] == ("ref: shorter (R+ = 55, R- = 0) over all problems, a problem only one of "
+                                              "the two solved counting for the solver, significant")
     time = t[t["metric"] == "time"].set_index("against")
     tm = runs.pivot_table(index="start_x", columns="label", values="time_s", aggfunc="median")
     assert time.loc["mixed", "p"] == pytest.approx(stats.wilcoxon(tm["mixed"] - tm["ref"]).pvalue)
@@ -146,7 +151,8 @@ def test_wilcoxon_counts_a_problem_only_one_solved_for_the_solver():
     d = suite_stats.paired_differences(lengths["ref"], lengths["o"])
     big = 2 * 1.0 + 1  # twice the largest difference between two solutions, plus 1
     assert d.tolist() == pytest.approx([0.5, -1.0, 1.0, big, big, -big])  # neither solved the last: left out
-    t = suite_stats.wilcoxon_table(_runs(lengths), "ref").set_index("metric")
+    t = suite_stats.wilcoxon_table(_runs(lengths), "ref")
+    t = t[t["question"] == "failures penalised"].set_index("metric")
     assert t.loc["length", "p"] == pytest.approx(stats.wilcoxon(d).pvalue)
     assert (t.loc["length", "only reference solved"], t.loc["length", "only other solved"]) == (2, 1)
     assert t.loc["length", "problems"] == 6 and t.loc["length", "solved by both"] == 3
@@ -179,6 +185,7 @@ def test_report_writes_profile_buckets_and_wilcoxon_from_the_runs(tmp_path):
     for name in ("critical-difference", "performance-profile", "by-bucket"):
         assert (out / "figures" / f"scen-{name}.png").stat().st_size > 5000
     csv = pd.read_csv(out / "tables" / "scen-wilcoxon.csv")
+    csv = csv[csv["question"] == "failures penalised"]
     assert set(csv["against"]) == {"dijkstra", "thetastar", "aco"} and (csv["problems"] == 12).all()
     # Directly from the runs: per-problem mean valid length and median time, astar against each, scipy's test.
     runs = load_runs(tmp_path / "s.sqlite")
@@ -197,7 +204,8 @@ def test_report_writes_profile_buckets_and_wilcoxon_from_the_runs(tmp_path):
     assert csv.set_index(["metric", "against"]).loc[("length", "aco"), "only reference solved"] == 12
     text = (out / "report.md").read_text()
     assert "scen-performance-profile.png" in text and "scen-by-bucket.png" in text
-    assert "Paired by problem (Wilcoxon signed-rank, Holm): astar is significantly shorter than aco" in text
+    assert "failures penalised: length over all problems, a problem only one of the two solved counting for the " \
+           "solver): astar is significantly shorter than aco" in text
     assert "Performance profiles: thetastar has the best length on the most problems (100%); astar has" in text
 
 
@@ -220,7 +228,8 @@ def test_deterministic_planners_on_single_problem_entries_are_compared_over_prob
     tests = pd.read_csv(out / "tables" / "six-p0-tests.csv")
     assert list(tests["verdict"][:2]) == [tables.SINGLE_RUN.format(who=w) for w in ("astar", "thetastar")]
     assert not tests["verdict"].str.contains("not comparable").any()
-    paired = pd.read_csv(out / "tables" / "six-wilcoxon.csv").set_index(["metric", "against"])
+    paired = pd.read_csv(out / "tables" / "six-wilcoxon.csv").set_index(["metric", "question", "against"])
+    paired = paired.xs("failures penalised", level="question")
     assert paired.loc[("length", "astar"), "problems"] == 6 and paired.loc[("length", "astar"), "other lower"] == 6
     assert paired.loc[("length", "astar"), "p"] == pytest.approx(stats.wilcoxon(np.ones(6)).pvalue)  # 2 / 2^6
 
@@ -246,12 +255,17 @@ def test_lead_sentences_say_whether_the_reference_leads_its_rivals():
 
 
 def test_wilcoxon_says_when_a_planner_is_behind_only_through_its_failures():
-    # ref is shorter on the 6 problems both solve and fails the other 12: "longer" would misread its paths.
+    # ref is shorter on the 6 problems both solve and fails the other 12: two questions, two answers.
     lengths = pd.DataFrame({"ref": [10.0] * 6 + [NAN] * 12, "o": [11.0] * 6 + [12.0] * 12})
-    table = suite_stats.wilcoxon_table(_runs(lengths), "ref").set_index(["metric", "against"])
-    row = table.loc[("length", "o")]
-    assert (row["reference lower"], row["other lower"], row["only other solved"]) == (6, 12, 12)
-    assert row["verdict"].startswith("ref: longer on 12 of 18 problems (12 of them unsolved by ref)")
-    assert row["median difference"] == pytest.approx(1.0)  # on the problems both solved, o is 1 cell longer
-    assert "behind o (Holm p" in suite_stats.wilcoxon_sentence(table.reset_index(), "ref")
-    assert "only through problems it did not solve" in suite_stats.wilcoxon_sentence(table.reset_index(), "ref")
+    table = suite_stats.wilcoxon_table(_runs(lengths), "ref").set_index(["metric", "question", "against"])
+    pen = table.loc[("length", "failures penalised", "o")]
+    assert (pen["reference lower"], pen["other lower"], pen["only other solved"]) == (6, 12, 12)
+    assert (pen["R+"], pen["R-"]) == (21.0, 150.0)
+    assert pen["verdict"].startswith("ref: longer (R+ = 21, R- = 150) over all problems")
+    assert "(12 unsolved by ref), significant" in pen["verdict"]
+    both = table.loc[("length", "both solved", "o")]
+    assert (both["problems"], both["Hodges-Lehmann"], both["p"]) == (6, 1.0, pytest.approx(2 / 64))
+    assert both["verdict"].startswith("ref: shorter (R+ = 21, R- = 0) on the problems both solved")
+    text = suite_stats.wilcoxon_sentence(table.reset_index(), "ref")
+    assert "both solved: length on the problems both solved): ref is significantly shorter than o (Holm p = 0.031" in text
+    assert "counting for the solver): ref is significantly longer than o" in text
