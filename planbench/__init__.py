@@ -18,6 +18,7 @@ from planbench.formats import MapFormat, Metric, ScenarioLine, read_map
 from planbench.hookspecs import hookimpl
 from planbench.metrics import Aggregate, aggregate, convergence_generation
 from planbench.referee import Verdict, check_path
+from planbench.readings import Reading, readings_of
 from planbench.processes import child_command, child_env, die_with_parent, kill_group, signal_name
 from planbench.registry import Registry, registry
 from planbench.seeds import SEED_MAX, generator_seed
@@ -45,7 +46,7 @@ __all__ = [
     "Aggregate", "CORNER_RULES", "HarnessError", "SEED_MAX", "child_command", "child_env", "die_with_parent", "generator_seed",
     "kill_group", "signal_name", "GridMap", "MapFormat", "MapFormatError", "Metric", "NoParams", "ParameterError",
     "Path", "PlanResult", "PlanbenchError", "Planner", "PlannerCheckError", "PluginError", "Problem", "ProblemError",
-    "Registry", "ReportError",
+    "Reading", "Registry", "ReportError", "readings_of",
     "RunOutcome", "ScenarioLine", "Smoother", "SpecError", "StoreError", "UnknownPluginError", "Verdict",
     "aggregate", "check_path", "convergence_generation", "hookimpl", "make_params", "read_map", "registry", "run_once",
     *_LAZY,

@@ -13,10 +13,11 @@ import pandas as pd
 
 from planbench.errors import ReportError, StoreError
 from planbench.harness.results import aggregate_table, load_histories, load_runs, run_gaps, suite_table
+from planbench.harness.provenance import sessions as recorded_sessions
 from planbench.harness.store import Store
 from planbench.report import figures, tables
 from planbench.report.latex import latex_table
-from planbench.report import suite_stats
+from planbench.report import provenance, suite_stats
 from planbench.report.numbers import fmt_value
 from planbench.report.output import ReportFolder, ReportOptions
 from planbench.report.stats import ALPHA
@@ -98,6 +99,7 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
         spec_text = store.spec_of(campaign)
         runs = load_runs(store_path, campaign)
         grids = {m: store.load_map(campaign, m) for m in dict.fromkeys(runs["grid"])}
+        sessions = recorded_sessions(store.db, campaign)
     folder = ReportFolder.open(out_dir, force=options.force)
     try:
         meta = _experiments_meta(spec_text)
@@ -105,12 +107,17 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
         hist = load_histories(runs)
         agg = aggregate_table(runs)
         style = figures.FigureStyle(options.formats, options.dpi, figures.make_palette(runs["label"]))
+        records, _ = provenance.entry_records(sessions, runs)
         sections = [_overview(campaign, camp_doc, runs, intro)]
         for ex in dict.fromkeys(runs["experiment"]):
             sections += _experiment_sections(ex, meta.get(ex, {}), runs[runs["experiment"] == ex], hist[hist["experiment"] == ex],
                                              agg[agg["experiment"] == ex], grids, _FigureSink(folder, style),
-                                             options.show)
+                                             options.show, records)
+        readings = _readings(runs, sessions)
+        if readings is not None:
+            sections.append(readings)
         sections.append(_failures(runs))
+        sections.append(_what_ran(runs, sessions))
         title = f"planbench report: {campaign}"
         _write_markdown(folder, title, sections)
         _write_html(folder, title, sections)
@@ -190,6 +197,27 @@ def _pick(meta: dict, entry: str, show: tuple[str, ...]) -> str | None:
     return (meta.get("show") or {}).get(entry)
 
 
+DEADLOCK_FLAG = 0.9
+
+
+def _deadlock_flags(ex: str, agg: pd.DataFrame, records: dict, paper: bool) -> list[str]:
+    """Entries whose ants deadlock in at least DEADLOCK_FLAG of launches: said plainly, with what was run and why."""
+    out = []
+    for r in agg.itertuples():
+        rate = getattr(r, "deadlock_rate", np.nan)
+        if not (isinstance(rate, float) and np.isfinite(rate) and rate >= DEADLOCK_FLAG):
+            continue
+        line = (f"{r.label}: deadlock rate {rate:.2f} (at least {DEADLOCK_FLAG:g} of its launched ants got stuck): this "
+                f"configuration does not work on this map; its lengths describe the few ants that arrived.")
+        params = records.get((ex, r.label), {}).get("params", {})
+        if params.get("preset") == "source":
+            line += (" It runs its source's defaults (tuned for the TSP): " + (
+                "the paper's comparison publishes no settings for it, so the reproduction keeps them; "
+                if paper else "") + "its documented grid values are `preset = \"grid\"` (README, Tuning).")
+        out.append(line)
+    return out
+
+
 def _absent_note(runs: pd.DataFrame) -> str:
     """Names the planners with no valid run on the problem a figure shows (the legend names them too)."""
     absent = [l for l in dict.fromkeys(runs["label"]) if not runs.loc[runs["label"] == l, "valid"].any()]
@@ -214,7 +242,7 @@ def _showcase(runs, hist, grids, s: Section, pick: str | None = None):
 
 
 def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _FigureSink,
-                         show: tuple[str, ...] = ()) -> list[Section]:
+                         show: tuple[str, ...] = (), records: dict | None = None) -> list[Section]:
     paper_table = meta.get("paper_table", "")
     head = Section(f"Experiment: {ex}")
     if meta.get("description"):
@@ -249,6 +277,8 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                 "ACO planners the deadlock rate (share of launched ants that got stuck, over all runs). The convergence "
                 "generation counts each planner's own iterations (an ACO generation, an OMPL iteration): compare it only "
                 "within one family.")
+        for line in _deadlock_flags(ex, a_m, records or {}, bool(paper_table)):
+            s.text(line)
         side = tables.beside_paper(a_m, m, paper_table) if not several else None
         if side is not None:
             which = "Table 3" if paper_table == "3" else tables.PN.TABLE_OF_MAP.get(m, "")
@@ -400,6 +430,42 @@ def _failures(runs: pd.DataFrame) -> Section:
         return s
     t = bad.groupby(["experiment", "map", "label", "status"]).agg(runs=("key", "size"), example=("reason", "first")).reset_index()
     s.table("failures", t, "Runs without an accepted path, grouped; the reason is the first one recorded.")
+    return s
+
+
+def _readings(runs: pd.DataFrame, sessions) -> Section | None:
+    """The readings of the paper the report's planners declare, with each entry's value (None when none declares one)."""
+    records, _ = provenance.entry_records(sessions, runs)
+    table = provenance.readings_table(records)
+    if table.empty:
+        return None
+    s = Section("Readings of the paper")
+    s.table("readings", table, "Where the paper leaves room, the reading each planner declares in its code "
+            "(`readings` on the planner class, so this table cannot drift from it): the paper's text or equation, our "
+            "reading, why, and the entries it applies to with their effective value of the parameter that carries it "
+            "(a different value is a different, named configuration).")
+    return s
+
+
+def _what_ran(runs: pd.DataFrame, sessions) -> Section:
+    """What ran and where, as the store recorded it when the runs were made (never the rendering machine's)."""
+    s = Section("What ran")
+    s.text(provenance.run_dates(runs))
+    env = provenance.environment_table(sessions, runs)
+    if env.empty:
+        s.text("The store records no environment for these runs (they were made before planbench recorded it): "
+               "software versions, processor and executor are unknown.")
+    else:
+        s.table("what-ran-environment", env, "Each `planbench run` session that made runs of this report: when it started, how "
+                "many of the runs it made, planbench (and its git commit when run from a checkout, +dirty with "
+                "uncommitted changes), Python and library versions, processor, cores, operating system and executor.")
+    entries, resolved = provenance.entries_table(sessions, runs)
+    if entries.empty:
+        return s
+    note = (f" Not recorded at run time, resolved now from the stored overrides with the installed planners (smoother "
+            f"parameters at their defaults): {', '.join(resolved)}." if resolved else "")
+    s.table("what-ran-parameters", entries, "Each entry's effective parameters, defaults included (after presets, tuned values "
+            "and the spec's overrides), its planner's distribution and version, and its smoother's parameters." + note)
     return s
 
 

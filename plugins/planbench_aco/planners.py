@@ -10,6 +10,7 @@ from planbench.core.interfaces import Planner
 from planbench.core.model import Path, PlanResult, Problem
 from planbench_aco import colony
 from planbench_aco.params import AcoParams, with_defaults
+from planbench_aco.readings import ALL as READINGS
 
 
 class EnginePlanner(Planner):
@@ -17,6 +18,7 @@ class EnginePlanner(Planner):
 
     Params = AcoParams
     version = "1"
+    readings = READINGS  # the paper's readings; each applies where its parameter and switch are (Reading.applies)
 
     def setup(self, problem: Problem) -> colony.EngineSetup:
         """Compile this planner's parameters into engine inputs for ``problem``."""

@@ -74,6 +74,7 @@ class Acs(EnginePlanner):
     """
 
     name = "acs"
+    readings = ()  # its own source's parameters, not the NMS-EACO paper's readings
     Params = AcsParams
 
     def setup(self, problem: Problem) -> colony.EngineSetup:
@@ -125,6 +126,7 @@ class Mmas(EnginePlanner):
     """
 
     name = "mmas"
+    readings = ()  # its own source's parameters, not the NMS-EACO paper's readings
     Params = MmasParams
 
     def setup(self, problem: Problem) -> colony.EngineSetup:
@@ -177,6 +179,7 @@ class Iaaco(EnginePlanner):
     """
 
     name = "iaaco"
+    readings = ()  # its own source's parameters, not the NMS-EACO paper's readings
     Params = IaacoParams
 
     def setup(self, problem: Problem) -> colony.EngineSetup:
@@ -235,6 +238,7 @@ class Maaco(EnginePlanner):
     """
 
     name = "maaco"
+    readings = ()  # its own source's parameters, not the NMS-EACO paper's readings
     Params = MaacoParams
 
     def setup(self, problem: Problem) -> colony.EngineSetup:
@@ -281,6 +285,7 @@ class Iqaco(EnginePlanner):
     """
 
     name = "iqaco"
+    readings = ()  # its own source's parameters, not the NMS-EACO paper's readings
     Params = IqacoParams
 
     def setup(self, problem: Problem) -> colony.EngineSetup:
@@ -334,6 +339,7 @@ class NfAco(EnginePlanner):
     """
 
     name = "nf-aco"
+    readings = ()  # its own source's parameters, not the NMS-EACO paper's readings
     Params = NfAcoParams
 
     def setup(self, problem: Problem) -> colony.EngineSetup:

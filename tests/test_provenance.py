@@ -1,0 +1,68 @@
+"""What ran and where: recorded in the store when the runs are made, and shown in every report (md and html)."""
+from __future__ import annotations
+
+import os
+import platform
+import sqlite3
+
+import numpy as np
+import pandas as pd
+import scipy
+
+from planbench import registry
+from planbench.harness import SerialExecutor, load_spec, run_campaign
+from planbench.harness.provenance import sessions
+from planbench.report import build_report
+from tests.test_problems import ROOT
+
+
+def _spec(tmp_path):
+    spec = tmp_path / "p.toml"
+    spec.write_text(f'[campaign]\nname = "prov"\nruns = 2\n[[experiments]]\nname = "e"\n'
+                    f'[[experiments.maps]]\nfile = "{ROOT / "maps" / "map1.txt"}"\nstart = [0, 0]\ngoal = [29, 29]\n'
+                    '[[experiments.planners]]\nname = "aco"\nparams = { iterations = 2, ants = 4 }\n'
+                    '[[experiments.planners]]\nname = "astar"\nruns = 1\nsmoother = "bspline"\n')
+    return spec
+
+
+def test_runs_record_environment_and_effective_parameters(tmp_path):
+    reg = registry()
+    spec = load_spec(_spec(tmp_path), reg)
+    store = tmp_path / "s.sqlite"
+    run_campaign(spec, store, SerialExecutor(), reg, quiet=True)
+    run_campaign(spec, store, SerialExecutor(), reg, quiet=True)  # nothing left to run: no second session
+    db = sqlite3.connect(store)
+    got = sessions(db, "prov")
+    assert len(got) == 1
+    env = got[0].environment
+    assert env["numpy"] == np.__version__ and env["scipy"] == scipy.__version__ and env["pandas"] == pd.__version__
+    assert env["python"] == platform.python_version() and env["cores"] == os.cpu_count() and env["executor"] == "serial"
+    assert env["processor"] and env["os"] == platform.platform()
+    entries = {e["label"]: e for e in got[0].entries}
+    aco = entries["aco"]
+    assert aco["distribution"] == "planbench-aco" and aco["params"]["iterations"] == 2 and aco["params"]["ants"] == 4
+    assert len(aco["params"]) > 5  # defaults included, not only the spec's two overrides
+    assert entries["astar"]["smoother"] == "bspline" and entries["astar"]["smoother params"]
+    finished = db.execute("SELECT min(finished) FROM runs").fetchone()[0]
+    assert got[0].recorded <= finished
+
+    out = build_report(store, tmp_path / "rep")
+    md, page = (out / "report.md").read_text(), (out / "index.html").read_text()
+    for text in (md, page):
+        assert "What ran" in text and np.__version__ in text and "serial" in text
+    params = pd.read_csv(out / "tables" / "what-ran-parameters.csv").set_index("algorithm")
+    assert "iterations=2" in params.loc["aco", "parameters"] and "alpha=" in params.loc["aco", "parameters"]
+    env_t = pd.read_csv(out / "tables" / "what-ran-environment.csv")
+    assert env_t["runs"].tolist() == [3] and env_t["numpy"].tolist() == [np.__version__]
+
+
+def test_a_store_without_provenance_says_so(tmp_path):
+    reg = registry()
+    store = tmp_path / "s.sqlite"
+    run_campaign(load_spec(_spec(tmp_path), reg), store, SerialExecutor(), reg, quiet=True)
+    with sqlite3.connect(store) as db:
+        db.execute("DROP TABLE provenance")
+    out = build_report(store, tmp_path / "rep")
+    md = (out / "report.md").read_text()
+    assert "records no environment for these runs" in md
+    assert "Not recorded at run time, resolved now from the stored overrides" in md and "e/aco" in md
