@@ -40,7 +40,7 @@ def test_runs_record_environment_and_effective_parameters(tmp_path):
     assert env["processor"] and env["os"] == platform.platform()
     entries = {e["label"]: e for e in got[0].entries}
     aco = entries["aco"]
-    assert aco["distribution"] == "planbench-aco" and aco["params"]["iterations"] == 2 and aco["params"]["ants"] == 4
+    assert aco["package"] == "planbench_aco" and aco["distribution"] == "planbench" and aco["params"]["iterations"] == 2 and aco["params"]["ants"] == 4
     assert len(aco["params"]) > 5  # defaults included, not only the spec's two overrides
     assert entries["astar"]["smoother"] == "bspline" and entries["astar"]["smoother params"]
     finished = db.execute("SELECT min(finished) FROM runs").fetchone()[0]

@@ -64,3 +64,150 @@ def test_power_floor_is_stated_when_no_test_can_reach_alpha():
     base = np.arange(10.0, 22.0)
     more = pd.DataFrame({"ref": base, **{f"o{k}": base + 1.0 + 0.1 * k for k in range(7)}})
     assert "no p-value can fall below" not in suite_stats.wilcoxon_sentence(suite_stats.wilcoxon_table(_runs(more), "ref"), "ref")
+
+
+def _full(rows: list[dict]) -> pd.DataFrame:
+    """Tidy runs with every column the aggregate and the report tables read (defaults for the unset ones)."""
+    base = {"experiment": "e", "map": "m", "grid": "m", "corner": "no-cut", "start_y": 0, "goal_x": 9, "goal_y": 9,
+            "planner": "aco", "seed": 0, "turns": 2.0, "convergence_generation": 3.0, "time_s": 0.01, "smoother": None,
+            "smoothed_valid": NAN, "smoothed_length": NAN, "smoothed_max_curvature": NAN, "smoothed_time_s": NAN,
+            "history": None, "history_time": None, "info": "{}", "heading_change": 1.0, "min_turn_radius": 0.0,
+            "max_curvature": np.inf, "path": None, "smoothed_path": None, "smoothed_turns": NAN,
+            "smoothed_min_turn_radius": NAN, "smoothed_heading_change": NAN}
+    out = pd.DataFrame([{**base, **r} for r in rows])
+    out["problem"] = out["start_x"].map(lambda i: f"m#{i}")
+    out["key"] = [f"k{i}" for i in range(len(out))]
+    return out
+
+
+def test_mean_gap_is_problem_weighted_and_best_gap_never_above_it():
+    from planbench.harness.results import aggregate_table, suite_table
+    from planbench.metrics import gap_summary
+
+    # p0: 4 exact runs; p1: one run 30 % long, three failures. Runs-weighted 6 %, problem-weighted 15 %.
+    rows = [{"label": "A", "start_x": 0, "valid": True, "length": 10.0, "optimum": 10.0, "seed": k} for k in range(4)]
+    rows += [{"label": "A", "start_x": 1, "valid": k == 0, "length": 13.0 if k == 0 else NAN, "optimum": 10.0, "seed": k}
+             for k in range(4)]
+    runs = _full(rows)
+    agg = aggregate_table(runs).iloc[0]
+    assert agg["gap_to_optimum"] == pytest.approx(15.0) and agg["best_gap_pct"] == pytest.approx(15.0)
+    assert agg["best_gap_pct"] <= agg["gap_to_optimum"]
+    assert suite_table(runs).iloc[0]["mean_gap_pct"] == pytest.approx(15.0)
+    s = gap_summary([0, 0, 0, 0, 30, NAN, NAN, NAN], ["p0"] * 4 + ["p1"] * 4)
+    assert (s.mean_gap, s.best_gap, s.problems_solved) == (15.0, 15.0, 2)
+    s = gap_summary([0, 10, 5, 30], ["p0", "p0", "p1", "p1"])
+    assert (s.mean_gap, s.best_gap) == (pytest.approx(11.25), pytest.approx(2.5))
+
+
+def test_ties_within_tolerance_are_ties_in_sentences():
+    from planbench.report import tables
+
+    agg = pd.DataFrame({"map": "Map-1", "label": ["NMS-EACO", "ACS", "A*"], "mean_length": [42.18, 42.18 + 1e-12, 44.0],
+                        "mean_turns": [3.0, 4.0, 3.0], "mean_convergence_generation": [5.0, 6.0, 7.0],
+                        "std_length": [0.0, 0.0, 0.0]})
+    lines = tables.orderings(agg, "NMS-EACO")
+    assert lines[0] == "Map-1: NMS-EACO lowest mean length: ties (42.18, equal to ACS)"
+    assert lines[1] == "Map-1: NMS-EACO lowest mean turns: ties (3.00, equal to A*)"
+    assert lines[2] == "Map-1: NMS-EACO lowest mean convergence generation: holds (5.00 vs best other ACS 6.00)"
+    rows = [{"label": l, "planner": p, "start_x": 0, "valid": True, "length": L, "optimum": 10.0, "time_s": t}
+            for l, p, L, t in (("A*", "astar", 44.53, 0.001), ("NMS-EACO", "nms-eaco", 44.53 + 1e-12, 0.001),
+                               ("B", "aco", 40.0, 0.002))]
+    text = tables.summary_sentences(_full(rows))[0]
+    assert "shortest final mean length: B (40.00; highest A*, NMS-EACO 44.53)" in text
+    assert "fastest to a final path (smoother included): A*, NMS-EACO (1.0 ms median; highest B 2.0 ms median)" in text
+
+
+def test_convergence_within_one_family_and_turns_across_families_by_heading_change():
+    from planbench.report import tables
+
+    rows = []
+    for label, planner, n in (("NMS", "nms-eaco", 4), ("ACS", "acs", 4), ("A*", "astar", 4)):
+        for k in range(n):
+            rows.append({"label": label, "planner": planner, "start_x": 0, "valid": True, "length": 10.0 + k,
+                         "optimum": 10.0, "seed": k, "turns": float(k), "convergence_generation": float(k + 1),
+                         "heading_change": 0.5 * k})
+    t = tables.comparisons(_full(rows), "NMS")
+    pairs = set(zip(t["metric"], t["against"]))
+    assert ("convergence generation", "ACS") in pairs and ("convergence generation", "A*") not in pairs
+    assert ("turns", "ACS") in pairs and ("turns", "A*") not in pairs
+    assert ("heading change", "A*") in pairs and ("heading change", "ACS") not in pairs
+    assert {("length", "ACS"), ("length", "A*")} <= pairs
+
+
+def test_mann_whitney_verdict_states_success_and_power():
+    from planbench.report import tables
+
+    rows = [{"label": "ref", "planner": "nms-eaco", "start_x": 0, "valid": k < 3, "length": 10.0 if k < 3 else NAN,
+             "optimum": 10.0, "seed": k} for k in range(12)]
+    rows += [{"label": "o", "planner": "aco", "start_x": 0, "valid": True, "length": 12.0 + 0.1 * k, "optimum": 10.0,
+              "seed": k} for k in range(12)]
+    t = tables.comparisons(_full(rows), "ref").set_index("metric")
+    v = t.loc["length", "verdict"]
+    assert v.startswith("ref: shorter") and v.endswith("; valid runs only: ref solved 3 of 12, o 12 of 12")
+    assert t.loc["length", "min p (Holm)"] == pytest.approx(2 / 455)  # 2 / C(15, 3): complete separation
+    few = [{"label": l, "planner": "aco", "start_x": 0, "valid": True, "length": 10.0 + k + (l == "o"), "optimum": 10.0,
+            "seed": k} for l in ("ref", "o") for k in range(2)]
+    v = tables.comparisons(_full(few), "ref").set_index("metric").loc["length", "verdict"]
+    assert "(with 2 and 2 runs no Holm p can fall below 0.333)" in v
+
+
+def test_final_paths_are_timed_with_their_smoother_and_ranked_when_drivable():
+    from planbench.report import tables
+
+    rows = [{"label": "A* + rs", "planner": "astar", "start_x": 0, "valid": True, "length": 12.0, "optimum": 10.0,
+             "time_s": 0.0002, "smoother": "rs-shortcut", "smoothed_valid": 1, "smoothed_length": 12.5,
+             "smoothed_time_s": 0.0180, "smoothed_min_turn_radius": 2.0, "smoothed_turns": 2.0},
+            {"label": "A*", "planner": "astar", "start_x": 0, "valid": True, "length": 12.0, "optimum": 10.0,
+             "time_s": 0.0001, "min_turn_radius": 0.0},
+            {"label": "hybrid", "planner": "hybrid-astar", "start_x": 0, "valid": True, "length": 13.0, "optimum": 10.0,
+             "time_s": 0.0100, "min_turn_radius": 1.6}]
+    runs = _full(rows)
+    d = tables.drivability(runs, 1.5).set_index("algorithm")
+    assert d.loc["A* + rs", "median ms"] == pytest.approx(18.2) and d.loc["A* + rs", "median smoother ms"] == pytest.approx(18.0)
+    assert d.loc["A*", "median smoother ms"] == 0.0 and d.loc["A*", "drivable (r = 1.5)"] == 0.0
+    text = tables.summary_sentences(runs, 1.5)[0]
+    # A* is fastest overall but never drivable: the drivable ranking leaves it out; rs-shortcut's 18 ms count.
+    assert "fastest to a drivable final path (smoother included): hybrid (10.0 ms median; highest A* + rs 18.2 ms median)" in text
+    assert "shortest drivable final mean length: A* + rs (12.50; highest hybrid 13.00)" in text
+    from planbench.harness.results import aggregate_table
+
+    agg = aggregate_table(runs).set_index("label")
+    assert agg.loc["A* + rs", "median_time_s"] == pytest.approx(0.0182)
+    assert agg.loc["A* + rs", "median_smoother_time_s"] == pytest.approx(0.018)
+
+
+def test_figures_show_a_problem_every_planner_solved_and_name_the_absent(tmp_path, monkeypatch):
+    from planbench.errors import ReportError
+    from planbench.report import build, figures
+    from planbench.core.gridmap import GridMap
+
+    rows = [{"label": l, "start_x": i, "valid": not (l == "B" and i == 2), "length": 10.0 + i, "optimum": 10.0 + i,
+             "path": "[[0, 0], [1, 1]]"} for l in ("A", "B") for i in range(3)]
+    runs = _full(rows)
+    assert build.shown_problem(runs) == ("m#1", "the longest problem every planner solved")
+    assert build.shown_problem(runs, "m#2") == ("m#2", "chosen in the spec or with --show")
+    with pytest.raises(ReportError, match="no such problem"):
+        build.shown_problem(runs, "m#9")
+    assert build._pick({"show": {"m": "m#0"}}, "m", ()) == "m#0" and build._pick({}, "m", ("m#2",)) == "m#2"
+    drawn = {}
+    monkeypatch.setattr(figures, "_save", lambda fig, out, style: drawn.setdefault("fig", fig) and [out])
+    shown = runs[runs["problem"] == "m#2"]
+    figures.best_paths(shown, GridMap(np.zeros((3, 3), bool)), "t", tmp_path / "p")
+    legend = [t.get_text() for t in drawn["fig"].axes[0].get_legend().get_texts()]
+    assert "B: no valid path here" in legend and any(t.startswith("A: 12.00") for t in legend)
+    assert build._absent_note(shown) == " No valid path on this problem: B."
+
+
+def test_formats_read_as_they_should():
+    from planbench.cli.campaign import _fmt
+    from planbench.report import tables
+    from planbench.report.build import inline_html
+
+    assert _fmt(float("nan")) == "-" and _fmt(1.23456) == "1.235"
+    assert inline_html("corner rule `no-cut` & <b>") == "corner rule <code>no-cut</code> &amp; &lt;b&gt;"
+    suite = pd.DataFrame({"experiment": "e", "label": ["A"], "problems": [3], "runs": [3], "success_rate": [1.0],
+                          "mean_gap_pct": [1.0], "median_gap_pct": [1.0], "mean_rank": [1.0], "median_time_s": [0.002]})
+    t = tables.suite_rows(suite)
+    assert list(t.columns) == ["algorithm", "problems", "runs", "success", "mean gap %", "median gap %", "mean rank",
+                               "median ms"]
+    assert t["median ms"].tolist() == [2.0]

@@ -89,7 +89,8 @@ def entries(tasks, registry) -> list[dict[str, Any]]:
             continue
         cls = registry.planner(t.planner)
         dist = registry.origins.get(f"planner:{t.planner}", "")
-        row = {"experiment": t.experiment, "label": t.label, "planner": t.planner, "distribution": dist,
+        row = {"experiment": t.experiment, "label": t.label, "planner": t.planner, "package": cls.__module__.split(".")[0],
+               "distribution": dist,
                "distribution version": _version(dist) if dist else "", "planner version": cls.version,
                "params": _plain(dataclasses.asdict(cls.configure(t.params).params)), "smoother": t.smoother or "",
                "smoother params": {}}

@@ -280,20 +280,22 @@ def _clocked(runs: pd.DataFrame) -> dict[str, bool]:
 
 
 def planner_families(runs: pd.DataFrame) -> dict[str, str]:
-    """Per label: the planner's family, whose iterations and turn counts mean the same thing: its plugin distribution
-    (planbench-aco, planbench-search, ...), from the run's recorded provenance (a ``distribution`` column) or else
-    the installed registry; planners recording a clock per iteration (OMPL's anytime planners) are one family."""
+    """Per label: the planner's family, whose iterations and turn counts mean the same thing: the package its class
+    lives in (planbench_aco, planbench_search, planbench_kinematic, ...), from the installed registry, else the
+    planner's name; planners recording a clock per iteration (OMPL's anytime planners) are one family."""
     from planbench.registry import registry
 
-    origins = registry().origins
+    reg = registry()
     out = {}
     for label, g in runs.groupby("label", sort=False):
         if "history_time" in g and bool(g["history_time"].notna().any()):
             out[label] = "anytime"
             continue
         name = str(g["planner"].iloc[0]) if "planner" in g else str(label)
-        dist = g["distribution"].dropna() if "distribution" in g else pd.Series(dtype=object)
-        out[label] = str(dist.iloc[0]) if len(dist) else origins.get(f"planner:{name}", name)
+        try:
+            out[label] = reg.planner(name).__module__.split(".")[0]
+        except Exception:  # not installed here: its own family
+            out[label] = name
     return out
 
 
