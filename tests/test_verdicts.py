@@ -1,6 +1,8 @@
 """Verdicts you can quote: directions from signed ranks, two questions apart, power floors, ties, one gap definition."""
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -211,3 +213,73 @@ def test_formats_read_as_they_should():
     assert list(t.columns) == ["algorithm", "problems", "runs", "success", "mean gap %", "median gap %", "mean rank",
                                "median ms"]
     assert t["median ms"].tolist() == [2.0]
+
+
+NUMBER = re.compile(r"(?<![\w.#+\-])(-?\d+(?:\.\d+)?(?:e[-+]?\d+)?)(\s?%)?(?![\w#])")
+
+
+def _table_values(folder) -> list[float]:
+    """Every number of the report's CSV tables (numeric cells and cells that parse as one)."""
+    values = []
+    for csv in (folder / "tables").glob("*.csv"):
+        for col in pd.read_csv(csv).items():
+            for v in col[1]:
+                try:
+                    f = float(v)
+                except (TypeError, ValueError):
+                    continue
+                if np.isfinite(f):
+                    values.append(f)
+    return values
+
+
+def _matches(token: str, percent: bool, values: list[float]) -> bool:
+    """Whether a quoted number is some table value as printed (fixed decimals, %g, or a share as a percentage)."""
+    decimals = len(token.split(".")[1].split("e")[0]) if "." in token else 0
+    sci = "e" in token
+    for v in values:
+        for x in ((v, 100.0 * v) if percent else (v,)):
+            shown = f"{x:.2g}" if sci else f"{x:.{decimals}f}"
+            if shown == token or (sci and float(shown) == float(token)):
+                return True
+    return False
+
+
+def test_every_number_in_the_report_sentences_is_in_its_own_tables(tmp_path):
+    from planbench import registry
+    from planbench.harness import SerialExecutor, load_spec, run_campaign
+    from planbench.report import build_report
+    from planbench.report.stats import ALPHA
+    from tests.test_problems import ROOT, _scen_campaign
+
+    spec_path = _scen_campaign(tmp_path)
+    spec_path.write_text(spec_path.read_text()
+                         + '[[experiments.planners]]\nname = "aco"\nruns = 2\nparams = { iterations = 4, ants = 6 }\n'
+                         + '[[experiments]]\nname = "single"\nsummary = true\nruns = 3\n'
+                         + f'[[experiments.maps]]\nfile = "{ROOT / "maps" / "map1.txt"}"\nstart = [0, 0]\ngoal = [29, 29]\n'
+                         + '[[experiments.planners]]\nname = "astar"\nruns = 1\n'
+                         + '[[experiments.planners]]\nname = "thetastar"\nruns = 1\nsmoother = "bspline"\n'
+                         + '[[experiments.planners]]\nname = "aco"\nparams = { iterations = 5, ants = 10 }\n')
+    reg = registry()
+    run_campaign(load_spec(spec_path, reg), tmp_path / "s.sqlite", SerialExecutor(), reg, quiet=True)
+    out = build_report(tmp_path / "s.sqlite", tmp_path / "rep")
+    md = (out / "report.md").read_text()
+    sentences = [line[2:] for line in md.splitlines() if line.startswith("- ")]
+    assert len(sentences) >= 6
+    values = _table_values(out)
+    planners = 4  # counts of planners ("1st of 3") are counts, not measurements
+    checked, missing = 0, []
+    for s in sentences:
+        for m in NUMBER.finditer(s):
+            token, percent = m.group(1), bool(m.group(2))
+            if not percent and "." not in token and "e" not in token and 0 <= int(token) <= planners:
+                continue
+            if float(token) == ALPHA:
+                continue
+            checked += 1
+            if not _matches(token, percent, values):
+                missing.append((token, s[:120]))
+    assert checked >= 20 and missing == []
+    # Captions of a user's own report carry no paper references (no paper_table in this spec).
+    assert "the paper's Fig" not in md and "Figs. 5" not in md
+    assert "<code>no-cut</code>" in (out / "index.html").read_text()

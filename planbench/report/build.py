@@ -20,6 +20,7 @@ from planbench.report.latex import latex_table
 from planbench.report import provenance, suite_stats
 from planbench.report.numbers import fmt_value
 from planbench.report.output import ReportFolder, ReportOptions
+from planbench.metrics import TIE_RTOL
 from planbench.report.stats import ALPHA
 from planbench.report.verdict import lead_sentences
 
@@ -154,9 +155,12 @@ def _overview(campaign: str, camp: dict, runs: pd.DataFrame, intro: str) -> Sect
            "length in cells, turns = turning stretches (a polyline vertex or a run of curve samples turning one way), min turn "
            "radius = 0 at a polyline kink and the arc radius of a referee-verified curve, convergence generation = first "
            "iteration reaching the run's final best, std = sample standard deviation (ddof 1) of the runs' lengths, "
-           "gap % = 100 (length / the run's own problem's A* optimum - 1) averaged over runs (for one problem: 100 (mean - "
-           "optimum) / optimum), time = the planner's own seconds (what the harness prepares once per map, such as its "
-           "move mask and distance field, is not counted).")
+           "a run's gap = 100 (length / its own problem's A* optimum - 1), an entry's gap % = the mean over the problems "
+           "it solved of each problem's mean run gap (problem-weighted; for one problem: 100 (mean - optimum) / optimum) "
+           "and its best gap % the mean over the same problems of each one's best run (so best <= mean), time = the "
+           "planner's own seconds, plus its smoother's where one ran (what the harness prepares once per map, such as "
+           "its move mask and distance field, and the refereeing are not counted). Values equal within a relative "
+           f"{TIE_RTOL:g} are ties: named together, never a win.")
     return s
 
 
@@ -267,10 +271,9 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
             grid = grids[r_m["grid"].iloc[0]]
             s.text(f"{grid.width}x{grid.height}, {grid.obstacle_ratio:.1%} obstacles, corner rule `{r_m['corner'].iloc[0]}`, "
                    f"exact A* optimum {a_m['optimum'].iloc[0]:.3f}.")
-        s.table(f"{slug}-metrics", main, ("Lengths of different problems are never pooled: gap % is the mean of the runs' "
-                "own gaps (each to its problem's optimum; a problem with more valid runs weighs more), best gap % (each "
-                "problem's best run) and gap std (spread of a problem's runs) are per problem, averaged over the problems "
-                "solved; success rate, turns, convergence generation and median time are over all the entry's runs; and "
+        s.table(f"{slug}-metrics", main, ("Lengths of different problems are never pooled: gap % (each problem's mean run "
+                "gap to its own optimum), best gap % (each problem's best run) and gap std (spread of a problem's runs) "
+                "are per problem, averaged over the same problems solved, so best gap % <= gap %; success rate, turns, convergence generation and median time are over all the entry's runs; and "
                 if several else ("Five metrics of the paper" if paper_table else "Best, mean and std length, turns, "
                                   "convergence generation") + " plus success rate, gap to the optimum, median time, ")
                 + "where a smoother ran the smoothed path's mean length and largest curvature (inf: it has kinks), and for "
@@ -403,6 +406,13 @@ def _across_problems(ex: str, runs, matrix, ref: str | None, rivals: list[str] |
                 f"shift other - {ref} on the problems both solved (cells; ms for time; positive: {ref} lower). min p "
                 "(Holm): the smallest corrected p the exact test can give with this many problems and comparisons. "
                 "Deterministic planners (1 run per problem) are compared here.")
+    if result is not None:
+        s.table(f"{slug}-friedman", suite_stats.friedman_table(result, ref), "Friedman test over the problems (scipy; "
+                "a planner that never solved a problem ranks last there) and Nemenyi post-hoc p-values against "
+                f"{ref} (scikit-posthocs): the numbers the sentences above quote.")
+    s.table(f"{slug}-profile", profiles.profile_table(lengths, times), "Performance-profile shares the sentence quotes: "
+            "of all problems, those on which the planner has the best mean length, a length within 1.05x the best, and "
+            "the best median time (ties count for each).")
     if result is not None:
         s.figure(suite_stats.critical_difference(result, f"{ex}: critical differences (Nemenyi, alpha {ALPHA:g})",
                                                  **fig(f"{slug}-critical-difference")),

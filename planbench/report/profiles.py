@@ -102,6 +102,15 @@ def _leaders(rho_at_1: pd.Series, what: str) -> str:
     return f"{', '.join(leaders)} {'has' if len(leaders) == 1 else 'have'} the best {what} on the most problems ({best:.0%})"
 
 
+def profile_table(length: pd.DataFrame, time: pd.DataFrame, within: float = 1.05) -> pd.DataFrame:
+    """The shares the profile sentence quotes, per planner: best length (tau 1), length within ``within`` x the best,
+    best median time."""
+    rl, rt = performance_profile(length, [1.0, within]), performance_profile(time.clip(lower=TIME_FLOOR_S), [1.0])
+    return pd.DataFrame({"algorithm": list(rl.columns), "best length share": rl.iloc[0].to_numpy(),
+                         f"length within {within:g}x share": rl.iloc[1].to_numpy(),
+                         "best time share": rt.iloc[0].reindex(rl.columns).to_numpy()})
+
+
 def profile_sentence(length: pd.DataFrame, time: pd.DataFrame, reference: str | None, within: float = 1.05) -> str:
     """Who is best on the most problems (rho at tau 1, ties listed) in length and time; the reference's share within 1.05x."""
     rl, rt = performance_profile(length, [1.0, within]), performance_profile(time.clip(lower=TIME_FLOOR_S), [1.0])

@@ -88,6 +88,17 @@ def suite_sentences(ex: str, result: FriedmanResult, reference: str | None) -> l
     return out
 
 
+def friedman_table(result: FriedmanResult, reference: str | None) -> pd.DataFrame:
+    """The numbers the Friedman sentences quote: each planner's mean rank and Nemenyi p against the reference, with
+    the test's chi-square, p-value and problem count on every row."""
+    rows = [{"algorithm": label, "mean rank": float(rank),
+             "Nemenyi p vs reference": float(result.nemenyi.loc[reference, label])
+             if reference in result.nemenyi.index and label != reference else np.nan,
+             "Friedman chi2": result.statistic, "Friedman p": result.p_value, "problems": result.problems}
+            for label, rank in result.mean_ranks.items()]
+    return pd.DataFrame(rows)
+
+
 WILCOXON_METRICS = {"length": ("shorter", "longer"), "time": ("faster", "slower")}
 
 
@@ -182,8 +193,8 @@ def _verdict(ref: str, metric: str, question: str, ranks: SignedRanks, p_holm: f
 
 
 WILCOXON_COLUMNS = ["metric", "question", "against", "problems", "solved by both", "only reference solved",
-                    "only other solved", "reference lower", "ties", "other lower", "R+", "R-", "Hodges-Lehmann", "W", "p",
-                    "p (Holm)", "min p (Holm)", "verdict"]
+                    "only other solved", "reference lower", "ties", "other lower", "n (non-zero)", "R+", "R-",
+                    "Hodges-Lehmann", "W", "p", "comparisons", "p (Holm)", "min p (Holm)", "verdict"]
 
 
 def wilcoxon_table(runs: pd.DataFrame, ref: str) -> pd.DataFrame:
@@ -211,12 +222,14 @@ def wilcoxon_table(runs: pd.DataFrame, ref: str) -> pd.DataFrame:
                              "only reference solved": int((np.isfinite(a) & ~np.isfinite(b)).sum()),
                              "only other solved": int((~np.isfinite(a) & np.isfinite(b)).sum()),
                              "reference lower": int((d > 0).sum()), "ties": int((d == 0).sum()),
-                             "other lower": int((d < 0).sum()), "R+": ranks.r_plus, "R-": ranks.r_minus,
+                             "other lower": int((d < 0).sum()), "n (non-zero)": ranks.n,
+                             "R+": ranks.r_plus, "R-": ranks.r_minus,
                              "Hodges-Lehmann": ranks.hodges_lehmann * scale if question == "both solved" else np.nan,
                              "W": w, "p": p, "_ranks": ranks})
             tested = sum(np.isfinite(r["p"]) for r in part)
             for r, q in zip(part, holm([r["p"] for r in part])):
                 r["p (Holm)"] = float(q)
+                r["comparisons"] = tested
                 r["min p (Holm)"] = min(1.0, tested * min_two_sided_p(r["_ranks"].n)) if np.isfinite(q) else np.nan
                 r["verdict"] = _verdict(ref, metric, question, r.pop("_ranks"), q, r["only other solved"],
                                         r["only reference solved"])
@@ -229,8 +242,8 @@ def _power_note(rows: list[dict]) -> str:
     floors = [r["min p (Holm)"] for r in rows if np.isfinite(r["min p (Holm)"])]
     if not floors or min(floors) < ALPHA:
         return ""
-    n = max(r["problems"] - r["ties"] for r in rows)
-    return (f"with at most {n} non-tied problems and {len(floors)} Holm-corrected comparisons no p-value can fall below "
+    n = max(r["n (non-zero)"] for r in rows)
+    return (f"with at most {n} non-tied problems and {max(r['comparisons'] for r in rows)} Holm-corrected comparisons no p-value can fall below "
             f"{min(floors):.3g} (alpha {ALPHA:g}), so \"not significant\" here says nothing either way")
 
 
@@ -248,7 +261,8 @@ def wilcoxon_sentences(table: pd.DataFrame, ref: str, metric: str = "length") ->
         name = lambda r: f"{r['against']} (Holm p = {r['p (Holm)']:.2g}, R+ = {r['R+']:g}, R- = {r['R-']:g})"  # noqa: E731
         low = [name(r) for r in sig if r["R+"] > r["R-"]]
         high = [name(r) for r in sig if r["R+"] < r["R-"]]
-        same = [r["against"] for r in tested if r not in sig]
+        same = [r["against"] + (f" ({r['n (non-zero)']} non-tied problems: no Holm p below {r['min p (Holm)']:.3g})"
+                                 if r["min p (Holm)"] >= ALPHA else "") for r in tested if r not in sig]
         untested = [r["against"] for r in rows if r not in tested]
         parts = ([f"significantly {better} than {', '.join(low)}"] if low else []) + \
                 ([f"significantly {worse} than {', '.join(high)}"] if high else []) + \
