@@ -283,3 +283,43 @@ def test_every_number_in_the_report_sentences_is_in_its_own_tables(tmp_path):
     # Captions of a user's own report carry no paper references (no paper_table in this spec).
     assert "the paper's Fig" not in md and "Figs. 5" not in md
     assert "<code>no-cut</code>" in (out / "index.html").read_text()
+
+
+def test_readings_table_comes_from_the_planners_declarations():
+    import dataclasses
+
+    from planbench import readings_of, registry
+    from planbench.report.provenance import readings_table
+
+    reg = registry()
+
+    def record(planner, **overrides):
+        params = dataclasses.asdict(reg.planner(planner).configure(overrides).params)
+        return {"planner": planner, "params": params}
+
+    records = {("e", "NMS-EACO"): record("nms-eaco"), ("e", "NMS-EACO (right-angle)"): record("nms-eaco", max_turn="right-angle"),
+               ("e", "ACO"): record("aco"), ("e", "ACS"): record("acs"), ("e", "A*"): record("astar")}
+    t = readings_table(records).set_index("reading")
+    assert t.loc["turn limit of Eq. 12", "entries"] == "max_turn = strict: NMS-EACO; max_turn = right-angle: NMS-EACO (right-angle)"
+    assert t.loc["u of Eq. 6", "entries"] == "u_mode = exponent: NMS-EACO, NMS-EACO (right-angle)"  # not ACO: no Eq. 6 there
+    assert t.loc["pheromone exponent alpha (Eq. 1)", "entries"] == "alpha = 1.0: NMS-EACO, NMS-EACO (right-angle), ACO"
+    assert t.loc["epsilon of Eq. 5", "entries"] == "epsilon = 0.3: NMS-EACO, NMS-EACO (right-angle)"
+    assert "ACS" not in " ".join(t["entries"]) and "A*" not in " ".join(t["entries"])
+    # Every declared reading names a real parameter (and switch) of its planner: code and report cannot drift.
+    for name in ("aco", "nms-eaco"):
+        fields = {f.name for f in dataclasses.fields(reg.planner(name).Params)}
+        for r in readings_of(reg.planner(name)):
+            assert r.param in fields and (r.when is None or r.when in fields)
+    assert len(readings_of(reg.planner("nms-eaco"))) == 11 and readings_of(reg.planner("acs")) == ()
+
+
+def test_entries_that_deadlock_are_flagged_with_what_ran():
+    from planbench.report.build import _deadlock_flags
+
+    agg = pd.DataFrame({"label": ["MMAS", "NMS-EACO", "A*"], "deadlock_rate": [0.96, 0.4, NAN]})
+    records = {("e", "MMAS"): {"params": {"preset": "source"}}, ("e", "NMS-EACO"): {"params": {}}}
+    lines = _deadlock_flags("e", agg, records, paper=True)
+    assert len(lines) == 1 and lines[0].startswith("MMAS: deadlock rate 0.96 (at least 0.9 of its launched ants got stuck): "
+                                                   "this configuration does not work on this map")
+    assert "the paper's comparison publishes no settings for it" in lines[0] and '`preset = "grid"`' in lines[0]
+    assert _deadlock_flags("e", agg.assign(deadlock_rate=[0.89, 0.4, NAN]), records, paper=True) == []
