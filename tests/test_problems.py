@@ -106,6 +106,6 @@ def test_friedman_and_critical_difference_across_problems(tmp_path):
     out = build_report(tmp_path / "s.sqlite", tmp_path / "rep")
     assert (out / "figures" / "scen-critical-difference.png").stat().st_size > 5000
     suite = pd.read_csv(out / "tables" / "scen-suite.csv")
-    assert list(suite["label"]) == ["astar", "dijkstra", "thetastar", "aco"] and (suite["problems"] == 12).all()
+    assert list(suite["algorithm"]) == ["astar", "dijkstra", "thetastar", "aco"] and (suite["problems"] == 12).all()
     text = (out / "report.md").read_text()
     assert "Friedman test finds the planners differ" in text and "thetastar has the best mean rank" in text

@@ -7,6 +7,7 @@ import sqlite3
 
 import numpy as np
 import pandas as pd
+import pytest
 import scipy
 
 from planbench import registry
@@ -45,6 +46,9 @@ def test_runs_record_environment_and_effective_parameters(tmp_path):
     assert entries["astar"]["smoother"] == "bspline" and entries["astar"]["smoother params"]
     finished = db.execute("SELECT min(finished) FROM runs").fetchone()[0]
     assert got[0].recorded <= finished
+    # The smoother is timed in the worker, on its own; the final path's time is the planner's plus the smoother's.
+    planner_s, smoother_s = db.execute("SELECT time_s, smoothed_time_s FROM runs WHERE label = 'astar'").fetchone()
+    assert smoother_s > 0 and planner_s > 0
 
     out = build_report(store, tmp_path / "rep")
     md, page = (out / "report.md").read_text(), (out / "index.html").read_text()
@@ -52,6 +56,9 @@ def test_runs_record_environment_and_effective_parameters(tmp_path):
         assert "What ran" in text and np.__version__ in text and "serial" in text
     params = pd.read_csv(out / "tables" / "what-ran-parameters.csv").set_index("algorithm")
     assert "iterations=2" in params.loc["aco", "parameters"] and "alpha=" in params.loc["aco", "parameters"]
+    metrics = pd.read_csv(out / "tables" / "e-map1-metrics.csv").set_index("algorithm")
+    assert metrics.loc["astar", "median ms"] == pytest.approx((planner_s + smoother_s) * 1e3, rel=1e-5)
+    assert metrics.loc["astar", "smoother ms"] == pytest.approx(smoother_s * 1e3, rel=1e-5)
     env_t = pd.read_csv(out / "tables" / "what-ran-environment.csv")
     assert env_t["runs"].tolist() == [3] and env_t["numpy"].tolist() == [np.__version__]
 

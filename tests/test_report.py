@@ -96,6 +96,8 @@ def test_tables_follow_the_spec_not_the_finishing_order(store, tmp_path):
     names = sorted(p.name for p in (a / "tables").glob("*.csv"))
     assert names == sorted(p.name for p in (b / "tables").glob("*.csv"))
     for n in names:
+        if n.startswith("what-ran-environment"):  # when and with which executor: the one table that must differ
+            continue
         x, y = pd.read_csv(a / "tables" / n), pd.read_csv(b / "tables" / n)
         keep = [c for c in x.columns if "ms" not in c and "time" not in c]
         pd.testing.assert_frame_equal(x[keep], y[keep])

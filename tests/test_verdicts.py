@@ -323,3 +323,14 @@ def test_entries_that_deadlock_are_flagged_with_what_ran():
                                                    "this configuration does not work on this map")
     assert "the paper's comparison publishes no settings for it" in lines[0] and '`preset = "grid"`' in lines[0]
     assert _deadlock_flags("e", agg.assign(deadlock_rate=[0.89, 0.4, NAN]), records, paper=True) == []
+
+
+def test_pairwise_tests_of_a_head_to_head_compare_final_paths():
+    from planbench.report import tables
+
+    rows = [{"label": "A* + B-spline", "planner": "astar", "start_x": 0, "valid": True, "length": 12.0, "optimum": 10.0,
+             "seed": k, "time_s": 0.0002, "smoother": "bspline", "smoothed_valid": int(k != 3), "smoothed_length": 11.0,
+             "smoothed_time_s": 0.015, "smoothed_turns": 1.0, "smoothed_heading_change": 0.8} for k in range(4)]
+    final = tables.as_final(_full(rows))
+    assert final["length"].tolist()[:3] == [11.0] * 3 and final["valid"].tolist() == [True, True, True, False]
+    assert final["time_s"].tolist() == pytest.approx([0.0152] * 4) and final["turns"].tolist()[0] == 1.0

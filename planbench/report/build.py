@@ -202,6 +202,8 @@ def _pick(meta: dict, entry: str, show: tuple[str, ...]) -> str | None:
 
 
 DEADLOCK_FLAG = 0.9
+FINAL_NOTE = (" Compared on final paths, as the summary ranks them: the smoothed path where a smoother ran (valid only "
+              "when it passed the referee), its time the planner's plus the smoother's.")
 
 
 def _deadlock_flags(ex: str, agg: pd.DataFrame, records: dict, paper: bool) -> list[str]:
@@ -253,6 +255,7 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
         head.text(meta["description"] + ".")
     sections = [head]
     ref = _reference(meta, runs)
+    final = bool(meta.get("summary") or meta.get("turning_radius"))
     matrix = suite_stats.length_matrix(runs)
     suite = len(matrix) >= suite_stats.MIN_PROBLEMS and matrix.shape[1] >= 2
     for m in dict.fromkeys(runs["map"]):
@@ -289,6 +292,8 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                     "orderings and gaps, not absolute lengths).")
         # Per-entry distributions and tests: of lengths for one problem, of each run's gap to its own optimum for several.
         entry = runs[runs["map"] == m]
+        if final:  # a head to head judges the path a robot would drive: smoothed where a smoother ran
+            entry = tables.as_final(entry)
         first = ("gap_pct", "gap %") if several else ("length", "length")
         entry = entry.assign(gap_pct=run_gaps(entry)) if several else entry
         s.table(f"{slug}-medians", tables.medians(entry, first), ("Medians over all runs of the entry, gap % per run to "
@@ -301,7 +306,7 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                     "metric and question; the direction is read from the signed-rank sums (R+: problems where "
                     f"{ref} is lower, weighted by rank). Both solved: the problems both solved; failures penalised: every "
                     "problem, one only one of the two solved counting for the solver. min p (Holm): the smallest corrected "
-                    "p this many problems allow.")
+                    "p this many problems allow." + FINAL_NOTE * final)
             s.items(suite_stats.wilcoxon_sentences(paired, ref))
         elif ref is not None and len(set(entry["label"])) > 1:
             s.table(f"{slug}-tests", tables.comparisons(entry, ref, first[0], over_problems=suite),
@@ -309,7 +314,7 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                     f"Holm-corrected per metric; A12 < 0.5 means {ref}'s values are lower. Turns and convergence "
                     "generation are compared within one planner family only, heading change (radians) across families; "
                     "where success rates differ the verdict says how many runs each solved. min p (Holm): the smallest "
-                    "corrected p these run counts allow.")
+                    "corrected p these run counts allow." + FINAL_NOTE * final)
         title = f"{m}, problem {shown}" if several else m
         s.figure(figures.best_paths(r_m, grid, f"{title}: best path of each algorithm", **fig(f"{slug}-paths")),
                  "Best path of each algorithm" + (" (the paper's Figs. 5a-8a)." if paper_table else ".")
@@ -357,7 +362,9 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                      "path, coloured by curvature.")
         sections.append(s)
     if suite:
-        sections.append(_across_problems(ex, runs, matrix, ref, meta.get("rivals"), fig))
+        sections.append(_across_problems(ex, tables.as_final(runs) if final else runs,
+                                         suite_stats.length_matrix(tables.as_final(runs)) if final else matrix, ref,
+                                         meta.get("rivals"), fig))
     if meta.get("tuned") and ref is not None:
         s = Section(f"{ex}: does {ref} still lead?", level=3)
         s.items(tables.tuned_leads(agg, ref, meta.get("tuning_budget", "")))

@@ -209,6 +209,16 @@ def final_paths(runs: pd.DataFrame) -> pd.DataFrame:
     return r
 
 
+def as_final(runs: pd.DataFrame) -> pd.DataFrame:
+    """Runs whose length, validity, turns, heading change and time are their final path's (see final_paths), for
+    tests that must compare what a robot would drive: a smoothed entry is judged by its smoothed path and its
+    planner + smoother time."""
+    r = final_paths(runs)
+    return r.assign(length=r["final_length"].astype(float), valid=r["valid"] & r["final_valid"].astype(bool),
+                    turns=r["final_turns"].astype(float), heading_change=r["final_heading_change"].astype(float),
+                    time_s=r["final_time_s"].astype(float))
+
+
 def drivability(runs: pd.DataFrame, turning_radius: float | None, slack: float = DRIVABLE_SLACK) -> pd.DataFrame:
     """Head to head: success, final length, min turn radius (0 at a kink), turns, heading change, AOL and, for a
     turning radius, the share a car of this radius can drive."""
