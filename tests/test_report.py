@@ -240,10 +240,14 @@ def test_results_prints_planning_time_in_ms(store, capsys):
     assert main(["results", str(store)]) == 0
     lines = capsys.readouterr().out.splitlines()
     head = lines[0].split()
-    assert head[-2:] == ["median", "ms"] and "s" not in head
+    assert head[-4:] == ["median", "ms", "smoother", "ms"] and "s" not in head
     agg = aggregate_table(load_runs(store))
-    printed = [float(ln.split()[-1]) for ln in lines[1:]]
+    printed = [float(ln.split()[-2]) for ln in lines[1:]]
     assert printed == pytest.approx(list(agg["median_time_s"] * 1e3), abs=1e-3)
+    smoother = [ln.split()[-1] for ln in lines[1:]]
+    from planbench.cli.campaign import _fmt
+
+    assert smoother == [_fmt(v * 1e3) for v in agg["median_smoother_time_s"]]
     assert not any(" -0.000" in ln for ln in lines)
 
 

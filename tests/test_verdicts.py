@@ -280,6 +280,10 @@ def test_every_number_in_the_report_sentences_is_in_its_own_tables(tmp_path):
             if not _matches(token, percent, values):
                 missing.append((token, s[:120]))
     assert checked >= 20 and missing == []
+    # A multi-problem entry is compared paired by problem, never by a run-pooled Mann-Whitney test.
+    entry_tests = pd.read_csv(out / "tables" / "scen-map3-tests.csv")
+    assert "U" not in entry_tests and set(entry_tests["question"]) == {"both solved", "failures penalised"}
+    assert "U" in pd.read_csv(out / "tables" / "single-map1-tests.csv")  # one problem: runs compared directly
     # Captions of a user's own report carry no paper references (no paper_table in this spec).
     assert "the paper's Fig" not in md and "Figs. 5" not in md
     assert "<code>no-cut</code>" in (out / "index.html").read_text()

@@ -46,6 +46,8 @@ def _cmd_results(args) -> int:
     runs = load_runs(args.store, args.campaign)
     table = suite_table(runs) if args.suite else aggregate_table(runs)
     table["median_time_ms"] = table["median_time_s"] * 1e3  # one unit for planning time everywhere: ms
+    if not args.suite:  # the final path's time includes its smoother's; the smoother's share on its own
+        table["median_smoother_ms"] = table["median_smoother_time_s"] * 1e3
     if args.csv:
         table.to_csv(sys.stdout, index=False, float_format="%.6g")
         return 0
@@ -56,9 +58,9 @@ def _cmd_results(args) -> int:
     else:
         cols = ["experiment", "map", "label", "planner", "runs", "problems", "success_rate", "best_length", "mean_length",
                 "std_length", "mean_turns", "mean_convergence_generation", "gap_to_optimum", "best_gap_pct", "std_gap_pct",
-                "deadlock_rate", "median_time_ms"]
+                "deadlock_rate", "median_time_ms", "median_smoother_ms"]
         head = ["experiment", "map", "label", "planner", "runs", "problems", "success", "best", "mean", "std", "turns", "conv",
-                "gap %", "best gap %", "gap std", "deadlocks", "median ms"]
+                "gap %", "best gap %", "gap std", "deadlocks", "median ms", "smoother ms"]
     rows = [[_fmt(r[c]) for c in cols] for _, r in table.iterrows()]
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
     print("  ".join(h.ljust(w) for h, w in zip(head, widths)))
