@@ -242,14 +242,22 @@ class GapSummary:
 
 def gap_summary(gaps, problems) -> GapSummary:
     """The one definition of mean / best gap: per problem the runs' mean, best and std (ddof 1), then the mean over
-    the problems with at least one gap. ``gaps`` per run (NaN for a failed run), ``problems`` the run's problem id."""
-    import pandas as pd
-
-    g = pd.Series(np.asarray(gaps, dtype=float)).dropna()
-    pid = pd.Series(np.asarray(problems, dtype=object)).loc[g.index]
-    if g.empty:
+    the problems with at least one gap. ``gaps`` per run (NaN for a failed run), ``problems`` the run's problem id.
+    (numpy grouping: a report calls this once per entry and planner.)"""
+    g = np.asarray(gaps, dtype=float)
+    pid = np.asarray(problems, dtype=object)
+    keep = np.isfinite(g)
+    g, pid = g[keep], pid[keep]
+    if len(g) == 0:
         return GapSummary(math.nan, math.nan, math.nan, math.nan, 0)
-    per = g.groupby(pid.to_numpy(), sort=False)
-    mean, best, spread = per.mean(), per.min(), per.std(ddof=STD_DDOF)
-    return GapSummary(float(mean.mean()), float(best.mean()), float(spread.mean()) if spread.notna().any() else math.nan,
-                      float(mean.median()), int(len(mean)))
+    _, inverse = np.unique(pid.astype(str), return_inverse=True)
+    n = np.bincount(inverse).astype(float)
+    mean = np.bincount(inverse, weights=g) / n
+    best = np.full(len(n), np.inf)
+    np.minimum.at(best, inverse, g)
+    sq = np.bincount(inverse, weights=(g - mean[inverse]) ** 2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        spread = np.where(n > STD_DDOF, np.sqrt(sq / (n - STD_DDOF)), np.nan)
+    return GapSummary(float(mean.mean()), float(best.mean()),
+                      float(np.nanmean(spread)) if np.isfinite(spread).any() else math.nan,
+                      float(np.median(mean)), int(len(n)))

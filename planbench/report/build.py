@@ -66,7 +66,7 @@ def inline_html(text: str) -> str:
 
 def html_table(df: pd.DataFrame) -> str:
     head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(fmt_value(v, str(c)))}</td>" for c, v in zip(df.columns, r)) + "</tr>"
+    body = "".join("<tr>" + "".join(f"<td>{inline_html(fmt_value(v, str(c)))}</td>" for c, v in zip(df.columns, r)) + "</tr>"
                    for r in df.itertuples(index=False))
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
