@@ -323,12 +323,14 @@ def test_a_family_report_draws_its_maps_and_never_pools_lengths(tmp_path):
     assert metrics.loc["astar", "problems"] == 6 and abs(metrics.loc["astar", "best gap %"]) < 1e-6
     runs = load_runs(tmp_path / "f.sqlite")
     r = runs[runs["map"] == "random-24"]
-    longest = r.loc[r["optimum"].idxmax(), "problem"]
+    from planbench.report.build import shown_problem
+
+    shown, why = shown_problem(r)  # the longest problem every planner solved, else the longest
     text = (out / "report.md").read_text()
-    assert f"the figures show the longest problem, {longest}" in text and "6 problems on 2 maps" in text
+    assert f"the figures show {why}, {shown}" in text and "6 problems on 2 maps" in text
     assert "exact A* optimum" not in text.split("### gen: random-24")[1].split("###")[0]
     suite = pd.read_csv(out / "tables" / "gen-suite.csv")
-    assert (suite["problems"] == 9).all() and list(suite["label"]) == ["astar", "thetastar", "aco"]
+    assert (suite["problems"] == 9).all() and list(suite["algorithm"]) == ["astar", "thetastar", "aco"]
 
 
 def test_generate_output_problems_are_one_line_and_force_leaves_no_stale_maps(tmp_path, capsys):
