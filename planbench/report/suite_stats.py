@@ -4,7 +4,8 @@ and Wilcoxon signed-rank tests of the reference against each planner, paired by 
 The tests come from maintained libraries (scipy's Friedman and Wilcoxon tests, scikit-posthocs' Nemenyi test
 and critical-difference diagram); this module only builds the problems x planners matrices they read: each
 planner's mean length per problem, a planner that never solved a problem counting as infinitely long
-(it ranks last; ties share the average rank).
+(it ranks last; ties share the average rank). Wilcoxon verdicts answer two questions apart (the problems both
+solved; every problem with failures penalised) and take their direction from the signed-rank sums, never from counts.
 """
 from __future__ import annotations
 
