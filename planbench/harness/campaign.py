@@ -11,6 +11,7 @@ import numpy as np
 
 from planbench.core.model import Path
 from planbench.evaluate import smoothed_values
+from planbench.harness import provenance
 from planbench.metrics import convergence_generation, path_metrics
 from planbench.seeds import INT64_MAX
 
@@ -285,6 +286,8 @@ def _run(spec: CampaignSpec, tasks: list[Task], store_path, executor, registry, 
                 done.add(k)
                 todo.append(t)
         retried = sum((t.experiment, t.key) in retry for t in todo)
+        if todo:  # what runs now and where, for the report's disclosure
+            provenance.record(store.db, spec.name, todo, executor, registry)
         summary = CampaignSummary(total=len(tasks), skipped=len(tasks) - len(todo), ran=len(todo), failed=0,
                                   store=FsPath(store_path), retried=retried)
         progress = Progress(len(todo), label=spec.name, quiet=quiet)

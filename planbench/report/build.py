@@ -11,14 +11,16 @@ from pathlib import Path as FsPath
 import numpy as np
 import pandas as pd
 
-from planbench.errors import StoreError
+from planbench.errors import ReportError, StoreError
 from planbench.harness.results import aggregate_table, load_histories, load_runs, run_gaps, suite_table
+from planbench.harness.provenance import sessions as recorded_sessions
 from planbench.harness.store import Store
 from planbench.report import figures, tables
 from planbench.report.latex import latex_table
-from planbench.report import suite_stats
+from planbench.report import provenance, suite_stats
 from planbench.report.numbers import fmt_value
 from planbench.report.output import ReportFolder, ReportOptions
+from planbench.metrics import TIE_RTOL
 from planbench.report.stats import ALPHA
 from planbench.report.verdict import lead_sentences
 
@@ -57,9 +59,14 @@ def md_table(df: pd.DataFrame) -> str:
     return "\n".join([head, rule, *rows])
 
 
+def inline_html(text: str) -> str:
+    """Escaped prose with Markdown code spans (`x`) as <code>: the page shows what report.md renders."""
+    return re.sub(r"`([^`]+)`", r"<code>\1</code>", html.escape(text))
+
+
 def html_table(df: pd.DataFrame) -> str:
     head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(fmt_value(v, str(c)))}</td>" for c, v in zip(df.columns, r)) + "</tr>"
+    body = "".join("<tr>" + "".join(f"<td>{inline_html(fmt_value(v, str(c)))}</td>" for c, v in zip(df.columns, r)) + "</tr>"
                    for r in df.itertuples(index=False))
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
@@ -93,6 +100,7 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
         spec_text = store.spec_of(campaign)
         runs = load_runs(store_path, campaign)
         grids = {m: store.load_map(campaign, m) for m in dict.fromkeys(runs["grid"])}
+        sessions = recorded_sessions(store.db, campaign)
     folder = ReportFolder.open(out_dir, force=options.force)
     try:
         meta = _experiments_meta(spec_text)
@@ -100,11 +108,17 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
         hist = load_histories(runs)
         agg = aggregate_table(runs)
         style = figures.FigureStyle(options.formats, options.dpi, figures.make_palette(runs["label"]))
+        records, _ = provenance.entry_records(sessions, runs)
         sections = [_overview(campaign, camp_doc, runs, intro)]
         for ex in dict.fromkeys(runs["experiment"]):
             sections += _experiment_sections(ex, meta.get(ex, {}), runs[runs["experiment"] == ex], hist[hist["experiment"] == ex],
-                                             agg[agg["experiment"] == ex], grids, _FigureSink(folder, style))
+                                             agg[agg["experiment"] == ex], grids, _FigureSink(folder, style),
+                                             options.show, records)
+        readings = _readings(runs, sessions)
+        if readings is not None:
+            sections.append(readings)
         sections.append(_failures(runs))
+        sections.append(_what_ran(runs, sessions))
         title = f"planbench report: {campaign}"
         _write_markdown(folder, title, sections)
         _write_html(folder, title, sections)
@@ -141,9 +155,12 @@ def _overview(campaign: str, camp: dict, runs: pd.DataFrame, intro: str) -> Sect
            "length in cells, turns = turning stretches (a polyline vertex or a run of curve samples turning one way), min turn "
            "radius = 0 at a polyline kink and the arc radius of a referee-verified curve, convergence generation = first "
            "iteration reaching the run's final best, std = sample standard deviation (ddof 1) of the runs' lengths, "
-           "gap % = 100 (length / the run's own problem's A* optimum - 1) averaged over runs (for one problem: 100 (mean - "
-           "optimum) / optimum), time = the planner's own seconds (what the harness prepares once per map, such as its "
-           "move mask and distance field, is not counted).")
+           "a run's gap = 100 (length / its own problem's A* optimum - 1), an entry's gap % = the mean over the problems "
+           "it solved of each problem's mean run gap (problem-weighted; for one problem: 100 (mean - optimum) / optimum) "
+           "and its best gap % the mean over the same problems of each one's best run (so best <= mean), time = the "
+           "planner's own seconds, plus its smoother's where one ran (what the harness prepares once per map, such as "
+           "its move mask and distance field, and the refereeing are not counted). Values equal within a relative "
+           f"{TIE_RTOL:g} are ties: named together, never a win.")
     return s
 
 
@@ -156,29 +173,89 @@ def _reference(meta: dict, runs) -> str | None:
     return next((l for l in listed if l in labels), labels[0] if labels else None)
 
 
-def _showcase(runs, hist, grids, s: Section):
-    """An entry of several problems: describe them, and keep the runs and histories of its longest problem, whose
-    figures stand for the entry (one problem's start and goal under its own paths only)."""
+def shown_problem(runs: pd.DataFrame, pick: str | None = None) -> tuple[str, str]:
+    """The problem a multi-problem entry's figures show, and why: ``pick`` when given (a spec's ``show`` or
+    ``--show``), else the longest problem every planner solved, else (none is) the longest one."""
+    problems = list(dict.fromkeys(runs["problem"]))
+    if pick is not None:
+        if pick not in problems:
+            raise ReportError(f"show = {pick!r}: no such problem in this entry; it holds {', '.join(problems[:6])}"
+                              + (", ..." if len(problems) > 6 else ""))
+        return pick, "chosen in the spec or with --show"
+    labels = set(runs["label"])
+    solved = runs[runs["valid"]].groupby("problem")["label"].agg(lambda x: set(x) >= labels)
+    optimum = runs.groupby("problem")["optimum"].first()
+    everyone = [p for p in problems if bool(solved.get(p, False))]
+    if everyone:
+        best = max(everyone, key=lambda p: optimum[p])
+        return best, "the longest problem every planner solved"
+    return str(optimum.idxmax()), "the longest problem (no problem was solved by every planner)"
+
+
+def _pick(meta: dict, entry: str, show: tuple[str, ...]) -> str | None:
+    """The problem to show for a map entry: a --show naming one of the entry's problems (``entry#..`` or
+    ``entry-i#..``), else the experiment's ``show = { entry = "problem" }``, else None (the default rule)."""
+    for p in show:
+        if p.split("#")[0] == entry or p.split("#")[0].rsplit("-", 1)[0] == entry:
+            return p
+    return (meta.get("show") or {}).get(entry)
+
+
+DEADLOCK_FLAG = 0.9
+FINAL_NOTE = (" Compared on final paths, as the summary ranks them: the smoothed path where a smoother ran (valid only "
+              "when it passed the referee), its time the planner's plus the smoother's.")
+
+
+def _deadlock_flags(ex: str, agg: pd.DataFrame, records: dict, paper: bool) -> list[str]:
+    """Entries whose ants deadlock in at least DEADLOCK_FLAG of launches: said plainly, with what was run and why."""
+    out = []
+    for r in agg.itertuples():
+        rate = getattr(r, "deadlock_rate", np.nan)
+        if not (isinstance(rate, float) and np.isfinite(rate) and rate >= DEADLOCK_FLAG):
+            continue
+        line = (f"{r.label}: deadlock rate {rate:.2f} (at least {DEADLOCK_FLAG:g} of its launched ants got stuck): this "
+                f"configuration does not work on this map; its lengths describe the few ants that arrived.")
+        params = records.get((ex, r.label), {}).get("params", {})
+        if params.get("preset") == "source":
+            line += (" It runs its source's defaults (tuned for the TSP): " + (
+                "the paper's comparison publishes no settings for it, so the reproduction keeps them; "
+                if paper else "") + "its documented grid values are `preset = \"grid\"` (README, Tuning).")
+        out.append(line)
+    return out
+
+
+def _absent_note(runs: pd.DataFrame) -> str:
+    """Names the planners with no valid run on the problem a figure shows (the legend names them too)."""
+    absent = [l for l in dict.fromkeys(runs["label"]) if not runs.loc[runs["label"] == l, "valid"].any()]
+    return f" No valid path on this problem: {', '.join(absent)}." if absent else ""
+
+
+def _showcase(runs, hist, grids, s: Section, pick: str | None = None):
+    """An entry of several problems: describe them, and keep the runs and histories of the problem its figures show
+    (see shown_problem), one problem's start and goal under its own paths only."""
     maps = [grids[g] for g in dict.fromkeys(runs["grid"])]
     opt = runs.drop_duplicates("problem")["optimum"]
     sizes = sorted({f"{g.width}x{g.height}" for g in maps})
     rules = ", ".join(f"`{r}`" for r in dict.fromkeys(runs["corner"]))
-    longest = runs.loc[runs["optimum"].idxmax(), "problem"]
+    shown, why = shown_problem(runs, pick)
+    shown_opt = float(runs.loc[runs["problem"] == shown, "optimum"].iloc[0])
     s.text(f"{runs['problem'].nunique()} problems on {len(maps)} map{'s' if len(maps) > 1 else ''} ({', '.join(sizes)}, "
            f"{np.mean([g.obstacle_ratio for g in maps]):.1%} obstacles on average), corner rule {rules}; exact A* optima "
-           f"from {opt.min():.3f} to {opt.max():.3f}. Gaps are per problem; the figures show the longest problem, "
-           f"{longest} (optimum {opt.max():.3f}).")
-    shown = runs[runs["problem"] == longest]
-    return shown, hist[hist["key"].isin(shown["key"])], grids[shown["grid"].iloc[0]], longest
+           f"from {opt.min():.3f} to {opt.max():.3f}. Gaps are per problem; the figures show {why}, "
+           f"{shown} (optimum {shown_opt:.3f}).")
+    rows = runs[runs["problem"] == shown]
+    return rows, hist[hist["key"].isin(rows["key"])], grids[rows["grid"].iloc[0]], shown
 
 
-def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _FigureSink) -> list[Section]:
+def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _FigureSink,
+                         show: tuple[str, ...] = (), records: dict | None = None) -> list[Section]:
     paper_table = meta.get("paper_table", "")
     head = Section(f"Experiment: {ex}")
     if meta.get("description"):
         head.text(meta["description"] + ".")
     sections = [head]
     ref = _reference(meta, runs)
+    final = bool(meta.get("summary") or meta.get("turning_radius"))
     matrix = suite_stats.length_matrix(runs)
     suite = len(matrix) >= suite_stats.MIN_PROBLEMS and matrix.shape[1] >= 2
     for m in dict.fromkeys(runs["map"]):
@@ -192,20 +269,22 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                 s.figure(figures.entry_maps(r_m, grids, f"{m}: the maps (obstacle share) and their problems (start o, "
                                             "goal *)", **fig(f"{slug}-maps")),
                          "The entry's maps as the campaign drew and stored them, each problem's start joined to its goal.")
-            r_m, h_m, grid, shown = _showcase(r_m, h_m, grids, s)
+            r_m, h_m, grid, shown = _showcase(r_m, h_m, grids, s, _pick(meta, m, show))
         else:
             grid = grids[r_m["grid"].iloc[0]]
             s.text(f"{grid.width}x{grid.height}, {grid.obstacle_ratio:.1%} obstacles, corner rule `{r_m['corner'].iloc[0]}`, "
                    f"exact A* optimum {a_m['optimum'].iloc[0]:.3f}.")
-        s.table(f"{slug}-metrics", main, ("Lengths of different problems are never pooled: gap % is the mean of the runs' "
-                "own gaps (each to its problem's optimum; a problem with more valid runs weighs more), best gap % (each "
-                "problem's best run) and gap std (spread of a problem's runs) are per problem, averaged over the problems "
-                "solved; success rate, turns, convergence generation and median time are over all the entry's runs; and "
-                if several else "Five metrics of the paper plus success rate, gap to the optimum, median time, ")
+        s.table(f"{slug}-metrics", main, ("Lengths of different problems are never pooled: gap % (each problem's mean run "
+                "gap to its own optimum), best gap % (each problem's best run) and gap std (spread of a problem's runs) "
+                "are per problem, averaged over the same problems solved, so best gap % <= gap %; success rate, turns, convergence generation and median time are over all the entry's runs; and "
+                if several else ("Five metrics of the paper" if paper_table else "Best, mean and std length, turns, "
+                                  "convergence generation") + " plus success rate, gap to the optimum, median time, ")
                 + "where a smoother ran the smoothed path's mean length and largest curvature (inf: it has kinks), and for "
                 "ACO planners the deadlock rate (share of launched ants that got stuck, over all runs). The convergence "
                 "generation counts each planner's own iterations (an ACO generation, an OMPL iteration): compare it only "
                 "within one family.")
+        for line in _deadlock_flags(ex, a_m, records or {}, bool(paper_table)):
+            s.text(line)
         side = tables.beside_paper(a_m, m, paper_table) if not several else None
         if side is not None:
             which = "Table 3" if paper_table == "3" else tables.PN.TABLE_OF_MAP.get(m, "")
@@ -213,27 +292,41 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                     "orderings and gaps, not absolute lengths).")
         # Per-entry distributions and tests: of lengths for one problem, of each run's gap to its own optimum for several.
         entry = runs[runs["map"] == m]
+        if final:  # a head to head judges the path a robot would drive: smoothed where a smoother ran
+            entry = tables.as_final(entry)
         first = ("gap_pct", "gap %") if several else ("length", "length")
         entry = entry.assign(gap_pct=run_gaps(entry)) if several else entry
         s.table(f"{slug}-medians", tables.medians(entry, first), ("Medians over all runs of the entry, gap % per run to "
                 "its own problem's optimum, with" if several else "Medians with") + " percentile-bootstrap 95% confidence "
                 "intervals.")
-        if ref is not None and len(set(entry["label"])) > 1:
+        if ref is not None and len(set(entry["label"])) > 1 and several:
+            paired = suite_stats.wilcoxon_table(entry, ref)
+            s.table(f"{slug}-tests", paired, f"{ref} against each algorithm over this entry's problems, paired by problem "
+                    "(runs of different problems are never pooled): two-sided Wilcoxon signed-rank test, Holm-corrected per "
+                    "metric and question; the direction is read from the signed-rank sums (R+: problems where "
+                    f"{ref} is lower, weighted by rank). Both solved: the problems both solved; failures penalised: every "
+                    "problem, one only one of the two solved counting for the solver. min p (Holm): the smallest corrected "
+                    "p this many problems allow." + FINAL_NOTE * final)
+            s.items(suite_stats.wilcoxon_sentences(paired, ref))
+        elif ref is not None and len(set(entry["label"])) > 1:
             s.table(f"{slug}-tests", tables.comparisons(entry, ref, first[0], over_problems=suite),
-                    f"Two-sided Mann-Whitney U of {ref} against each algorithm "
-                    + ("over the runs' gaps (each to its own problem's optimum)" if several else "(successful runs)")
-                    + f", Holm-corrected per metric; A12 < 0.5 means {ref}'s values are lower."
-                    + (" Paired tests over problems are in the across-problems section." if several and suite else ""))
+                    f"Two-sided Mann-Whitney U of {ref} against each algorithm over this problem's successful runs, "
+                    f"Holm-corrected per metric; A12 < 0.5 means {ref}'s values are lower. Turns and convergence "
+                    "generation are compared within one planner family only, heading change (radians) across families; "
+                    "where success rates differ the verdict says how many runs each solved. min p (Holm): the smallest "
+                    "corrected p these run counts allow." + FINAL_NOTE * final)
         title = f"{m}, problem {shown}" if several else m
         s.figure(figures.best_paths(r_m, grid, f"{title}: best path of each algorithm", **fig(f"{slug}-paths")),
-                 "Best path of each algorithm (the paper's Figs. 5a-8a).")
+                 "Best path of each algorithm" + (" (the paper's Figs. 5a-8a)." if paper_table else ".")
+                 + _absent_note(r_m))
         clocked = tables._clocked(r_m)
         h_iter = h_m  # OMPL iterations are not ACO generations: per-iteration curves of one family
         if len(set(clocked.values())) > 1:
             h_iter = h_m[h_m["label"].isin([l for l, c in clocked.items() if not c])]
         if not h_iter.empty:
             s.figure(figures.convergence(h_iter, f"{title}: convergence (median, IQR band)", **fig(f"{slug}-convergence")),
-                     "Best length so far per iteration: median over runs with the interquartile band (Figs. 5b-8b).")
+                     "Best length so far per iteration: median over runs with the interquartile band"
+                     + (" (the paper's Figs. 5b-8b)." if paper_table else "."))
         if r_m["history_time"].notna().any():
             s.figure(figures.convergence_time(h_m, f"{title}: best length against time (median, IQR band)",
                                               **fig(f"{slug}-convergence-time")),
@@ -246,14 +339,16 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
             s.table(f"{slug}-final", tables.drivability(r_m, None),
                     "The final path of each algorithm (smoothed where a smoother ran, else the planner's own): length, "
                     "min turn radius (0 at a polyline kink), turning stretches, total heading change and angle over length "
-                    "(Bench-MR's AOL), time to a first path and median time (the planner's; smoothing not included).")
+                    "(Bench-MR's AOL), time to a first path and the final path's median time: the planner's plus the smoother's, "
+                    "both measured in the worker (refereeing and metrics excluded), the smoother's share in its own column.")
         if radius:
             s.table(f"{slug}-drivability", tables.drivability(r_m, float(radius)),
                     f"The path a car would drive (smoothed where a smoother ran, else the planner's own): its length, its "
                     f"min turn radius (0 at a polyline kink; the arc radius of a curve whose headings and radius the referee "
                     f"verified), turning stretches, and the share of runs whose min turn radius is at least {radius:g} "
-                    f"(2 % slack), i.e. drivable by the Ackermann car of turning radius {radius:g}. Times are the planner's; "
-                    f"smoothing is not included.")
+                    f"(2 % slack), i.e. drivable by the Ackermann car of turning radius {radius:g}. Median ms is the final "
+                    f"path's time: the planner's plus the smoother's, both measured in the worker (refereeing and metrics "
+                    f"excluded), with the smoother's share in its own column.")
             s.figure(figures.best_paths(tables.final_paths(r_m), grid, f"{title}: shortest final path of each algorithm",
                                         path_col="final_path", length_col="final_length", valid_col="final_valid",
                                         **fig(f"{slug}-final-paths")),
@@ -263,10 +358,13 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
             best = sm.loc[sm["length"].idxmin()]
             s.figure(figures.smoothed_path(best, grid, f"{title}: NMS-EACO best path, Bezier-smoothed (Eq. 15)",
                                            **fig(f"{slug}-bezier")),
-                     "The paper's Fig. 9: the cubic Bezier smoothing of NMS-EACO's best path, coloured by curvature.")
+                     ("The paper's Fig. 9: the" if paper_table else "The") + " cubic Bezier smoothing of NMS-EACO's best "
+                     "path, coloured by curvature.")
         sections.append(s)
     if suite:
-        sections.append(_across_problems(ex, runs, matrix, ref, meta.get("rivals"), fig))
+        sections.append(_across_problems(ex, tables.as_final(runs) if final else runs,
+                                         suite_stats.length_matrix(tables.as_final(runs)) if final else matrix, ref,
+                                         meta.get("rivals"), fig))
     if meta.get("tuned") and ref is not None:
         s = Section(f"{ex}: does {ref} still lead?", level=3)
         s.items(tables.tuned_leads(agg, ref, meta.get("tuning_budget", "")))
@@ -300,18 +398,28 @@ def _across_problems(ex: str, runs, matrix, ref: str | None, rivals: list[str] |
     sentences += [suite_stats.wilcoxon_sentence(paired, ref)] if paired is not None else []
     s.items([x for x in sentences if x] + [profiles.profile_sentence(lengths, times, ref)])
     suite_rows = suite_table(runs).drop(columns=["experiment"])
-    s.table(f"{slug}-suite", suite_rows.assign(median_time_ms=suite_rows["median_time_s"] * 1e3),
+    s.table(f"{slug}-suite", tables.suite_rows(suite_rows),
             "Per planner over all problems: gaps normalised per problem, mean rank per problem by mean length. Gaps and "
             "ranks use valid runs (a problem a planner never solved ranks it last); success_rate is the share of all its "
             "runs with an accepted path, so read the two together.")
     if paired is not None:
         s.table(f"{slug}-wilcoxon", paired, f"{ref} against each planner over problems, paired by problem: two-sided "
-                "Wilcoxon signed-rank test (scipy; zero differences dropped), Holm-corrected per metric. Length: each "
-                "planner's mean valid length per problem; a problem only one of the two solved counts as a difference "
-                "larger than any between two paths, in the solver's favour; a problem neither solved is left out. Time: "
-                "median seconds over the planner's runs of the problem (failed runs included), and the same rule for a "
-                f"problem only one solved. Median difference: other - {ref} (cells; ms for time), over the problems both solved (positive: "
-                f"{ref} lower). Deterministic planners (1 run per problem) are compared here.")
+                "Wilcoxon signed-rank test (scipy; zero differences dropped), Holm-corrected per metric and question, the "
+                f"direction read from the signed-rank sums (R+: problems where {ref} is lower, weighted by rank; R-: "
+                "where it is higher), never from counts. Two questions, reported apart: both solved (each planner's mean "
+                "valid length, or median seconds, per problem, over the problems both solved: the quality of their paths) "
+                "and failures penalised (every problem either solved; one only one of the two solved counts as a "
+                "difference larger than any between two paths, in the solver's favour). Hodges-Lehmann: the estimated "
+                f"shift other - {ref} on the problems both solved (cells; ms for time; positive: {ref} lower). min p "
+                "(Holm): the smallest corrected p the exact test can give with this many problems and comparisons. "
+                "Deterministic planners (1 run per problem) are compared here.")
+    if result is not None:
+        s.table(f"{slug}-friedman", suite_stats.friedman_table(result, ref), "Friedman test over the problems (scipy; "
+                "a planner that never solved a problem ranks last there) and Nemenyi post-hoc p-values against "
+                f"{ref} (scikit-posthocs): the numbers the sentences above quote.")
+    s.table(f"{slug}-profile", profiles.profile_table(lengths, times), "Performance-profile shares the sentence quotes: "
+            "of all problems, those on which the planner has the best mean length, a length within 1.05x the best, and "
+            "the best median time (ties count for each).")
     if result is not None:
         s.figure(suite_stats.critical_difference(result, f"{ex}: critical differences (Nemenyi, alpha {ALPHA:g})",
                                                  **fig(f"{slug}-critical-difference")),
@@ -339,6 +447,42 @@ def _failures(runs: pd.DataFrame) -> Section:
         return s
     t = bad.groupby(["experiment", "map", "label", "status"]).agg(runs=("key", "size"), example=("reason", "first")).reset_index()
     s.table("failures", t, "Runs without an accepted path, grouped; the reason is the first one recorded.")
+    return s
+
+
+def _readings(runs: pd.DataFrame, sessions) -> Section | None:
+    """The readings of the paper the report's planners declare, with each entry's value (None when none declares one)."""
+    records, _ = provenance.entry_records(sessions, runs)
+    table = provenance.readings_table(records)
+    if table.empty:
+        return None
+    s = Section("Readings of the paper")
+    s.table("readings", table, "Where the paper leaves room, the reading each planner declares in its code "
+            "(`readings` on the planner class, so this table cannot drift from it): the paper's text or equation, our "
+            "reading, why, and the entries it applies to with their effective value of the parameter that carries it "
+            "(a different value is a different, named configuration).")
+    return s
+
+
+def _what_ran(runs: pd.DataFrame, sessions) -> Section:
+    """What ran and where, as the store recorded it when the runs were made (never the rendering machine's)."""
+    s = Section("What ran")
+    s.text(provenance.run_dates(runs))
+    env = provenance.environment_table(sessions, runs)
+    if env.empty:
+        s.text("The store records no environment for these runs (they were made before planbench recorded it): "
+               "software versions, processor and executor are unknown.")
+    else:
+        s.table("what-ran-environment", env, "Each `planbench run` session that made runs of this report: when it started, how "
+                "many of the runs it made, planbench (and its git commit when run from a checkout, +dirty with "
+                "uncommitted changes), Python and library versions, processor, cores, operating system and executor.")
+    entries, resolved = provenance.entries_table(sessions, runs)
+    if entries.empty:
+        return s
+    note = (f" Not recorded at run time, resolved now from the stored overrides with the installed planners (smoother "
+            f"parameters at their defaults): {', '.join(resolved)}." if resolved else "")
+    s.table("what-ran-parameters", entries, "Each entry's effective parameters, defaults included (after presets, tuned values "
+            "and the spec's overrides), its planner's distribution and version, and its smoother's parameters." + note)
     return s
 
 
@@ -375,7 +519,7 @@ def _write_markdown(folder: ReportFolder, title: str, sections: list[Section]) -
 CSS = """body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:.6em 0;font-size:13px}th,td{border:1px solid #ccc;padding:3px 7px;text-align:right}
 th{background:#eef3f8}td:first-child,th:first-child{text-align:left}figure{margin:1em 0}img{max-width:100%}
-figcaption,.caption{color:#555;font-size:13px}"""
+figcaption,.caption{color:#555;font-size:13px}code{background:#f3f3f3;padding:0 3px;border-radius:3px}"""
 
 # Records, in the page itself, whether every figure decoded: a browser check reads data-images.
 CHECK = """<script>window.addEventListener('load',function(){var i=[].slice.call(document.images);
@@ -390,20 +534,20 @@ def _write_html(folder: ReportFolder, title: str, sections: list[Section]) -> No
         parts.append(f"<h{s.level}>{html.escape(s.title)}</h{s.level}>")
         for b in s.blocks:
             if b[0] == "text":
-                parts.append(f"<p>{html.escape(b[1])}</p>")
+                parts.append(f"<p>{inline_html(b[1])}</p>")
             elif b[0] == "list":
-                parts.append("<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in b[1]) + "</ul>")
+                parts.append("<ul>" + "".join(f"<li>{inline_html(x)}</li>" for x in b[1]) + "</ul>")
             elif b[0] == "table":
-                parts.append(html_table(b[2]) + (f"<p class='caption'>{html.escape(b[3])}</p>" if b[3] else ""))
+                parts.append(html_table(b[2]) + (f"<p class='caption'>{inline_html(b[3])}</p>" if b[3] else ""))
             elif b[0] == "figure":
                 shown = _shown(b[1])
                 if shown is None:  # PDF only: a browser page cannot inline it, so link the files
                     links = " ".join(f"<a href='figures/{p.name}'>{p.name}</a>" for p in b[1])
-                    parts.append(f"<p>{links}</p><p class='caption'>{html.escape(b[2])}</p>")
+                    parts.append(f"<p>{links}</p><p class='caption'>{inline_html(b[2])}</p>")
                     continue
                 mime = "image/png" if shown.suffix == ".png" else "image/svg+xml"
                 data = base64.b64encode(shown.read_bytes()).decode()
-                parts.append(f"<figure><img alt='{html.escape(b[2])}' src='data:{mime};base64,{data}'>"
-                             f"<figcaption>{html.escape(b[2])}</figcaption></figure>")
+                parts.append(f"<figure><img alt='{html.escape(b[2].replace('`', ''))}' src='data:{mime};base64,{data}'>"
+                             f"<figcaption>{inline_html(b[2])}</figcaption></figure>")
     parts.append("</body></html>")
     folder.claim("index.html").write_text("\n".join(parts), encoding="utf-8")
