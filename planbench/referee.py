@@ -15,6 +15,7 @@ for _d, (_dx, _dy) in enumerate(MOVES):
     _DIRECTION[_dy + 1, _dx + 1] = _d
 HEADING_TOL = 1e-3  # rad, for claimed start/goal headings
 CURVATURE_SLACK = 1.02  # 2 % over 1/r covers sampling of a curve that is exactly at the limit
+CLEARANCE_TOL = 1e-9  # cells, for a disc robot's clearance (rounding only: the robot must fit)
 
 
 @dataclass(frozen=True)
@@ -66,11 +67,30 @@ def check_path(path: Path | None, problem: Problem) -> Verdict:
             False,
             f"segment {hit} from ({a[0]:.3f},{a[1]:.3f}) to ({b[0]:.3f},{b[1]:.3f}) hits an obstacle or the map edge ({m.diagonal} rule)",
         )
+    if problem.robot_radius > 0:
+        v = _check_clearance(path, problem)
+        if not v:
+            return v
     if path.headings is not None:
         v = _check_headings(path, problem)
         if not v:
             return v
     return Verdict(True)
+
+
+def _check_clearance(path: Path, problem: Problem) -> Verdict:
+    """A disc robot fits along the path: the clearance the report measures (the same samples) is at least its radius."""
+    from planbench.metrics import CLEARANCE_STEP, sample_polyline  # metrics imports this module
+
+    pts = sample_polyline(path.points, CLEARANCE_STEP)
+    r = problem.robot_radius
+    if problem.map.min_clearance(pts) >= r - CLEARANCE_TOL:
+        return Verdict(True)
+    clear = problem.map.clearance(pts)  # only for a refused path: where it comes too close
+    i = int(np.argmin(clear))
+    x, y = pts[i] - 0.5
+    return Verdict(False, f"the robot (radius {r:g}) does not fit: the path passes {clear[i]:.3f} cells from an obstacle "
+                          f"or the map edge at ({x:.2f},{y:.2f})")
 
 
 def _check_cells(path: Path, problem: Problem) -> Verdict:

@@ -123,6 +123,23 @@ class GridMap:
         mask.setflags(write=False)
         return mask
 
+    @cached_property
+    def _inflations(self) -> dict:
+        return {}
+
+    def inflated(self, radius: float) -> "GridMap":
+        """This map as a disc robot of ``radius`` sees it (cached per map): a cell is free when its centre keeps
+        clearance ``radius``, a move is legal when its whole segment does (exact segment-to-square distances;
+        the map edge counts as an obstacle, as in ``clearance``). Grid planners search it and the oracle's
+        optimum for the disc is A* on it; ``radius`` 0 is this map itself."""
+        r = float(radius)
+        if r <= 0:
+            return self
+        got = self._inflations.get(r)
+        if got is None:
+            got = self._inflations[r] = _inflate(self, r)
+        return got
+
     def clearance(self, points) -> np.ndarray:
         """Exact distance from each point to the nearest occupied square (or the map edge)."""
         return clearance_at(self.occupied, as_points(points))
@@ -162,3 +179,68 @@ class GridMap:
             )
         if self.occupied[y, x]:
             raise ProblemError(f"{what} ({x},{y}) is on an obstacle in map {self.name!r}; pick a free cell")
+
+
+def segment_box_distance(p, q, lo, hi) -> float:
+    """Exact distance between the segment p-q and the closed box [lo, hi] (0 when they meet)."""
+    (px, py), (qx, qy) = p, q
+    t0, t1 = 0.0, 1.0  # Liang-Barsky clip of the segment against the box
+    for d, a, low, high in ((qx - px, px, lo[0], hi[0]), (qy - py, py, lo[1], hi[1])):
+        if d == 0:
+            if not low <= a <= high:
+                t0, t1 = 1.0, 0.0
+                break
+            continue
+        ta, tb = (low - a) / d, (high - a) / d
+        if ta > tb:
+            ta, tb = tb, ta
+        t0, t1 = max(t0, ta), min(t1, tb)
+    if t0 <= t1:
+        return 0.0
+
+    def point_box(x, y):
+        return math.hypot(max(lo[0] - x, 0.0, x - hi[0]), max(lo[1] - y, 0.0, y - hi[1]))
+
+    def point_segment(x, y):
+        dx, dy = qx - px, qy - py
+        n = dx * dx + dy * dy
+        t = 0.0 if n == 0 else min(1.0, max(0.0, ((x - px) * dx + (y - py) * dy) / n))
+        return math.hypot(x - px - t * dx, y - py - t * dy)
+
+    # Two disjoint convex polygons in the plane: the closest pair has a vertex of one of them.
+    return min(point_box(px, py), point_box(qx, qy),
+               *(point_segment(x, y) for x in (lo[0], hi[0]) for y in (lo[1], hi[1])))
+
+
+def _near_squares(p, q, r: float) -> list[tuple[int, int]]:
+    """Offsets (ox, oy) of the unit squares closer than ``r`` to the segment p-q (given relative to cell (0, 0))."""
+    k = int(math.ceil(r)) + 2
+    return [(ox, oy) for oy in range(-k, k + 1) for ox in range(-k, k + 1)
+            if segment_box_distance(p, q, (ox, oy), (ox + 1, oy + 1)) < r]
+
+
+def _inflate(grid: GridMap, r: float) -> GridMap:
+    """The disc-robot view of ``grid`` (see ``GridMap.inflated``): one shifted AND per nearby square and move."""
+    h, w = grid.occupied.shape
+    k = int(math.ceil(r)) + 2
+    free = np.zeros((h + 2 * k, w + 2 * k), dtype=bool)  # the padding is the map edge: an obstacle
+    free[k:-k, k:-k] = ~grid.occupied
+
+    def all_free(offsets) -> np.ndarray:
+        ok = np.ones((h, w), dtype=bool)
+        for ox, oy in offsets:
+            ok &= free[k + oy : k + oy + h, k + ox : k + ox + w]
+        return ok
+
+    centre_ok = all_free(_near_squares((0.5, 0.5), (0.5, 0.5), r))
+    base = grid.move_mask.reshape(h, w)
+    mask = np.zeros((h, w), dtype=np.uint8)
+    for d, (dx, dy) in enumerate(MOVES):
+        ok = ((base >> d) & 1).astype(bool) & all_free(_near_squares((0.5, 0.5), (0.5 + dx, 0.5 + dy), r))
+        mask |= ok.astype(np.uint8) << d
+    mask = mask.reshape(-1)
+    mask.setflags(write=False)
+    out = GridMap(grid.occupied | ~centre_ok, name=grid.name, resolution=grid.resolution, origin=grid.origin,
+                  diagonal=grid.diagonal, source=grid.source, meta={**grid.meta, "robot_radius": r})
+    out.__dict__["move_mask"] = mask  # the disc's moves, not the ones the inflated cells alone would allow
+    return out

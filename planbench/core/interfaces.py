@@ -7,6 +7,7 @@ import typing
 from abc import ABC, abstractmethod
 from typing import Any, ClassVar, Literal, get_args, get_origin
 
+from planbench.core.gridmap import GridMap
 from planbench.core.model import Path, PlanResult, Problem
 from planbench.errors import ParameterError
 from planbench.seeds import INT64_MAX
@@ -145,6 +146,14 @@ class Planner(ABC):
     @abstractmethod
     def plan(self, problem: Problem, *, seed: int = 0, budget: float | None = None) -> PlanResult:
         """Plan on ``problem``; ``budget`` is a wall-clock limit in seconds where the planner honours one."""
+
+    def prepare(self, grid: GridMap) -> None:
+        """Per-map set-up kept off the clock (a distance field, a library's own grid, caches keyed by the map).
+
+        The harness calls it once per map content per worker process, before any of this planner's runs on
+        that map start their clock; ``plan`` must still work without it (the CLI's one-off ``plan`` may skip
+        it). Keep what it builds keyed by the map (e.g. ``id(grid)`` or a dict on the planner): one planner
+        object may be prepared for several maps before it plans on them. The default does nothing."""
 
     def warm_up(self) -> None:
         """Load compiled code before the first timed run (the harness calls it once per process)."""

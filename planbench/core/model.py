@@ -8,6 +8,7 @@ from typing import Any, Literal
 import numpy as np
 
 from planbench.core.gridmap import GridMap
+from planbench.errors import ProblemError
 
 Status = Literal["solved", "failed", "timeout", "error"]
 STATUSES: tuple[str, ...] = ("solved", "failed", "timeout", "error")
@@ -24,12 +25,15 @@ class Problem:
     goal_heading: float | None = None
     name: str = ""
     optimum: float | None = None  # a known optimal length (e.g. from a .scen line), if any
+    robot_radius: float = 0.0  # a disc robot of this radius (cells): every path must keep this clearance; 0 = a point
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", (int(self.start[0]), int(self.start[1])))
         object.__setattr__(self, "goal", (int(self.goal[0]), int(self.goal[1])))
         self.map.require_free(self.start, "start")
         self.map.require_free(self.goal, "goal")
+        if not (math.isfinite(self.robot_radius) and self.robot_radius >= 0):
+            raise ProblemError(f"robot_radius must be a finite number >= 0, got {self.robot_radius!r}")
 
     @property
     def start_point(self) -> np.ndarray:

@@ -13,6 +13,28 @@ from planbench.harness.tasks import Task
 
 _planners: dict[tuple, Any] = {}
 _warm: set[str] = set()
+_prepared: dict[tuple[int, int], tuple] = {}  # (planner, map) ids -> both, kept so an id is never reused meanwhile
+PREPARED_MAX = 256
+
+
+def prepare_for(planner, problem) -> None:
+    """Off every run's clock: ``planner.prepare(grid)`` once per map content and planner object in this process, and
+    the disc robot's inflated map (its move mask) once per map. A prepare that raises fails this run with its reason
+    and is tried again on the next run."""
+    grid = problem.map
+    key = (id(planner), id(grid))
+    if key not in _prepared:
+        try:
+            planner.prepare(grid)
+        except (PlanbenchError, MemoryError, KeyboardInterrupt):
+            raise
+        except Exception as exc:
+            raise PlanbenchError(f"planner {planner.name!r}: prepare(grid) raised {type(exc).__name__}: {exc}") from None
+        if len(_prepared) >= PREPARED_MAX:
+            _prepared.clear()
+        _prepared[key] = (planner, grid)
+    if problem.robot_radius > 0:
+        grid.inflated(problem.robot_radius).move_mask
 
 
 def _cached(kind: str, name: str, params: dict, build):
@@ -34,7 +56,6 @@ def execute_task(task: Task) -> dict[str, Any]:
     record: dict[str, Any] = {"key": task.key, "worker": f"{socket.gethostname()}:{os.getpid()}"}
     try:
         problem = task.problem()
-        problem.map.move_mask  # built once per map and process (see tasks.grid_of), never inside a run's planning time
         planner = _cached("planner", task.planner, task.params, lambda: reg.planner(task.planner).configure(task.params))
         if task.planner not in _warm:  # JIT/cache loading must not count as planning time
             _warm.add(task.planner)
@@ -42,6 +63,7 @@ def execute_task(task: Task) -> dict[str, Any]:
                 planner.warm_up()
             except Exception:
                 pass  # a planner that cannot warm up will show its real error in the run itself
+        prepare_for(planner, problem)  # per-map set-up (move masks, distance fields, a plugin's own) before the clock
         smoother = None
         if task.smoother:
             smoother = _cached("smoother", task.smoother, task.smoother_params,

@@ -16,7 +16,7 @@ from planbench.generate.family import DEFAULT_PROBLEMS, KINDS, Family
 from planbench.seeds import INT64_MAX
 
 CAMPAIGN_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "time_limit": (int, float), "description": str,
-                 "memory_limit": (int, float), "tuned": str}
+                 "memory_limit": (int, float), "tuned": str, "robot_radius": (int, float), "start_heading": (int, float)}
 MAP_KEYS = {"file": str, "scen": str, "name": str, "corner": str, "start": list, "goal": list, "buckets": list,
             "every": int, "lines": list, "limit": int, "start_heading": (int, float), "goal_heading": (int, float),
             "generate": str, "size": list, "density": (int, float), "corridor": int, "room": int, "count": int,
@@ -28,7 +28,8 @@ PLANNER_KEYS = {"name": str, "label": str, "params": dict, "smoother": str, "smo
 TOP_KEYS = {"campaign": dict, "maps": list, "planners": list, "experiments": list}
 EXPERIMENT_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "maps": list, "planners": list,
                    "description": str, "paper_table": str, "turning_radius": (int, float), "tuned": str,
-                   "tuning_budget": str, "summary": bool, "reference": str, "rivals": list}
+                   "tuning_budget": str, "summary": bool, "reference": str, "rivals": list, "robot_radius": (int, float),
+                   "start_heading": (int, float)}
 DEFAULT_TIME_LIMIT = 300.0
 MAX_RUNS = 1_000_000
 
@@ -75,8 +76,10 @@ class Experiment:
     planners: tuple[PlannerEntry, ...]
     runs: int = 1
     seed: int = 0
-    budget: float | None = None
+    budget: float | None = None  # wall-clock seconds per run: anytime planners plan until it (unless a cap of theirs ends first)
     description: str = ""
+    robot_radius: float = 0.0  # one disc robot for every planner and path of the experiment (0 = a point)
+    start_heading: float | None = None  # one start yaw (radians) for every entry; None = facing the goal
 
 
 @dataclass(frozen=True)
@@ -325,6 +328,8 @@ def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults
     if runs > MAX_RUNS:
         raise SpecError(f"{file}: {where}: runs must be at most {MAX_RUNS}, got {runs}")
     seed = _number(file, where, t, "seed", defaults.get("seed", 0), 0)
+    robot = _number(file, where, t, "robot_radius", defaults.get("robot_radius", 0.0), 0)
+    heading = t.get("start_heading", defaults.get("start_heading"))
     most = max([runs] + [p.runs or 0 for p in planners])
     if seed + most - 1 > INT64_MAX:
         raise SpecError(f"{file}: {where}: seeds run from seed to seed + runs - 1, which must stay <= 2**63 - 1; got seed {seed}")
@@ -336,6 +341,8 @@ def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults
         seed=seed,
         budget=float(budget) if budget is not None else None,
         description=t.get("description", ""),
+        robot_radius=float(robot),
+        start_heading=float(heading) if heading is not None else None,
     )
 
 
@@ -353,11 +360,12 @@ def parse_spec(text: str, file: FsPath, registry, tuned: str | FsPath | None = N
     camp = doc.get("campaign", {})
     _check_keys(file, "[campaign]", camp, CAMPAIGN_KEYS)
     name = camp.get("name", file.stem)
-    defaults = {k: camp[k] for k in ("runs", "seed", "budget", "tuned") if k in camp}
+    defaults = {k: camp[k] for k in ("runs", "seed", "budget", "tuned", "robot_radius", "start_heading") if k in camp}
     if tuned is not None:
         defaults["tuned_override"] = FsPath(tuned).resolve()
     _number(file, "[campaign]", camp, "runs", 1, 1)
     _number(file, "[campaign]", camp, "budget", None, 0, strict=True)
+    _number(file, "[campaign]", camp, "robot_radius", 0.0, 0)
     if "experiments" in doc:
         if "maps" in doc or "planners" in doc:
             raise SpecError(f"{file}: use either top-level [[maps]]/[[planners]] or [[experiments]], not both")

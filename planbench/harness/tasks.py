@@ -52,6 +52,7 @@ class Task:
     meta: dict[str, Any] = field(default_factory=dict)
     memory_limit: float | None = None
     grid_name: str = ""  # the stored map's name: the entry's own, or NAME-i for map i of a generated family
+    robot_radius: float = 0.0  # the experiment's disc robot (0 = a point)
 
     @property
     def grid(self) -> str:
@@ -61,7 +62,7 @@ class Task:
         """Rebuild the Problem from the packed map (one GridMap per map content in each process, see ``grid_of``)."""
         grid = grid_of(self.occupied, tuple(self.shape), self.grid, self.diagonal)
         return Problem(grid, self.start, self.goal, self.start_heading, self.goal_heading, name=self.problem_name,
-                       optimum=self.optimum)
+                       optimum=self.optimum, robot_radius=self.robot_radius)
 
 
 _GRIDS: dict[tuple, GridMap] = {}
@@ -121,6 +122,15 @@ def problems_of(entry: MapEntry, registry) -> list[tuple[GridMap, str, tuple, tu
     return [(grid, f"{entry.name}#{s.index}", s.start, s.goal) for s in chosen]
 
 
+def start_heading_of(entry: MapEntry, ex: Experiment, start: tuple, goal: tuple) -> float:
+    """The experiment's one start pose for a problem: the map entry's heading, else the experiment's, else facing the
+    goal (what OMPL and hybrid A* assume without one); every kinematic entry and smoother starts from it."""
+    given = entry.start_heading if entry.start_heading is not None else ex.start_heading
+    if given is not None:
+        return float(given)
+    return math.atan2(goal[1] - start[1], goal[0] - start[0]) if tuple(goal) != tuple(start) else 0.0
+
+
 def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
     """All tasks of a campaign, in a stable order (map, problem, planner, seed).
 
@@ -139,7 +149,8 @@ def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
             packs: dict[int, tuple[GridMap, bytes, str]] = {}  # the grid is kept too, so its id stays its own
             for grid, pname, start, goal in held_problems:
                 try:
-                    problem = Problem(grid, start, goal, entry.start_heading, entry.goal_heading, name=pname)
+                    problem = Problem(grid, start, goal, start_heading_of(entry, ex, start, goal), entry.goal_heading,
+                                      name=pname, robot_radius=ex.robot_radius)
                 except PlanbenchError as exc:
                     raise SpecError(f"{spec.path}: experiment {ex.name!r}, map {entry.name!r}: {exc}") from None
                 if id(grid) not in packs:  # an entry's problems share their map object: pack and hash it once
@@ -157,21 +168,23 @@ def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
                                     f"(same map, corner rule, start {problem.start} and goal {problem.goal}); list each "
                                     "problem once per experiment (another seed or selection for a family or .scen)")
                 held[identity] = pname
-                where = (map_hash, grid.diagonal, problem.start, problem.goal)
+                where = (map_hash, grid.diagonal, problem.start, problem.goal, ex.robot_radius)
                 if where not in optima:
                     optima[where] = float(optimum_of(problem))
                     if not math.isfinite(optima[where]):
+                        robot = f" for a robot of radius {ex.robot_radius:g}" if ex.robot_radius > 0 else ""
                         raise SpecError(f"{spec.path}: experiment {ex.name!r}, map {entry.name!r}: goal {problem.goal} is "
-                                        f"unreachable from start {problem.start} under the {grid.diagonal} corner rule; "
-                                        "pick other cells or the other corner rule")
+                                        f"unreachable from start {problem.start}{robot} under the {grid.diagonal} corner "
+                                        "rule; pick other cells, the other corner rule or a smaller robot_radius")
                 for pe in ex.planners:
-                    tasks.extend(_planner_tasks(spec, ex, registry, pe, entry.name, grid, pname, problem, optima[where],
+                    tasks.extend(_planner_tasks(spec, ex, registry, pe, entry, grid, pname, problem, optima[where],
                                                 packed, map_hash))
     return tasks
 
 
-def _planner_tasks(spec: CampaignSpec, ex: Experiment, registry, pe: PlannerEntry, entry_name: str, grid, pname, problem, best,
-                   packed, map_hash):
+def _planner_tasks(spec: CampaignSpec, ex: Experiment, registry, pe: PlannerEntry, entry: MapEntry, grid, pname, problem,
+                   best, packed, map_hash):
+    entry_name = entry.name
     cls = registry.planner(pe.name)
     planner = cls.configure(pe.params)
     smoother = pe.smoother if pe.smoother is not None else planner.default_smoother()
@@ -180,18 +193,23 @@ def _planner_tasks(spec: CampaignSpec, ex: Experiment, registry, pe: PlannerEntr
     sm_params = _resolved(registry.smoother(smoother), pe.smoother_params) if smoother else {}
     sm_version = registry.smoother(smoother).version if smoother else None
     params = dataclasses.asdict(planner.params)
+    # The spec's own start heading (None = facing the goal, resolved into the problem): keys of runs made before
+    # headings were resolved stay valid. A robot joins the key only when there is one, for the same reason.
+    given = [ex.start_heading if entry.start_heading is None else entry.start_heading, entry.goal_heading]
     for i in range(pe.runs or ex.runs):
         seed = ex.seed + i
         payload = {
             "map": map_hash, "diagonal": grid.diagonal, "start": problem.start, "goal": problem.goal,
-            "headings": [problem.start_heading, problem.goal_heading], "planner": pe.name, "version": cls.version,
+            "headings": given, "planner": pe.name, "version": cls.version,
             "params": params, "smoother": [smoother, sm_version, sm_params], "seed": seed, "budget": ex.budget,
         }
+        if ex.robot_radius > 0:
+            payload["robot_radius"] = ex.robot_radius
         yield Task(
             key=run_key(payload), campaign=spec.name, experiment=ex.name, map_name=entry_name, problem_name=pname,
             shape=grid.occupied.shape, occupied=packed, diagonal=grid.diagonal, start=problem.start, goal=problem.goal,
             planner=pe.name, label=pe.label, params=dict(pe.params), smoother=smoother, smoother_params=dict(pe.smoother_params),
             seed=seed, budget=ex.budget, time_limit=spec.time_limit, optimum=best if math.isfinite(best) else math.inf,
             planner_version=cls.version, start_heading=problem.start_heading, goal_heading=problem.goal_heading,
-            memory_limit=spec.memory_limit, grid_name=grid.name,
+            memory_limit=spec.memory_limit, grid_name=grid.name, robot_radius=ex.robot_radius,
         )

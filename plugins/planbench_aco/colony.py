@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planbench import generator_seed
+from planbench import ParameterError, generator_seed
 from planbench.core.model import Path, PlanResult, Problem
 from planbench_aco import engine as E
 from planbench_search import distances_to
@@ -22,7 +22,7 @@ def goal_distances(problem: Problem, kind: str) -> np.ndarray:
     m = problem.map
     gx, gy = problem.goal
     if kind == "geodesic":
-        return np.ascontiguousarray(distances_to(m, problem.goal).reshape(-1))
+        return np.ascontiguousarray(distances_to(m.inflated(problem.robot_radius), problem.goal).reshape(-1))
     ys, xs = np.mgrid[0 : m.height, 0 : m.width]
     dx, dy = np.abs(xs - gx), np.abs(ys - gy)
     if kind == "octile":
@@ -109,7 +109,10 @@ def run(problem: Problem, setup: EngineSetup, seed: int, budget: float | None = 
     kernel's stop flag and the colony ends after the generation it is in; the history then covers the
     generations that ran."""
     t0 = time.perf_counter() if t0 is None else t0
-    m = problem.map
+    m = problem.map.inflated(problem.robot_radius)  # a disc robot's moves (the map itself for a point)
+    if setup.S[E.S_ITERS] == 0 and budget is None:
+        raise ParameterError("ACO: iterations = 0 runs until the budget, and this run has none; give the experiment "
+                             "a budget (seconds) or set iterations >= 1")
     (sx, sy), (gx, gy) = problem.start, problem.goal
     P, S = setup.P, setup.S.copy()
     tau_init = setup.tau_init if setup.tau_init is not None else np.full(m.width * m.height * 8, P[E.P_TAU0])
@@ -130,7 +133,9 @@ def run(problem: Problem, setup: EngineSetup, seed: int, budget: float | None = 
     h_best, h_iter, h_mean, h_dead, h_ok = (a[:iterations] for a in (h_best, h_iter, h_mean, h_dead, h_ok))
     elapsed = time.perf_counter() - t0
     launched = int(S[E.S_ANTS]) * iterations
+    capped = setup.S[E.S_ITERS] > 0 and iterations >= setup.S[E.S_ITERS] or iterations >= E.OPEN_MAX
     info = {
+        "stopped_by": "cap" if capped else "budget",  # the iteration count, or the budget's stop flag
         "ant_steps": int(steps),
         "ants_launched": launched,
         "deadlocks": int(h_dead.sum()),

@@ -40,6 +40,13 @@ N_P = 24
 N_S = 18
 # S_STOP: set to 1 by another thread when the run's budget is spent (the kernel releases the GIL and checks it
 # between generations); S_DONE: generations completed, written by the kernel.
+# S_ITERS = 0 is an open run ("until the budget"): generations go on until S_STOP (at most OPEN_MAX), the history
+# grows as they do, and the schedules over N_max (Eqs. 5-7, q0, extended ants, negative feedback) run over
+# OPEN_HORIZON generations (Table 1's N_max) and hold their end value after it, so an open run is the same run as
+# an `iterations = 50` one for its first 50 generations, and then keeps refining.
+OPEN_HORIZON = 50
+OPEN_MAX = 1_000_000
+HISTORY_START = 64  # history slots of an open run before the first doubling
 
 # heuristic modes (S_HEUR): built-in 1/d_jE, 1/d_ij, Eq. 5, or a per-edge table computed by the variant
 HEUR_GOAL_INV, HEUR_STEP_INV, HEUR_EQ5, HEUR_TABLE = 0, 1, 2, 3
@@ -187,6 +194,14 @@ def _q0_at(S, P, n_it, iters):
 
 
 @numba.njit(cache=True)
+def _longer(a, fill):
+    """``a`` with twice the slots, the new ones set to ``fill``."""
+    out = np.full(2 * a.shape[0], fill, dtype=a.dtype)
+    out[: a.shape[0]] = a
+    return out
+
+
+@numba.njit(cache=True)
 def _deposit(tau, cells, dirs, k, steps, amount):
     for s in range(steps):
         tau[cells[k, s] * 8 + dirs[k, s]] += amount
@@ -209,7 +224,8 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, tau_ini
     np.random.seed(seed)
     n_cells = mask.shape[0]
     ants = S[S_ANTS]
-    iters = S[S_ITERS]
+    limit = S[S_ITERS] if S[S_ITERS] > 0 else OPEN_MAX
+    iters = S[S_ITERS] if S[S_ITERS] > 0 else OPEN_HORIZON  # N_max of the schedules
     alpha = P[P_ALPHA]
     rho = P[P_RHO]
     Q = P[P_Q]
@@ -242,22 +258,29 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, tau_ini
     best_len = np.inf
     tau_max = P[P_TAU_MAX]
     tau_min = P[P_TAU_MIN]
-    h_best = np.full(iters, np.nan)
-    h_iter = np.full(iters, np.nan)
-    h_mean = np.full(iters, np.nan)
-    h_dead = np.zeros(iters, dtype=np.int64)
-    h_ok = np.zeros(iters, dtype=np.int64)
+    slots = S[S_ITERS] if S[S_ITERS] > 0 else HISTORY_START  # an open run's history follows its generations
+    h_best = np.full(slots, np.nan)
+    h_iter = np.full(slots, np.nan)
+    h_mean = np.full(slots, np.nan)
+    h_dead = np.zeros(slots, dtype=np.int64)
+    h_ok = np.zeros(slots, dtype=np.int64)
     offs = DY * w + DX
     weights = np.empty(8)
     walk_id = 0
     total_steps = 0
     since_improve = 0
     n_ext = int(round(P[P_EXT_FRACTION] * ants)) if S[S_EXTENDED] == 1 else 0
-    for it in range(iters):
+    for it in range(limit):
         if it > 0 and S[S_STOP] != 0:  # the budget is spent: stop between generations (at least one runs)
             break
+        if it == h_best.shape[0]:  # an open run outgrew its history: double it
+            h_best = _longer(h_best, np.nan)
+            h_iter = _longer(h_iter, np.nan)
+            h_mean = _longer(h_mean, np.nan)
+            h_dead = _longer(h_dead, 0)
+            h_ok = _longer(h_ok, 0)
         S[S_DONE] = it + 1
-        n_it = it + 1
+        n_it = min(it + 1, iters)  # the schedules' generation: held at N_max after it (open runs only)
         u = eq6_u(n_it, iters)  # Eq. 6
         if S[S_UMODE] == U_EXPONENT:
             beta_eff = P[P_BETA] * u

@@ -44,7 +44,8 @@ class AcoParams:
     """Basic Ant System (Alg. 1) on the grid; each NMS-EACO strategy is one switch."""
 
     ants: int = _p(50, "ants per iteration (Table 1: m = 50)")
-    iterations: int = _p(50, "iterations (Table 1: N_max = 50)")
+    iterations: int = _p(50, "iterations (Table 1: N_max = 50); 0 = anytime: generations until the run's budget, the "
+                            "schedules of Eqs. 5-7 over 50 generations and held after them (needs a budget)")
     alpha: float = _p(1.0, "pheromone exponent (Eq. 1)", tune=(0.5, 3.0))
     beta: float = _p(1.5, "heuristic exponent (Eq. 1; Table 1's 'heuristic function factor' 1.5)", tune=(1.0, 12.0))
     rho: float = _p(0.5, "evaporation (Eq. 3; Table 1's 'pheromone evaporation factor' 0.5)", tune=(0.02, 0.9), log=True)
@@ -93,7 +94,8 @@ class AcoParams:
         checks = [
             (1 <= self.ants <= MAX_ANTS, f"ants must be between 1 and {MAX_ANTS}"),
             # The history keeps a few numbers per iteration: a cap keeps a typo from allocating gigabytes.
-            (1 <= self.iterations <= MAX_ITERATIONS, f"iterations must be between 1 and {MAX_ITERATIONS}"),
+            (0 <= self.iterations <= MAX_ITERATIONS,
+             f"iterations must be between 1 and {MAX_ITERATIONS}, or 0 to run until the budget"),
             (0.0 < self.rho <= 1.0, "rho must lie in (0, 1]"),
             (self.tau0 > 0, "tau0 must be > 0"),
             (self.Q > 0, "Q must be > 0"),

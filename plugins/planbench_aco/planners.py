@@ -18,6 +18,10 @@ class EnginePlanner(Planner):
     Params = AcoParams
     version = "1"
 
+    def prepare(self, grid) -> None:
+        """The move mask the ants walk, built once per map outside the runs' clocks."""
+        grid.move_mask
+
     def setup(self, problem: Problem) -> colony.EngineSetup:
         """Compile this planner's parameters into engine inputs for ``problem``."""
         return colony.aco_setup(problem, self.params)

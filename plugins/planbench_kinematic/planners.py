@@ -2,12 +2,13 @@
 from __future__ import annotations
 
 import math
+import threading
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from planbench import Path, Planner, PlanResult, Problem
+from planbench import Path, Planner, PlanResult, PluginError, Problem
 
 from planbench_kinematic import search
 
@@ -54,6 +55,21 @@ class HybridParams:
                 raise ValueError(msg)
 
 
+def robot_radius(params, problem: Problem) -> float:
+    """The disc the motions are checked for: the experiment's robot when it has one, else the parameter."""
+    r = float(problem.robot_radius) if problem.robot_radius > 0 else float(params.robot_radius)
+    if disc_margin(r, params.sample_step) >= 0.5:
+        raise PluginError(f"the kinematic plugin checks discs narrower than a cell: robot radius {r:g} plus half the "
+                          f"sample_step {params.sample_step:g} must stay below 0.5 (a smaller robot or sample_step)")
+    return r
+
+
+def disc_margin(radius: float, sample_step: float) -> float:
+    """The radius checked at each sample so that every point between two samples, not only the samples, keeps
+    ``radius``: a point between samples is at most half a step from one of them (the referee samples chords too)."""
+    return radius + sample_step / 2
+
+
 class HybridAStar(Planner):
     """Hybrid A* (Dolgov et al. 2008): forward/reverse arcs at the turning radius plus straight moves on
     continuous poses, closed per (cell, heading) bin, heuristic max(non-holonomic without obstacles,
@@ -61,11 +77,12 @@ class HybridAStar(Planner):
 
     name = "hybrid-astar"
     Params = HybridParams
-    version = "1"
+    version = "2"  # 2: honours the budget; checks the disc with half a sample of margin (the robot fits between samples)
     grid = False
 
     def plan(self, problem: Problem, *, seed: int = 0, budget: float | None = None) -> PlanResult:
-        """Deterministic (seed unused); ``max_nodes`` bounds the work, the plan ignores ``budget``."""
+        """Deterministic (seed unused); ``max_nodes`` bounds the work and ``budget`` (seconds) the time: a search the
+        budget stops fails with that reason (``info['stopped_by']`` says which ended it)."""
         p = self.params
         t0 = time.perf_counter()
         m = problem.map
@@ -82,14 +99,26 @@ class HybridAStar(Planner):
         k = (p.steer_levels - 1) // 2
         steer = np.array([i / k for i in range(-k, k + 1)], dtype=float)
         r = float(p.turning_radius)
-        status, X, Y, TH, PAR, PSTEER, PDIR, node, kinds, lens, nseg, expansions = search.hybrid_astar(
-            occ, hol, p.robot_radius, p.sample_step, float(sx), float(sy), float(start), float(gx), float(gy), yaws, r,
-            p.reverse, p.step, steer, p.heading_bins, p.xy_resolution, p.reverse_cost, p.switch_cost, p.steer_cost,
-            p.shot_every, 2.0 * r, p.max_nodes,
-        )
-        info = {"expanded": int(expansions), "nodes": int(len(X))}
+        stop = np.zeros(1, dtype=np.int64)
+        timer = None
+        if budget is not None:  # the budget ends the search: a timer raises the flag the compiled loop reads
+            timer = threading.Timer(max(0.0, budget - (time.perf_counter() - t0)), stop.__setitem__, (0, 1))
+            timer.daemon = True
+            timer.start()
+        try:
+            status, X, Y, TH, PAR, PSTEER, PDIR, node, kinds, lens, nseg, expansions = search.hybrid_astar(
+                occ, hol, disc_margin(robot_radius(p, problem), p.sample_step), p.sample_step, float(sx), float(sy),
+                float(start), float(gx), float(gy), yaws, r, p.reverse, p.step, steer, p.heading_bins, p.xy_resolution,
+                p.reverse_cost, p.switch_cost, p.steer_cost, p.shot_every, 2.0 * r, p.max_nodes, stop,
+            )
+        finally:
+            if timer is not None:
+                timer.cancel()
+        info = {"expanded": int(expansions), "nodes": int(len(X)),
+                "stopped_by": {1: "done", 0: "done", -1: "cap", -2: "budget"}[int(status)]}
         if status != 1:
-            info["reason"] = "node limit reached" if status < 0 else "no collision-free motion reaches the goal"
+            info["reason"] = {-1: "node limit reached", -2: f"budget of {budget:g} s spent before the goal was reached"
+                              if budget is not None else "stopped"}.get(int(status), "no collision-free motion reaches the goal")
             return PlanResult(None, "failed", np.array([np.nan]), int(expansions), time.perf_counter() - t0, info)
         s = search.trace(X, Y, TH, PAR, PSTEER, PDIR, node, steer, r, p.step, p.sample_step, kinds, lens, nseg)
         s[-1, 0], s[-1, 1] = gx, gy  # the analytic word ends on the goal within 1e-6 * r: make it exact

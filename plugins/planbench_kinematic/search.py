@@ -95,12 +95,13 @@ def _primitive_free(occ, rr, sample, x, y, th, kind, s, rad) -> bool:
     return True
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def hybrid_astar(occ, hol, rr, sample, sx, sy, sth, gx, gy, goal_yaws, r, reverse, step, steer, heading_bins, xy_res,
-                 reverse_cost, switch_cost, steer_cost, shot_every, nh_range, max_nodes):
+                 reverse_cost, switch_cost, steer_cost, shot_every, nh_range, max_nodes, stop):
     """Search; returns (status, node arrays, goal node, the analytic word (kinds, lens, n), expansions).
 
-    status 1 = solved, 0 = open list exhausted, -1 = node limit. ``steer`` holds curvature levels in
+    status 1 = solved, 0 = open list exhausted, -1 = node limit, -2 = stopped (another thread set ``stop[0]``: the
+    run's budget; the search releases the GIL so a timer can). ``steer`` holds curvature levels in
     units of 1/r (e.g. -1, 0, 1); ``hol`` is the holonomic distance field of the goal cell.
     """
     h, w = occ.shape
@@ -129,6 +130,8 @@ def hybrid_astar(occ, hol, rr, sample, sx, sy, sth, gx, gy, goal_yaws, r, revers
     size = _heap_push(hf, hn, 0, 0.0, 0)
     expansions = 0
     while size > 0:
+        if stop[0] != 0:
+            return -2, X[:nodes], Y[:nodes], TH[:nodes], PAR[:nodes], PSTEER[:nodes], PDIR[:nodes], -1, best_kinds, best_lens, 0, expansions
         f, n, size = _heap_pop(hf, hn, size)
         x, y, th = X[n], Y[n], TH[n]
         key = (int(y / xy_res) * nx_ + int(x / xy_res)) * heading_bins + int((th + math.pi) / bin_w) % heading_bins

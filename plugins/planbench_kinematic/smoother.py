@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numba as nb
@@ -10,6 +10,7 @@ import numpy as np
 
 from planbench import Path, PluginError, Problem, Smoother
 
+from planbench_kinematic.planners import disc_margin, robot_radius
 from planbench_kinematic.curves import MAX_SEG, word_count, word_free, word_samples, words
 
 
@@ -111,6 +112,14 @@ def _shortcut(occ, p: "RsShortcutParams", pts: np.ndarray, heads: np.ndarray, go
     return None, worst
 
 
+def start_pose(problem: Problem) -> float:
+    """The heading every kinematic entry starts at: the problem's, else facing the goal (as hybrid A* and OMPL)."""
+    if problem.start_heading is not None:
+        return float(problem.start_heading)
+    (sx, sy), (gx, gy) = problem.start, problem.goal
+    return math.atan2(gy - sy, gx - sx) if (gx, gy) != (sx, sy) else 0.0
+
+
 def path_headings(points: np.ndarray, start: float | None, goal: float | None) -> np.ndarray:
     """Heading at each waypoint: the problem's at the ends when given, else along the path (central difference)."""
     d = np.zeros(len(points))
@@ -135,7 +144,7 @@ class RsShortcut(Smoother):
 
     name = "rs-shortcut"
     Params = RsShortcutParams
-    version = "1"
+    version = "2"  # 2: starts at the problem's start heading, else facing the goal (was: the path's first segment)
 
     def smooth(self, path: Path, problem: Problem) -> Path:
         p = self.params
@@ -145,9 +154,11 @@ class RsShortcut(Smoother):
         pts = pts[keep]
         if len(pts) < 2:
             return Path(pts)
-        heads = path_headings(pts, problem.start_heading, problem.goal_heading)
+        heads = path_headings(pts, start_pose(problem), problem.goal_heading)
         occ = np.ascontiguousarray(problem.map.occupied)
-        out, failed = _shortcut(occ, p, pts, heads, problem.goal_heading is not None)
+        rr = disc_margin(robot_radius(p, problem), p.sample_step)
+        out, failed = _shortcut(occ, replace(p, robot_radius=rr, sample_step=min(p.sample_step, rr)), pts, heads,
+                                problem.goal_heading is not None)
         if out is None:
             x, y = pts[failed] - 0.5
             raise PluginError(

@@ -24,7 +24,7 @@ class OmplPlanner(Planner):
     """Common driver: builds the request, runs the child, turns its reply into a PlanResult."""
 
     grid = False
-    version = "1"
+    version = "2"  # 2: the disc is checked with half a check step of margin (every point of a motion keeps the radius)
     ompl_class: ClassVar[str]
     Params = OmplParams
     counter: ClassVar[str] = "checks"  # what max_iterations counts: numIterations, milestoneCount, validity checks or none
@@ -61,21 +61,32 @@ class OmplPlanner(Planner):
         yaws = [goal] if goal is not None else [-math.pi + 2 * math.pi * k / p.goal_headings for k in range(p.goal_headings)]
         return start, yaws
 
+    def robot(self, problem: Problem) -> tuple[float, float]:
+        """(robot radius, collision-check step): the experiment's disc when it sets one, else the parameters'."""
+        p = self.params
+        if problem.robot_radius > 0:
+            r = float(problem.robot_radius)
+            return r, p.check_step if p.check_step is not None else r / 2
+        return p.robot_radius, p.collision_step
+
     def request(self, problem: Problem, seed: int, budget: float | None) -> dict[str, Any]:
         p = self.params
         m = problem.map
+        radius, step = self.robot(problem)
+        # Checked states keep radius + step / 2, so every point of a motion between two of them keeps the radius.
+        checked = radius + step / 2 if radius > 0 else 0.0
         for what, pt in (("start", problem.start_point), ("goal", problem.goal_point)):
             clear = float(m.clearance(pt[None, :])[0])
-            if clear < p.robot_radius:
+            if clear < checked:
                 raise ProblemError(
                     f"{what} {tuple(int(v - 0.5) for v in pt)} is only {clear:.2f} cells from an obstacle; "
-                    f"the robot radius is {p.robot_radius:g}"
+                    f"the robot radius is {radius:g} (checked with {checked:g}: half a check step of margin)"
                 )
         start_yaw, goal_yaws = self._headings(problem)
         return {
             "occupied": m.occupied.astype(np.uint8).tobytes(), "width": m.width, "height": m.height,
-            "space": p.space, "turning_radius": p.radius, "robot_radius": p.robot_radius,
-            "check_step": p.collision_step, "sample_step": p.sample_step,
+            "space": p.space, "turning_radius": p.radius, "robot_radius": checked,
+            "check_step": step, "sample_step": p.sample_step,
             "start": (*problem.start_point.tolist(), start_yaw), "goal": tuple(problem.goal_point.tolist()),
             "goal_yaws": goal_yaws, "ompl_class": self.ompl_class, "settings": self.settings(),
             "counter": self.counter, "anytime": self.anytime, "max_iterations": p.max_iterations,
@@ -88,7 +99,7 @@ class OmplPlanner(Planner):
         t0 = time.perf_counter()
         reply = run_worker(req, req["time_limit"] + max(STARTUP_GRACE, req["time_limit"]))
         wall = time.perf_counter() - t0
-        info = {k: reply[k] for k in ("reason", "ompl_status", "checks", "cost") if k in reply}
+        info = {k: reply[k] for k in ("reason", "ompl_status", "checks", "cost", "stopped_by") if k in reply}
         info["wall_s"] = wall
         time_s = reply.get("time_s", wall)
         path = None

@@ -247,6 +247,9 @@ def solve(req: dict) -> dict:
     status = ss.solve(ptc)
     elapsed = time.perf_counter() - t0
     reply = {"ompl_status": str(status), "time_s": elapsed, "iterations": iterations(), "checks": checker.calls}
+    # What ended the solve: the iteration cap, the time budget, or the planner itself (a first solution, FMT*'s batch).
+    capped = cap > 0 and counter != "none" and reply["iterations"] >= cap
+    reply["stopped_by"] = "cap" if capped else ("budget" if elapsed >= 0.98 * float(req["time_limit"]) else "done")
     if not ss.haveExactSolutionPath():
         reply.update(status="failed", reason=f"OMPL found no exact solution ({status}) within the budget")
         reply.update(history=history, history_time=stamps)
