@@ -1,11 +1,14 @@
 """A campaign as OMPL benchmark logs, so ``ompl_benchmark_statistics`` builds a Planner Arena database.
 
-OMPL's parser reads one experiment per file, so a campaign becomes one log per map: ``-o FILE.log``
-is used as is for a single map and as ``FILE.<map>.log`` for several. Each (experiment, label) on a
-map is a planner block; run properties use OMPL's names where one exists (``solved``, ``time``,
-``solution length``, ``correct solution``, ``simplified solution length``) and planbench's metrics
-otherwise. A map entry of several problems (a .scen selection, a generated family) stays one log, its
-runs told apart by the ``problem`` property and each run's ``gap to optimum`` taken to its own problem. Progress rows carry ``time REAL``, ``best cost REAL`` and ``iterations INTEGER``: OMPL
+A Planner Arena experiment is one problem, and OMPL's parser reads one experiment per file, so a campaign
+becomes one log per problem: ``-o FILE.log`` is used as is for a single problem, as ``FILE.<map>.log`` for
+maps of one problem each and ``FILE.<map>.<problem>.log`` for the problems of a .scen selection or a
+generated family. Each (experiment, label) is a planner block; run properties use OMPL's names where one
+exists (``solved``, ``time``, ``solution length``, ``correct solution``, ``simplified solution length``) and
+planbench's metrics otherwise; a property that no run of a block has (a smoothed length without a smoother)
+is left out of that block rather than written empty. The header is the runs' own: the first run's start,
+the hosts that ran them, the spec's ``time_limit`` (seconds per run) and ``memory_limit`` (MB per run, 0
+when none). Progress rows carry ``time REAL``, ``best cost REAL`` and ``iterations INTEGER``: OMPL
 planners record a clock per iteration; ACO records none per generation, so its generations are
 placed evenly over the run's time (the generation is kept exactly in ``iterations``).
 """
@@ -14,12 +17,16 @@ from __future__ import annotations
 import math
 import platform
 import re
+import tomllib
 from dataclasses import dataclass
+from datetime import datetime, timezone
 from pathlib import Path as FsPath
 
 import pandas as pd
 
 from planbench.harness.results import load_runs, problem_ids, run_history
+from planbench.harness.spec import DEFAULT_TIME_LIMIT
+from planbench.harness.store import Store
 
 STATUSES = ("solved", "failed", "timeout", "error", "crashed", "invalid")
 RUN_PROPERTIES = (  # (name in the log, type, column or function of the run row)
@@ -38,7 +45,6 @@ RUN_PROPERTIES = (  # (name in the log, type, column or function of the run row)
     ("simplified solution length", "REAL", "smoothed_length"),
     ("simplified max curvature", "REAL", "smoothed_max_curvature"),
     ("seed", "INTEGER", "seed"),
-    ("problem", "INTEGER", "problem_index"),  # which of the map entry's problems (0, 1, ... in spec order)
 )
 PROGRESS_PROPERTIES = (("time", "REAL"), ("best cost", "REAL"), ("iterations", "INTEGER"))
 
@@ -81,74 +87,137 @@ class Exported:
     map: str
     planners: int
     runs: int
+    problem: str = ""
 
 
 def _safe(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.+-]+", "_", name).strip("_") or "map"
 
 
+def _present(v) -> bool:
+    return v is not None and not (isinstance(v, float) and not math.isfinite(v)) and v == v
+
+
 def _block(name: str, settings: dict, runs: pd.DataFrame) -> list[str]:
+    rows = list(runs.itertuples())
+    values = {p: [src(r) if callable(src) else getattr(r, src) for r in rows] for p, _, src in RUN_PROPERTIES}
+    props = [(p, t) for p, t, _ in RUN_PROPERTIES if any(_present(v) for v in values[p])]  # what applies here
     lines = [name, f"{len(settings)} common properties"]
     lines += [f"{k} = {v}" for k, v in settings.items()]
-    lines.append(f"{len(RUN_PROPERTIES)} properties for each run")
-    lines += [f"{p} {t}" for p, t, _ in RUN_PROPERTIES]
-    lines.append(f"{len(runs)} runs")
-    for r in runs.itertuples():
-        vals = [_value(src(r) if callable(src) else getattr(r, src), t) for _, t, src in RUN_PROPERTIES]
-        lines.append("".join(v + "; " for v in vals))
+    lines.append(f"{len(props)} properties for each run")
+    lines += [f"{p} {t}" for p, t in props]
+    lines.append(f"{len(rows)} runs")
+    for i in range(len(rows)):
+        lines.append("".join(_value(values[p][i], t) + "; " for p, t in props))
     lines.append(f"{len(PROGRESS_PROPERTIES)} progress properties for each run")
     lines += [f"{p} {t}" for p, t in PROGRESS_PROPERTIES]
-    lines.append(f"{len(runs)} runs")
-    for r in runs.itertuples():
+    lines.append(f"{len(rows)} runs")
+    for r in rows:
         lines.append("".join(f"{_value(t, 'REAL')},{_value(c, 'REAL')},{i},;" for t, c, i in progress_samples(r)))
     lines.append(".")
     return lines
 
 
+@dataclass(frozen=True)
+class Limits:
+    """What a campaign's spec allowed each run, and when the campaign was created (a start for stores without run times)."""
+
+    time_limit: float
+    memory_mb: float
+    created: float | None
+
+
+def campaign_limits(store: str | FsPath, campaign: str) -> Limits:
+    """The spec's ``time_limit`` and ``memory_limit`` as stored with the campaign (defaults where it sets none)."""
+    st = Store(store, create=False)
+    try:
+        text = st.spec_of(campaign) or ""
+        row = st.db.execute("SELECT created FROM campaigns WHERE name = ?", (campaign,)).fetchone()
+    finally:
+        st.close()
+    try:
+        camp = tomllib.loads(text).get("campaign", {})
+    except tomllib.TOMLDecodeError:
+        camp = {}
+    memory = camp.get("memory_limit")
+    return Limits(float(camp.get("time_limit", DEFAULT_TIME_LIMIT)), float(memory) if memory else 0.0,
+                  float(row[0]) if row and row[0] is not None else None)
+
+
+def _started(runs: pd.DataFrame, limits: Limits) -> str:
+    """The first run's start (its finish minus its wall time), UTC, in OMPL's format."""
+    starts = (runs["finished"] - runs["wall_s"].fillna(runs["time_s"]).fillna(0.0)).dropna()
+    when = float(starts.min()) if len(starts) else limits.created
+    if when is None or not math.isfinite(when):
+        when = 0.0
+    return datetime.fromtimestamp(when, timezone.utc).strftime("%Y-%m-%d %H:%M:%S")
+
+
+def _hosts(runs: pd.DataFrame) -> str:
+    """The hosts the runs ran on (a worker is recorded as host:pid)."""
+    hosts = [str(w).rsplit(":", 1)[0] for w in runs["worker"].dropna() if str(w)]
+    return ",".join(_safe(h) for h in dict.fromkeys(hosts)) or _safe(platform.node())
+
+
+def _log_lines(campaign: str, m: str, pname: str, pr: pd.DataFrame, limits: Limits, experiment: str) -> tuple[list[str], int]:
+    blocks = list(pr.groupby(["experiment", "label"], sort=False))
+    multi_exp = pr["experiment"].nunique() > 1
+    first = pr.iloc[0]
+    setup = [
+        f"planbench campaign {campaign}, map {m} ({', '.join(dict.fromkeys(pr['corner']))} corner rule), problem {pname}",
+        f"start ({first.start_x},{first.start_y}) goal ({first.goal_x},{first.goal_y}) optimum {first.optimum}",
+    ]
+    lines = [
+        "planbench version 0.1.0",
+        f"Experiment {_safe(experiment)}",
+        f"Running on {_hosts(pr)}",
+        f"Starting at {_started(pr, limits)}",
+        "<<<|", *setup, "|>>>",
+        f"{int(first.seed) if _finite(first.seed) else 0} is the random seed",
+        f"{limits.time_limit!r} seconds per run",
+        f"{limits.memory_mb!r} MB per run",
+        f"{int(pr.groupby(['experiment', 'label']).size().max())} runs per planner",
+        f"{float(pr['wall_s'].fillna(pr['time_s']).fillna(0).sum())} seconds spent to collect the data",
+        "1 enum type",
+        "status|" + "|".join(STATUSES),
+        f"{len(blocks)} planners",
+    ]
+    for (exp, label), br in blocks:
+        row = br.iloc[0]
+        name = f"{exp}/{label}" if multi_exp else str(label)
+        settings = {"planner": row.planner, "planner version": row.planner_version, "params": row.params}
+        if isinstance(row.smoother, str) and row.smoother:
+            settings["smoother"] = row.smoother
+        if _finite(row.budget):
+            settings["budget"] = repr(float(row.budget))
+        lines += _block(name, {k: v for k, v in settings.items() if _present(v)}, br)
+    return lines, len(blocks)
+
+
 def write_ompl_logs(store: str | FsPath, output: str | FsPath, campaign: str | None = None) -> list[Exported]:
-    """Write one OMPL benchmark log per map of the campaign; returns what was written."""
+    """Write one OMPL benchmark log (one Planner Arena experiment) per problem of the campaign; returns what was written."""
     runs = load_runs(store, campaign)
+    runs = runs.assign(_pid=problem_ids(runs))
     out = FsPath(output)
-    maps = list(dict.fromkeys(runs["map"]))
-    several = len(maps) > 1
+    logs = list(runs.groupby(["campaign", "map", "_pid"], sort=False))
+    per_map: dict[tuple, int] = {}
+    for (c, m, _), _pr in logs:
+        per_map[(c, m)] = per_map.get((c, m), 0) + 1
+    several_maps = len(per_map) > 1
+    limits = {c: campaign_limits(store, c) for c in dict.fromkeys(runs["campaign"])}
     written = []
-    for m in maps:
-        mr = runs[runs["map"] == m]
-        pids = problem_ids(mr)
-        mr = mr.assign(problem_index=pd.Categorical(pids, categories=list(dict.fromkeys(pids))).codes)
-        blocks = list(mr.groupby(["experiment", "label"], sort=False))
-        multi_exp = mr["experiment"].nunique() > 1
-        first = mr.iloc[0]
-        budgets = [b for b in mr["budget"] if _finite(b)]
-        problems = int(mr["problem_index"].max()) + 1
-        setup = [
-            f"planbench campaign {first.campaign}, map {m} ({', '.join(dict.fromkeys(mr['corner']))} corner rule)",
-            f"start ({first.start_x},{first.start_y}) goal ({first.goal_x},{first.goal_y}) optimum {first.optimum}"
-            if problems == 1 else f"{problems} problems (run property 'problem'), optima {mr['optimum'].min()} to "
-                                  f"{mr['optimum'].max()}",
-        ]
-        lines = [
-            "planbench version 0.1.0",
-            f"Experiment {_safe(m)}",
-            f"Running on {_safe(platform.node())}",
-            "Starting at 1970-01-01 00:00:00",  # fixed, so a log is a function of the store alone
-            "<<<|", *setup, "|>>>",
-            f"{int(first.seed) if _finite(first.seed) else 0} is the random seed",
-            f"{max(budgets) if budgets else 0.0} seconds per run",
-            "0 MB per run",
-            f"{int(mr.groupby(['experiment', 'label']).size().max())} runs per planner",
-            f"{float(mr['wall_s'].fillna(mr['time_s']).fillna(0).sum())} seconds spent to collect the data",
-            "1 enum type",
-            "status|" + "|".join(STATUSES),
-            f"{len(blocks)} planners",
-        ]
-        for (exp, label), br in blocks:
-            planner = br.iloc[0].planner
-            name = f"{exp}/{label}" if multi_exp else str(label)
-            settings = {"planner": planner, "params": br.iloc[0].params, "smoother": br.iloc[0].smoother or "none"}
-            lines += _block(name, settings, br)
-        path = out.with_name(f"{out.stem}.{_safe(m)}{out.suffix or '.log'}") if several else out
+    for (c, m, _), pr in logs:
+        pname = str(pr.iloc[0].problem) if _present(pr.iloc[0].problem) else m
+        several = per_map[(c, m)] > 1
+        experiment = f"{m}.{pname}" if several and pname != m else m
+        lines, planners = _log_lines(c, m, pname, pr, limits[c], experiment)
+        if several:
+            path = out.with_name(f"{out.stem}.{_safe(m)}.{_safe(pname)}{out.suffix or '.log'}")
+        elif several_maps:
+            path = out.with_name(f"{out.stem}.{_safe(m)}{out.suffix or '.log'}")
+        else:
+            path = out
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text("\n".join(lines) + "\n")
-        written.append(Exported(path, m, len(blocks), len(mr)))
+        written.append(Exported(path, m, planners, len(pr), pname))
     return written

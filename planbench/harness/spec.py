@@ -79,7 +79,8 @@ class Experiment:
     budget: float | None = None  # wall-clock seconds per run: anytime planners plan until it (unless a cap of theirs ends first)
     description: str = ""
     robot_radius: float = 0.0  # one disc robot for every planner and path of the experiment (0 = a point)
-    start_heading: float | None = None  # one start yaw (radians) for every entry; None = facing the goal
+    start_heading: float | None = None  # one start yaw (radians) for every entry; None = facing the goal (kinematic)
+    turning_radius: float | None = None  # a kinematic experiment's car (drivable paths); its problems get a start pose
 
 
 @dataclass(frozen=True)
@@ -343,6 +344,7 @@ def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults
         description=t.get("description", ""),
         robot_radius=float(robot),
         start_heading=float(heading) if heading is not None else None,
+        turning_radius=float(t["turning_radius"]) if "turning_radius" in t else None,
     )
 
 

@@ -122,12 +122,16 @@ def problems_of(entry: MapEntry, registry) -> list[tuple[GridMap, str, tuple, tu
     return [(grid, f"{entry.name}#{s.index}", s.start, s.goal) for s in chosen]
 
 
-def start_heading_of(entry: MapEntry, ex: Experiment, start: tuple, goal: tuple) -> float:
-    """The experiment's one start pose for a problem: the map entry's heading, else the experiment's, else facing the
-    goal (what OMPL and hybrid A* assume without one); every kinematic entry and smoother starts from it."""
+def start_heading_of(entry: MapEntry, ex: Experiment, start: tuple, goal: tuple) -> float | None:
+    """The experiment's one start pose for a problem: the map entry's heading, else the experiment's, else (in a
+    kinematic experiment, one with a ``turning_radius``) facing the goal, what OMPL and hybrid A* assume without one.
+    Every path that claims headings, a smoother's included, must start at it (the referee checks). A geometric
+    experiment without a heading leaves the start pose free (None)."""
     given = entry.start_heading if entry.start_heading is not None else ex.start_heading
     if given is not None:
         return float(given)
+    if ex.turning_radius is None:
+        return None
     return math.atan2(goal[1] - start[1], goal[0] - start[0]) if tuple(goal) != tuple(start) else 0.0
 
 
