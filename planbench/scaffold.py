@@ -98,13 +98,26 @@ class $cls(pb.Planner):
     name = "$planner"
     Params = Params
 
+    def __init__(self, params=None) -> None:
+        super().__init__(params)
+        self._moves: dict[int, tuple] = {}  # per map: what prepare() built (keep it keyed by the map)
+
     def warm_up(self) -> None:
         """Nothing to compile (the harness calls this once per worker before timing)."""
+
+    def prepare(self, grid: pb.GridMap) -> None:
+        """Per-map set-up, off the clock: the harness calls it once per map and worker before any run on it starts
+        timing. Here: every cell's legal moves; a wrapper of another library would build that library's grid."""
+        moves = {(x, y): grid.neighbours(x, y) for y in range(grid.height) for x in range(grid.width) if grid.is_free(x, y)}
+        self._moves[id(grid)] = (grid, moves)  # the grid is kept too, so its id is not reused meanwhile
 
     def plan(self, problem: pb.Problem, *, seed: int = 0, budget: float | None = None) -> pb.PlanResult:
         t0 = time.perf_counter()
         rng = np.random.default_rng(seed)  # every random number comes from the seed: same seed, same path
         p, grid = self.params, problem.map
+        if id(grid) not in self._moves:  # not prepared (e.g. `planbench plan`): do it now, on the clock
+            self.prepare(grid)
+        moves = self._moves[id(grid)][1]
         start, goal = problem.start, problem.goal
         g = {start: 0.0}
         parent: dict[tuple[int, int], tuple[int, int] | None] = {start: None}
@@ -121,7 +134,7 @@ class $cls(pb.Planner):
             if expanded > p.max_expansions:
                 return pb.PlanResult(None, "failed", history=[math.nan], iterations=expanded,
                                      time_s=time.perf_counter() - t0, info={"reason": "max_expansions reached"})
-            for nxt in grid.neighbours(*cell):  # legal moves under the map's corner rule
+            for nxt in moves[cell]:  # legal moves under the map's corner rule (from prepare)
                 cost = g[cell] + math.hypot(nxt[0] - cell[0], nxt[1] - cell[1])
                 if cost < g.get(nxt, math.inf) - 1e-12:
                     g[nxt] = cost
@@ -158,7 +171,7 @@ from $package import $cls
 
 
 def test_passes_planbench_checks():
-    check_planner($cls)  # referee, same seed same path, parameter validation, unreachable goal, budget
+    check_planner($cls)  # referee, prepare, same seed same path, parameter validation, unreachable goal, budget
 
 
 def test_registered_through_the_entry_point():
@@ -194,6 +207,9 @@ Rules the checks enforce (`planbench.testing.check_planner`):
   and `__post_init__` refuses values outside their domain;
 - an unreachable goal returns `PlanResult(None, "failed")`, never an exception;
 - `budget` (seconds) is honoured: check the clock between iterations;
+- per-map set-up (a distance field, another library's grid) goes in `prepare(grid)`: the harness calls it once
+  per map and worker before any run's clock starts, so it is not counted in `time_s`; keep what it builds keyed
+  by the map (several maps may be prepared before the first plan) and let `plan()` work without it;
 - every path you return must pass the referee (start, goal, legal moves, no obstacle): return grid
   paths with `Path.from_cells(cells)`; claim headings or a turning radius only when you mean them.
 

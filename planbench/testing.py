@@ -1,7 +1,8 @@
 """Conformance checks for planner plugins, in the spirit of scikit-learn's ``check_estimator``.
 
 ``check_planner(MyPlanner)`` plans a handful of small problems and checks what the harness relies
-on: every returned path passes the referee, the same seed gives the same path, unknown and
+on: every returned path passes the referee, ``prepare(grid)`` for several maps before planning (as the harness
+calls it) changes no path, the same seed gives the same path, unknown and
 ill-typed parameters are refused, an unreachable goal gives ``failed`` (not an exception), and
 ``budget`` is honoured. It raises PlannerCheckError (an AssertionError, so a pytest test that calls
 it fails with the reasons) or returns a CheckReport of what passed::
@@ -239,6 +240,22 @@ def planner_checks(planner_cls: type, *, params: dict[str, Any] | None = None, b
         if "check-open" not in solved:
             raise _Failed("no path on the open 8x8 room (check-open): a planner must solve the trivial problem")
 
+    def prepare_as_the_harness(notes: list[str]) -> None:
+        # The harness calls prepare(grid) once per map before that map's runs start their clock, and one planner
+        # object may be prepared for several maps first: each plan must then give the path an unprepared plan gives.
+        probs = check_problems()
+        prepared, plain = configure(), configure()
+        for prob in probs:
+            try:
+                prepared.prepare(prob.map)
+            except Exception as exc:
+                raise _Failed(f"prepare(grid) raised {type(exc).__name__}: {exc} on {prob.map.name}") from None
+        for prob in probs:
+            a, b = _plan(prepared, prob, seed, budget), _plan(plain, prob, seed, budget)
+            if not _same_path(a, b):
+                raise _Failed(f"after prepare() the path on {prob.label} (seed {seed}) differs from an unprepared plan's: "
+                              "keep what prepare builds keyed by the map it was given (maps are prepared before planning)")
+
     def same_seed_same_path(notes: list[str]) -> None:
         prob = check_problems()[1]
         planner = configure()
@@ -278,6 +295,7 @@ def planner_checks(planner_cls: type, *, params: dict[str, Any] | None = None, b
         ("unknown-parameter-refused", unknown_parameter),
         ("ill-typed-parameters-refused", ill_typed_parameters),
         ("paths-pass-referee", paths_pass_referee),
+        ("prepare-as-the-harness", prepare_as_the_harness),
         ("same-seed-same-path", same_seed_same_path),
         ("unreachable-goal-fails", unreachable_goal),
         ("budget-honoured", budget_honoured),

@@ -213,12 +213,13 @@ def tune_spec(spec: CampaignSpec, store_path: str | FsPath, executor, registry, 
                 runs = load_runs(store_path, camp)
                 for t, study, trial, params, n, name in valid:
                     value = objective(runs[runs["experiment"] == name], penalty)
+                    own = int((runs["experiment"] == name).sum())  # this trial's runs, not the whole round's
                     trial.set_user_attr("pid", os.getpid())
-                    trial.set_user_attr("runs", int((runs["experiment"] == name).sum()))
+                    trial.set_user_attr("runs", own)
                     study.tell(trial, value)
                     computed += 1
                     if log:
-                        log(f"{t.entry.label}: trial {n + 1}/{trials} gap {value:.3f} % ({s.ran} runs computed this round)")
+                        log(f"{t.entry.label}: trial {n + 1}/{trials} gap {value:.3f} % over its {own} runs")
     finally:
         if hasattr(pool, "close"):
             pool.close()
