@@ -252,6 +252,10 @@ def planner_checks(planner_cls: type, *, params: dict[str, Any] | None = None, b
                 raise _Failed(f"prepare(grid) raised {type(exc).__name__}: {exc} on {prob.map.name}") from None
         for prob in probs:
             a, b = _plan(prepared, prob, seed, budget), _plan(plain, prob, seed, budget)
+            if not _same_path(b, _plan(configure(), prob, seed, budget)):
+                notes.append(f"prepare: {prob.label} gives different paths for one seed, so prepare() is checked for "
+                             "raising only there (same-seed-same-path says more)")
+                continue
             if not _same_path(a, b):
                 raise _Failed(f"after prepare() the path on {prob.label} (seed {seed}) differs from an unprepared plan's: "
                               "keep what prepare builds keyed by the map it was given (maps are prepared before planning)")

@@ -110,7 +110,7 @@ def test_a_correct_planner_passes_every_check():
     report = check_planner(Good)
     assert report and report.failures == {}
     assert report.passed == ["interface", "unknown-parameter-refused", "ill-typed-parameters-refused", "paths-pass-referee",
-                             "same-seed-same-path", "unreachable-goal-fails", "budget-honoured"]
+                             "prepare-as-the-harness", "same-seed-same-path", "unreachable-goal-fails", "budget-honoured"]
 
 
 def test_a_path_through_an_obstacle_fails_with_the_referees_reason():
@@ -166,7 +166,7 @@ def test_every_built_in_planner_is_covered(reg):
 @pytest.mark.parametrize("name", GRID_PLANNERS)
 def test_built_in_grid_planners_pass(reg, name):
     report = check_planner(reg.planners[name], budget_slack=60.0)  # slack: only a hang fails, never a slow machine
-    assert len(report.passed) == 7
+    assert len(report.passed) == 8
 
 
 OMPL_CASES = [pytest.param(n, marks=pytest.mark.slow) if n not in ("ompl-rrtstar", "ompl-rrtconnect") else n
@@ -177,7 +177,7 @@ OMPL_CASES = [pytest.param(n, marks=pytest.mark.slow) if n not in ("ompl-rrtstar
 def test_built_in_ompl_planners_pass(reg, name):
     # budget 10 s: the iteration cap, not the clock, ends these plans (so a loaded machine gives the same answers)
     report = check_planner(reg.planners[name], params={"max_iterations": OMPL_PARAMS[name]}, budget=10.0, budget_slack=60.0)
-    assert len(report.passed) == 7
+    assert len(report.passed) == 8
 
 
 @pytest.mark.slow
