@@ -14,6 +14,7 @@ placed evenly over the run's time (the generation is kept exactly in ``iteration
 """
 from __future__ import annotations
 
+import json
 import math
 import platform
 import re
@@ -29,6 +30,16 @@ from planbench.harness.spec import DEFAULT_TIME_LIMIT
 from planbench.harness.store import Store
 
 STATUSES = ("solved", "failed", "timeout", "error", "crashed", "invalid")
+STOPPED_BY = ("budget", "cap", "done")  # what ended a run (PlanResult.info["stopped_by"], stored in the run's info)
+
+
+def _stopped_by(r) -> int | None:
+    try:
+        v = json.loads(r.info).get("stopped_by") if isinstance(r.info, str) else None
+    except (ValueError, AttributeError):
+        return None
+    return STOPPED_BY.index(v) if v in STOPPED_BY else None
+
 RUN_PROPERTIES = (  # (name in the log, type, column or function of the run row)
     ("time", "REAL", "time_s"),
     ("solved", "BOOLEAN", lambda r: int(r.status == "solved")),
@@ -45,6 +56,7 @@ RUN_PROPERTIES = (  # (name in the log, type, column or function of the run row)
     ("simplified solution length", "REAL", "smoothed_length"),
     ("simplified max curvature", "REAL", "smoothed_max_curvature"),
     ("seed", "INTEGER", "seed"),
+    ("stopped by", "ENUM", _stopped_by),
 )
 PROGRESS_PROPERTIES = (("time", "REAL"), ("best cost", "REAL"), ("iterations", "INTEGER"))
 
@@ -178,8 +190,9 @@ def _log_lines(campaign: str, m: str, pname: str, pr: pd.DataFrame, limits: Limi
         f"{limits.memory_mb!r} MB per run",
         f"{int(pr.groupby(['experiment', 'label']).size().max())} runs per planner",
         f"{float(pr['wall_s'].fillna(pr['time_s']).fillna(0).sum())} seconds spent to collect the data",
-        "1 enum type",
+        "2 enum types",
         "status|" + "|".join(STATUSES),
+        "stopped by|" + "|".join(STOPPED_BY),
         f"{len(blocks)} planners",
     ]
     for (exp, label), br in blocks:

@@ -197,14 +197,14 @@ def _planner_tasks(spec: CampaignSpec, ex: Experiment, registry, pe: PlannerEntr
     sm_params = _resolved(registry.smoother(smoother), pe.smoother_params) if smoother else {}
     sm_version = registry.smoother(smoother).version if smoother else None
     params = dataclasses.asdict(planner.params)
-    # The spec's own start heading (None = facing the goal, resolved into the problem): keys of runs made before
-    # headings were resolved stay valid. A robot joins the key only when there is one, for the same reason.
-    given = [ex.start_heading if entry.start_heading is None else entry.start_heading, entry.goal_heading]
+    # The start pose as resolved (a kinematic experiment's facing-the-goal default included: its paths are held to
+    # it); a geometric experiment without one keeps None, so its keys are the ones it always had. A robot joins
+    # the key only when there is one, for the same reason.
     for i in range(pe.runs or ex.runs):
         seed = ex.seed + i
         payload = {
             "map": map_hash, "diagonal": grid.diagonal, "start": problem.start, "goal": problem.goal,
-            "headings": given, "planner": pe.name, "version": cls.version,
+            "headings": [problem.start_heading, problem.goal_heading], "planner": pe.name, "version": cls.version,
             "params": params, "smoother": [smoother, sm_version, sm_params], "seed": seed, "budget": ex.budget,
         }
         if ex.robot_radius > 0:
