@@ -147,7 +147,7 @@ def test_robot_radius_reaches_ompl_and_the_spec_checks_it(tmp_path, reg):
     grid = read_map(MAP1, reg.formats, "no-cut")
     pl = RRTStar.configure({"space": "r2", "robot_radius": 0.3})
     assert pl.request(Problem(grid, (0, 0), (29, 29), robot_radius=0.1), 0, 0.1)["robot_radius"] == pytest.approx(0.125)
-    assert pl.request(Problem(grid, (0, 0), (29, 29)), 0, 0.1)["robot_radius"] == pytest.approx(0.375)
+    assert pl.request(Problem(grid, (0, 0), (29, 29)), 0, 0.1)["robot_radius"] == pytest.approx(0.3)  # a point problem
     with pytest.raises(SpecError, match="robot_radius must be >= 0"):
         _spec(tmp_path, "[campaign]\nrobot_radius = -0.1\n" + _maps() + '[[planners]]\nname = "astar"\n', reg)
 
@@ -161,6 +161,7 @@ def test_kinematic_entries_all_start_at_the_experiments_heading(tmp_path, reg):
     [[experiments]]
     name = "kinematic"
     turning_radius = 1.5
+    robot_radius = 0.1
     budget = 5.0
     {_maps()}
       [[experiments.planners]]

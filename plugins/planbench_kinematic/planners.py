@@ -64,6 +64,13 @@ def robot_radius(params, problem: Problem) -> float:
     return r
 
 
+def checked_radius(params, problem: Problem) -> float:
+    """The disc checked at each sample: the experiment's robot with half a sample of margin (the referee holds every
+    point to it), else the parameters' radius as it always was (a point problem needs only collision freedom)."""
+    r = robot_radius(params, problem)
+    return disc_margin(r, params.sample_step) if problem.robot_radius > 0 else r
+
+
 def disc_margin(radius: float, sample_step: float) -> float:
     """The radius checked at each sample so that every point between two samples, not only the samples, keeps
     ``radius``: a point between samples is at most half a step from one of them (the referee samples chords too)."""
@@ -77,7 +84,7 @@ class HybridAStar(Planner):
 
     name = "hybrid-astar"
     Params = HybridParams
-    version = "2"  # 2: honours the budget; checks the disc with half a sample of margin (the robot fits between samples)
+    version = "2"  # 2: honours the budget
     grid = False
 
     def plan(self, problem: Problem, *, seed: int = 0, budget: float | None = None) -> PlanResult:
@@ -107,7 +114,7 @@ class HybridAStar(Planner):
             timer.start()
         try:
             status, X, Y, TH, PAR, PSTEER, PDIR, node, kinds, lens, nseg, expansions = search.hybrid_astar(
-                occ, hol, disc_margin(robot_radius(p, problem), p.sample_step), p.sample_step, float(sx), float(sy),
+                occ, hol, checked_radius(p, problem), p.sample_step, float(sx), float(sy),
                 float(start), float(gx), float(gy), yaws, r, p.reverse, p.step, steer, p.heading_bins, p.xy_resolution,
                 p.reverse_cost, p.switch_cost, p.steer_cost, p.shot_every, 2.0 * r, p.max_nodes, stop,
             )

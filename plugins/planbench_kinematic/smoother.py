@@ -10,7 +10,7 @@ import numpy as np
 
 from planbench import Path, PluginError, Problem, Smoother
 
-from planbench_kinematic.planners import disc_margin, robot_radius
+from planbench_kinematic.planners import checked_radius
 from planbench_kinematic.curves import MAX_SEG, word_count, word_free, word_samples, words
 
 
@@ -156,7 +156,7 @@ class RsShortcut(Smoother):
             return Path(pts)
         heads = path_headings(pts, start_pose(problem), problem.goal_heading)
         occ = np.ascontiguousarray(problem.map.occupied)
-        rr = disc_margin(robot_radius(p, problem), p.sample_step)
+        rr = checked_radius(p, problem)
         out, failed = _shortcut(occ, replace(p, robot_radius=rr, sample_step=min(p.sample_step, rr)), pts, heads,
                                 problem.goal_heading is not None)
         if out is None:

@@ -50,8 +50,9 @@ class OmplParams:
     )
     robot_radius: float = _p(0.1, "disc robot radius in cells (0 = point robot)")
     check_step: float | None = _p(
-        None, "collision-check spacing along motions in cells; None = half the robot radius (0.01 for a point); checked "
-        "states keep radius + check_step / 2, so every point between two checks keeps the radius"
+        None, "collision-check spacing along motions in cells; None = the robot radius (0.01 for a point), which keeps "
+        "every chord between checks at least radius/2 from obstacles (an experiment's robot_radius R: R/2, checked "
+        "with R + R/4 so that every point keeps R)"
     )
     sample_step: float = _p(0.05, "spacing of the returned, densely interpolated path in cells")
     simplify: bool = _p(False, "run OMPL's simplifyMax on the solution (off: judge the planner's own path)")
@@ -86,7 +87,7 @@ class OmplParams:
     def collision_step(self) -> float:
         if self.check_step is not None:
             return self.check_step
-        return self.robot_radius / 2 if self.robot_radius > 0 else 0.01
+        return self.robot_radius if self.robot_radius > 0 else 0.01
 
 
 @dataclass(frozen=True)

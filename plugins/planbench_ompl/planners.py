@@ -24,7 +24,7 @@ class OmplPlanner(Planner):
     """Common driver: builds the request, runs the child, turns its reply into a PlanResult."""
 
     grid = False
-    version = "2"  # 2: the disc is checked with half a check step of margin (every point of a motion keeps the radius)
+    version = "1"
     ompl_class: ClassVar[str]
     Params = OmplParams
     counter: ClassVar[str] = "checks"  # what max_iterations counts: numIterations, milestoneCount, validity checks or none
@@ -73,8 +73,10 @@ class OmplPlanner(Planner):
         p = self.params
         m = problem.map
         radius, step = self.robot(problem)
-        # Checked states keep radius + step / 2, so every point of a motion between two of them keeps the radius.
-        checked = radius + step / 2 if radius > 0 else 0.0
+        # For the experiment's robot (refereed as a disc), checked states keep radius + step / 2, so every point of a
+        # motion between two of them keeps the radius; for a point problem the disc is the parameters' own safety
+        # margin, checked as it always was (every point between checks keeps radius / 2).
+        checked = radius + step / 2 if problem.robot_radius > 0 else radius
         for what, pt in (("start", problem.start_point), ("goal", problem.goal_point)):
             clear = float(m.clearance(pt[None, :])[0])
             if clear < checked:
