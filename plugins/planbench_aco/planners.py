@@ -20,6 +20,10 @@ class EnginePlanner(Planner):
     version = "1"
     readings = READINGS  # the paper's readings; each applies where its parameter and switch are (Reading.applies)
 
+    def prepare(self, grid) -> None:
+        """The move mask the ants walk, built once per map outside the runs' clocks."""
+        grid.move_mask
+
     def setup(self, problem: Problem) -> colony.EngineSetup:
         """Compile this planner's parameters into engine inputs for ``problem``."""
         return colony.aco_setup(problem, self.params)
