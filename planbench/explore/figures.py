@@ -1,0 +1,238 @@
+"""Plotly figures of the explorer's views; the same figure objects serve the live app and the offline pages.
+
+Statistics come from planbench.report and planbench.harness.results (the report's own functions); this module only
+draws them. Every trace carries ``meta = [label, kind]`` so the app can tell which planner a legend click hid.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import plotly.graph_objects as go
+from plotly.colors import qualitative
+from plotly.subplots import make_subplots
+
+from planbench.explore.data import ProblemRef, path_points
+from planbench.harness.results import problem_matrix, run_history
+
+PALETTE = qualitative.D3 + qualitative.Dark24
+FREE, WALL = "#ffffff", "#3b3b3b"
+ALPHA = 0.05  # Nemenyi: planners with p >= ALPHA are joined by a bar (as the report's critical-difference diagram)
+
+
+def colours(labels: list[str]) -> dict[str, str]:
+    """One colour per planner label, in the experiment's label order, the same in every view."""
+    return {label: PALETTE[i % len(PALETTE)] for i, label in enumerate(labels)}
+
+
+def _median_run(ok: pd.DataFrame) -> pd.Series:
+    """The valid run of median length (the lower median, so it is a real run)."""
+    s = ok.sort_values(["length", "seed"], kind="stable")
+    return s.iloc[(len(s) - 1) // 2]
+
+
+def map_figure(grid, ref: ProblemRef, runs: pd.DataFrame, labels: list[str], shown: set[str] | None,
+               optimum: np.ndarray | None) -> go.Figure:
+    """The map with every planner's best, median and all paths, the best run's smoothed path, start, goal and optimum.
+
+    One legend group per planner, one item per kind; planners not in ``shown`` start hidden (``legendonly``)."""
+    occ = np.asarray(grid.occupied, dtype=np.uint8)
+    h, w = occ.shape
+    fig = go.Figure(go.Heatmap(z=occ, x0=0.5, dx=1, y0=0.5, dy=1, colorscale=[[0, FREE], [1, WALL]], zmin=0, zmax=1,
+                               showscale=False, hoverinfo="skip", name="map", meta=["", "map"]))
+    col = colours(labels)
+    for label in labels:
+        g = runs[runs["label"] == label]
+        ok = g[g["valid"]]
+        if ok.empty:
+            continue
+        visible = True if shown is None or label in shown else "legendonly"
+        common = dict(legendgroup=label, legendgrouptitle_text=label, mode="lines")
+        best = ok.sort_values(["length", "seed"], kind="stable").iloc[0]
+        pts = path_points(best["path"])
+        if pts is not None:
+            fig.add_trace(go.Scatter(x=pts[:, 0], y=pts[:, 1], name="best", line=dict(color=col[label], width=3),
+                                     visible=visible, meta=[label, "best"],
+                                     hovertemplate=f"{label} best: length {best['length']:.3f} (seed {best['seed']})<extra></extra>",
+                                     **common))
+        if len(ok) > 1:
+            med = _median_run(ok)
+            pts = path_points(med["path"])
+            if pts is not None:
+                fig.add_trace(go.Scatter(x=pts[:, 0], y=pts[:, 1], name="median",
+                                         line=dict(color=col[label], width=2, dash="dash"), visible=visible,
+                                         meta=[label, "median"],
+                                         hovertemplate=f"{label} median: length {med['length']:.3f} (seed {med['seed']})<extra></extra>",
+                                         **common))
+            xs: list[float] = []
+            ys: list[float] = []
+            for p in ok["path"]:
+                pts = path_points(p)
+                if pts is not None:
+                    xs += [*pts[:, 0], None]
+                    ys += [*pts[:, 1], None]
+            fig.add_trace(go.Scatter(x=xs, y=ys, name=f"all {len(ok)} runs", opacity=0.35,
+                                     line=dict(color=col[label], width=1), visible="legendonly", meta=[label, "all"],
+                                     hoverinfo="skip", **common))
+        sm = path_points(best.get("smoothed_path"))
+        if sm is not None:
+            fig.add_trace(go.Scatter(x=sm[:, 0], y=sm[:, 1], name="smoothed", visible=visible,
+                                     line=dict(color=col[label], width=2, dash="dot"), meta=[label, "smoothed"],
+                                     hovertemplate=f"{label} smoothed: length {best['smoothed_length']:.3f}<extra></extra>",
+                                     **common))
+    if optimum is not None:
+        fig.add_trace(go.Scatter(x=optimum[:, 0], y=optimum[:, 1], mode="lines", name=f"optimum ({ref.optimum:.3f})",
+                                 line=dict(color="black", width=1.5, dash="longdash"), meta=["", "optimum"],
+                                 legendgroup="problem", legendgrouptitle_text="problem"))
+    fig.add_trace(go.Scatter(x=[ref.start[0] + 0.5], y=[ref.start[1] + 0.5], mode="markers", name="start",
+                             marker=dict(color="#2ca02c", size=13, symbol="circle", line=dict(color="black", width=1)),
+                             meta=["", "start"], legendgroup="problem", legendgrouptitle_text="problem"))
+    fig.add_trace(go.Scatter(x=[ref.goal[0] + 0.5], y=[ref.goal[1] + 0.5], mode="markers", name="goal",
+                             marker=dict(color="#d62728", size=16, symbol="star", line=dict(color="black", width=1)),
+                             meta=["", "goal"], legendgroup="problem", legendgrouptitle_text="problem"))
+    fig.update_xaxes(range=[0, w], constrain="domain", showgrid=False, zeroline=False, title="x (column)")
+    fig.update_yaxes(range=[h, 0], scaleanchor="x", scaleratio=1, showgrid=False, zeroline=False, title="y (row)")
+    fig.update_layout(title=dict(text=f"{ref.slug}: {ref.grid} ({w}x{h}, {ref.corner}), {ref.start} -> {ref.goal}"),
+                      legend=dict(groupclick="toggleitem", itemsizing="constant"), uirevision=f"{ref.experiment}|{ref.slug}",
+                      height=max(480, min(820, 40 + 12 * h)), margin=dict(l=50, r=10, t=50, b=40), plot_bgcolor=FREE)
+    return fig
+
+
+def _step_median(curves: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
+    """Median over runs of their best-so-far step functions, on the union of their clocks (NaN before any path)."""
+    ts = np.unique(np.concatenate([t for t, _ in curves]))
+    vals = []
+    for t, h in curves:
+        idx = np.searchsorted(t, ts, side="right") - 1
+        vals.append(np.where(idx >= 0, h[np.clip(idx, 0, None)], np.nan))
+    with np.errstate(all="ignore"):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return ts, np.nanmedian(np.vstack(vals), axis=0)
+
+
+def convergence_figure(runs: pd.DataFrame, labels: list[str], shown: set[str] | None, optimum: float) -> go.Figure:
+    """Best length so far, median over each planner's runs: per iteration (left) and per second (right)."""
+    fig = make_subplots(rows=1, cols=2, subplot_titles=("per iteration", "per second"), horizontal_spacing=0.08)
+    col = colours(labels)
+    for label in labels:
+        g = runs[runs["label"] == label]
+        curves = [run_history(h, ht, ts) for h, ht, ts in zip(g["history"], g["history_time"], g["time_s"])]
+        curves = [(t, h) for h, t in curves if len(h)]
+        if not curves:
+            continue
+        visible = True if shown is None or label in shown else "legendonly"
+        n = max(len(h) for _, h in curves)
+        pad = np.vstack([np.concatenate([h, np.full(n - len(h), h[-1])]) for _, h in curves])
+        with np.errstate(all="ignore"):
+            import warnings
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                med = np.nanmedian(pad, axis=0)
+        fig.add_trace(go.Scatter(x=np.arange(1, n + 1), y=med, mode="lines+markers" if n < 3 else "lines", name=label,
+                                 line=dict(color=col[label], shape="hv"), legendgroup=label, visible=visible,
+                                 meta=[label, "iteration"]), row=1, col=1)
+        ts, med_t = _step_median(curves)
+        fig.add_trace(go.Scatter(x=ts, y=med_t, mode="lines+markers" if len(ts) < 3 else "lines", name=label,
+                                 line=dict(color=col[label], shape="hv"), legendgroup=label, showlegend=False,
+                                 visible=visible, meta=[label, "second"]), row=1, col=2)
+    if np.isfinite(optimum):
+        for c in (1, 2):
+            fig.add_hline(y=optimum, line=dict(color="black", dash="longdash", width=1), row=1, col=c)
+    fig.update_xaxes(title_text="iteration", row=1, col=1)
+    fig.update_xaxes(title_text="seconds", type="log", row=1, col=2)
+    fig.update_yaxes(title_text="best length so far (median over runs)", row=1, col=1)
+    fig.update_layout(title="Convergence (dashed: the optimum)", height=380, margin=dict(l=60, r=10, t=60, b=40))
+    return fig
+
+
+def cd_figure(result, title: str) -> go.Figure:
+    """Demsar's critical-difference diagram from planbench.report.suite_stats.friedman: mean ranks on one axis, a bar
+    under every maximal run of planners (by rank) the Nemenyi test cannot tell apart."""
+    ranks = result.mean_ranks.sort_values()
+    labels = list(ranks.index)
+    col = colours(list(result.mean_ranks.index))
+    fig = go.Figure()
+    for i, label in enumerate(labels):
+        fig.add_trace(go.Scatter(x=[ranks[label]], y=[-(i + 1)], mode="markers+text", text=[f"{label} ({ranks[label]:.2f})"],
+                                 textposition="middle right", marker=dict(color=col[label], size=11), name=label,
+                                 meta=[label, "rank"], hovertemplate=f"{label}: mean rank %{{x:.3f}}<extra></extra>"))
+    cliques: list[tuple[int, int]] = []
+    for i in range(len(labels)):
+        j = i
+        while j + 1 < len(labels) and all(float(result.nemenyi.loc[labels[a], labels[j + 1]]) >= ALPHA for a in range(i, j + 1)):
+            j += 1
+        if j > i and not any(a <= i and j <= b for a, b in cliques):
+            cliques.append((i, j))
+    for k, (i, j) in enumerate(cliques):
+        fig.add_shape(type="line", x0=ranks.iloc[i], x1=ranks.iloc[j], y0=0.4 + 0.3 * k, y1=0.4 + 0.3 * k,
+                      line=dict(color="black", width=5))
+    fig.update_xaxes(title="mean rank (1 = shortest mean length per problem)", range=[0.8, len(labels) + 0.2 + 0.25 * len(labels)])
+    fig.update_yaxes(visible=False, range=[-(len(labels) + 1), 0.6 + 0.3 * max(len(cliques), 1)])
+    fig.update_layout(title=f"{title}<br><sup>Friedman chi2 = {result.statistic:.2f}, p = {result.p_value:.2g}, "
+                            f"{result.problems} problems; bars join planners Nemenyi cannot tell apart (p >= {ALPHA})</sup>",
+                      showlegend=False, height=160 + 34 * len(labels), margin=dict(l=20, r=20, t=70, b=40))
+    return fig
+
+
+def profile_figure(length: pd.DataFrame, time: pd.DataFrame, labels: list[str]) -> go.Figure:
+    """Dolan-More performance profiles of length and time (planbench.report.profiles), one step curve per planner."""
+    from planbench.report.profiles import TIME_FLOOR_S, performance_profile
+
+    fig = make_subplots(rows=1, cols=2, subplot_titles=("length: mean valid length per problem",
+                                                        "time: median time per problem"), shared_yaxes=True)
+    col = colours(labels)
+    for c, matrix in ((1, length), (2, time.clip(lower=TIME_FLOOR_S))):
+        rho = performance_profile(matrix)
+        for label in rho.columns:
+            fig.add_trace(go.Scatter(x=rho.index, y=rho[label], mode="lines", line=dict(color=col.get(label), shape="hv"),
+                                     name=label, legendgroup=label, showlegend=c == 1, meta=[label, "profile"]), row=1, col=c)
+        fig.update_xaxes(type="log", title_text="tau (within tau x the best)", row=1, col=c)
+    fig.update_yaxes(title_text="share of problems", range=[-0.02, 1.02], row=1, col=1)
+    fig.update_layout(title=f"Performance profiles ({len(length)} problems)", height=400, margin=dict(l=60, r=10, t=70, b=40))
+    return fig
+
+
+def bucket_figure(table: pd.DataFrame, labels: list[str]) -> go.Figure:
+    """Gap and time against the Moving AI bucket (planbench.report.buckets.bucket_table): median with an IQR band."""
+    fig = make_subplots(rows=1, cols=2, subplot_titles=("gap to the optimum, % (per-problem mean)",
+                                                        "seconds (per-problem median)"), shared_xaxes=True)
+    col = colours(labels)
+    for c, metric in ((1, "gap_pct"), (2, "time_s")):
+        t = table[table["metric"] == metric]
+        for label in dict.fromkeys(t["label"]):
+            g = t[t["label"] == label].sort_values("bucket")
+            colour = col.get(label, "#777")
+            fig.add_trace(go.Scatter(x=list(g["bucket"]) + list(g["bucket"])[::-1], y=list(g["q75"]) + list(g["q25"])[::-1],
+                                     fill="toself", fillcolor=colour, opacity=0.15, line=dict(width=0), hoverinfo="skip",
+                                     legendgroup=label, showlegend=False, meta=[label, "iqr"]), row=1, col=c)
+            fig.add_trace(go.Scatter(x=g["bucket"], y=g["median"], mode="lines+markers", line=dict(color=colour), name=label,
+                                     legendgroup=label, showlegend=c == 1, meta=[label, "bucket"],
+                                     customdata=g["problems"], hovertemplate=f"{label}: bucket %{{x}}, median %{{y:.4g}} "
+                                                                             "(%{customdata} problems)<extra></extra>"),
+                          row=1, col=c)
+    fig.update_xaxes(title_text="Moving AI bucket, floor(optimal length / 4)")
+    fig.update_yaxes(type="log", row=1, col=2)
+    fig.update_layout(title="By difficulty: median over the problems of each bucket, IQR band", height=400,
+                      margin=dict(l=60, r=10, t=70, b=40))
+    return fig
+
+
+def gap_heatmap(runs: pd.DataFrame, refs: list[ProblemRef], labels: list[str], link) -> go.Figure:
+    """Problems x planners: mean gap % of the planner's valid runs on the problem (blank: never solved). Each cell's
+    customdata is the URL of that problem's view (``link(ref)``), so a click can open it."""
+    m = problem_matrix(runs, runs["gap_pct"], "mean").reindex(index=[r.pid for r in refs], columns=labels)
+    names = [r.slug for r in refs]
+    urls = np.array([[link(r)] * len(labels) for r in refs], dtype=object)
+    z = m.to_numpy(dtype=float)
+    text = np.where(np.isfinite(z), np.char.mod("%.2f", np.nan_to_num(z)), "unsolved")
+    fig = go.Figure(go.Heatmap(z=z, x=labels, y=names, customdata=urls, text=text, colorscale="Viridis",
+                               colorbar=dict(title="gap %"), xgap=1, ygap=1, meta=["", "gap"],
+                               hovertemplate="%{y} / %{x}: %{text}<extra>click: open the problem</extra>"))
+    fig.update_yaxes(autorange="reversed", type="category")
+    fig.update_xaxes(type="category", side="top")
+    fig.update_layout(title="Gap to the optimum, % (mean over valid runs); click a cell to open its problem",
+                      height=min(4000, 160 + 18 * len(refs)), margin=dict(l=140, r=10, t=110, b=20))
+    return fig

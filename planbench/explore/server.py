@@ -1,0 +1,60 @@
+"""Serving the app: bind first (a busy port is one line), print the URL, stop cleanly on Ctrl-C and SIGTERM."""
+from __future__ import annotations
+
+import errno
+import signal
+import sys
+import threading
+from typing import TextIO
+
+from planbench.errors import PlanbenchError
+
+
+class ServeError(PlanbenchError):
+    """The explorer could not listen where it was asked (a busy port, an unknown host)."""
+
+
+def _warm_oracle() -> None:
+    """Load the plugins and compile the oracle once in the background, so the first problem view is quick."""
+    try:
+        import numpy as np
+
+        from planbench.explore.data import _oracle_cells
+
+        _oracle_cells(np.zeros((2, 2), dtype=bool).tobytes(), (2, 2), "no-cut", (0, 0), (1, 1))
+    except Exception:  # warming is an optimisation; a problem view reports its own errors
+        pass
+
+
+def serve(app, host: str, port: int, out: TextIO = sys.stdout) -> int:
+    """Run the app's WSGI server until Ctrl-C or SIGTERM; 0 when it stopped as asked."""
+    from werkzeug.serving import make_server
+
+    import socket
+
+    try:  # bind here, so a busy port is our one line and not werkzeug's exit
+        family = socket.AF_INET6 if ":" in host else socket.AF_INET
+        sock = socket.create_server((host, port), family=family)
+    except OSError as exc:
+        why = str(exc.strerror or exc).split(" (while")[0]
+        hint = "another program (an explorer?) uses it; pick another with --port" if exc.errno == errno.EADDRINUSE else \
+            "check --host and --port"
+        raise ServeError(f"cannot listen on {host}:{port}: {why}; {hint}") from None
+    srv = make_server(host, sock.getsockname()[1], app.server, threaded=True, fd=sock.fileno())
+    threading.Thread(target=_warm_oracle, daemon=True).start()
+
+    def stop(signum, frame):  # SIGTERM: the same clean stop as Ctrl-C
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, stop)
+    shown = f"[{host}]" if ":" in host else host
+    print(f"planbench explore: serving http://{shown}:{srv.server_port}/ (Ctrl-C to stop)", file=out, flush=True)
+    try:
+        srv.serve_forever()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        srv.server_close()
+        signal.signal(signal.SIGTERM, old)
+    print("planbench explore: stopped", file=out, flush=True)
+    return 0
