@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import errno
+import os
 import signal
 import sys
 import threading
@@ -26,9 +27,16 @@ def _warm_oracle() -> None:
         pass
 
 
-def serve(app, host: str, port: int, out: TextIO = sys.stdout) -> int:
+def serve(app, host: str, port: int, out: TextIO | None = None) -> int:
     """Run the app's WSGI server until Ctrl-C or SIGTERM; 0 when it stopped as asked."""
+    import logging
+
     from werkzeug.serving import make_server
+
+    if out is None:  # our own handle on stdout: loading the plugins (in the warming thread) points fd 1 at stderr a while
+        sys.stdout.flush()
+        out = open(os.dup(sys.stdout.fileno()), "w", buffering=1, encoding="utf-8")
+    logging.getLogger("werkzeug").setLevel(logging.WARNING)  # no line per request: the terminal keeps the URL in view
 
     import socket
 
@@ -40,7 +48,9 @@ def serve(app, host: str, port: int, out: TextIO = sys.stdout) -> int:
         hint = "another program (an explorer?) uses it; pick another with --port" if exc.errno == errno.EADDRINUSE else \
             "check --host and --port"
         raise ServeError(f"cannot listen on {host}:{port}: {why}; {hint}") from None
-    srv = make_server(host, sock.getsockname()[1], app.server, threaded=True, fd=sock.fileno())
+    with sock:  # free again for werkzeug to bind (port 0: the free port the probe found)
+        port = sock.getsockname()[1]
+    srv = make_server(host, port, app.server, threaded=True)
     threading.Thread(target=_warm_oracle, daemon=True).start()
 
     def stop(signum, frame):  # SIGTERM: the same clean stop as Ctrl-C
@@ -48,7 +58,7 @@ def serve(app, host: str, port: int, out: TextIO = sys.stdout) -> int:
 
     old = signal.signal(signal.SIGTERM, stop)
     shown = f"[{host}]" if ":" in host else host
-    print(f"planbench explore: serving http://{shown}:{srv.server_port}/ (Ctrl-C to stop)", file=out, flush=True)
+    print(f"planbench explore: serving http://{shown}:{srv.port}/ (Ctrl-C to stop)", file=out, flush=True)
     try:
         srv.serve_forever()
     except KeyboardInterrupt:
