@@ -346,7 +346,8 @@ def test_url_with_a_problem_opens_it_and_legend_click_hides_a_path(server, brows
     _wait(browser, lambda: (_map_title(browser) or "").startswith("maze-0#1"), what="the problem's map")
     assert _wait(browser, lambda: _traces(browser))
     shown = {(l, k): v for l, k, v in _traces(browser)}
-    assert shown[("A*", "best")] is True and shown[("ACS", "all")] == "legendonly"
+    assert shown[("A*", "best")] is True and shown[("Theta*", "smoothed")] is True
+    assert all(v == "legendonly" for (_, k), v in shown.items() if k == "all")  # every run: one click away
     _click_legend(browser, "A*")
     _wait(browser, lambda: {(l, k): v for l, k, v in _traces(browser)}[("A*", "best")] == "legendonly", what="A* hidden")
     # the URL now holds the planners shown, so the link reopens the view without A*
@@ -365,15 +366,15 @@ def test_choosing_a_problem_changes_the_map(server, browser):
 
     browser.get(f"{server}?view=problem&experiment=families&problem=rnd-0%230")
     _wait(browser, lambda: (_map_title(browser) or "").startswith("rnd-0#0"), what="rnd-0#0")
-    z0 = browser.execute_script("return document.querySelector('#map-graph .js-plotly-plot').data[0].z")
+    size = "const l = document.querySelector('#map-graph .js-plotly-plot').layout; return [l.xaxis.range, l.yaxis.range];"
+    assert browser.execute_script(size) == [[0, 20], [20, 0]]  # the 20x20 random map
     browser.find_element(By.ID, "problem-select").click()
     option = _wait(browser, lambda: next(o for o in browser.find_elements(By.CSS_SELECTOR, "[role=option]")
                                          if o.find_element(By.TAG_NAME, "input").get_attribute("value") == "maze-0#0"),
                    what="the problem list")
     option.click()
     _wait(browser, lambda: (_map_title(browser) or "").startswith("maze-0#0"), what="the maze's map")
-    z1 = browser.execute_script("return document.querySelector('#map-graph .js-plotly-plot').data[0].z")
-    assert np.asarray(z1).shape == (21, 21) and np.asarray(z0).shape == (20, 20)
+    assert browser.execute_script(size) == [[0, 21], [21, 0]]  # now the 21x21 maze
     assert "problem=maze-0%230" in browser.current_url
 
 
@@ -396,10 +397,13 @@ def test_heat_map_cell_opens_its_problem(server, browser):
 @needs_browser
 def test_failures_view_lists_every_failed_run(server, browser, store):
     browser.get(f"{server}?view=failures")
-    text = _wait(browser, lambda: (t := _text(browser)) and "Failures:" in t and t, what="the failures view")
+    from selenium.webdriver.common.by import By
+
+    text = _wait(browser, lambda: (t := _text(browser)) and "no ant reached the goal" in t and t, what="the failures table")
     n = _failed_in_store(store)
     assert f"Failures: {n} runs failed" in text
-    assert "no ant reached the goal" in text
+    links = [a.get_attribute("href") for a in browser.find_elements(By.CSS_SELECTOR, "#failures-table a")]
+    assert len(links) == n and all("view=problem" in h and "experiment=families" in h for h in links)
 
 
 @needs_browser

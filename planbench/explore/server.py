@@ -27,15 +27,23 @@ def _warm_oracle() -> None:
         pass
 
 
+def _own_stdout() -> TextIO:
+    """A second handle on the current stdout, which plugin loading cannot redirect (it swaps fd 1 and sys.stdout)."""
+    import io
+
+    try:
+        sys.stdout.flush()
+        return open(os.dup(sys.stdout.fileno()), "w", buffering=1, encoding="utf-8")
+    except (io.UnsupportedOperation, AttributeError, OSError):  # a captured stdout (tests): print to it directly
+        return sys.stdout
+
+
 def serve(app, host: str, port: int, out: TextIO | None = None) -> int:
     """Run the app's WSGI server until Ctrl-C or SIGTERM; 0 when it stopped as asked."""
     import logging
 
     from werkzeug.serving import make_server
 
-    if out is None:  # our own handle on stdout: loading the plugins (in the warming thread) points fd 1 at stderr a while
-        sys.stdout.flush()
-        out = open(os.dup(sys.stdout.fileno()), "w", buffering=1, encoding="utf-8")
     logging.getLogger("werkzeug").setLevel(logging.WARNING)  # no line per request: the terminal keeps the URL in view
 
     import socket
@@ -50,7 +58,12 @@ def serve(app, host: str, port: int, out: TextIO | None = None) -> int:
         raise ServeError(f"cannot listen on {host}:{port}: {why}; {hint}") from None
     with sock:  # free again for werkzeug to bind (port 0: the free port the probe found)
         port = sock.getsockname()[1]
-    srv = make_server(host, port, app.server, threaded=True)
+    try:
+        srv = make_server(host, port, app.server, threaded=True)
+    except (OSError, SystemExit):  # taken in the instant between the probe and werkzeug's bind
+        raise ServeError(f"cannot listen on {host}:{port}: taken meanwhile; pick another with --port") from None
+    if out is None:  # our own handle on stdout: loading the plugins (in the warming thread) points fd 1 at stderr a while
+        out = _own_stdout()
     threading.Thread(target=_warm_oracle, daemon=True).start()
 
     def stop(signum, frame):  # SIGTERM: the same clean stop as Ctrl-C
