@@ -161,19 +161,20 @@ def test_problem_map_draws_every_planner_start_goal_and_optimum(store):
     data = open_store(store)
     ref = data.problem("families", "rnd-1#0")
     fig = views.problem_view(data, ref, {"A*", "ACS"}).figures[0][1]
-    metas = [tuple(t.meta) for t in fig.data]
-    assert ("A*", "best") in metas and ("Theta*", "smoothed") in metas and ("ACS", "median") in metas
-    assert ("", "start") in metas and ("", "goal") in metas and ("", "optimum") in metas
-    vis = {tuple(t.meta): t.visible for t in fig.data}
+    traces = {tuple(t["meta"]): t for t in fig["data"]}
+    assert ("A*", "best") in traces and ("Theta*", "smoothed") in traces and ("ACS", "median") in traces
+    assert ("", "start") in traces and ("", "goal") in traces and ("", "optimum") in traces
+    vis = {k: t.get("visible", True) for k, t in traces.items()}
     assert vis[("A*", "best")] is True and vis[("Theta*", "best")] == "legendonly"  # planners not shown start hidden
     assert vis[("ACS", "all")] == "legendonly"
-    start = next(t for t in fig.data if t.meta[1] == "start")
-    assert (start.x[0], start.y[0]) == (ref.start[0] + 0.5, ref.start[1] + 0.5)
-    opt = next(t for t in fig.data if t.meta[1] == "optimum")
-    pts = np.column_stack([opt.x, opt.y])
-    assert np.sum(np.hypot(*np.diff(pts, axis=0).T)) == pytest.approx(ref.optimum, abs=1e-9)
-    astar = next(t for t in fig.data if tuple(t.meta) == ("A*", "best"))
-    assert np.sum(np.hypot(np.diff(astar.x), np.diff(astar.y))) == pytest.approx(ref.optimum, abs=1e-9)
+    start = traces[("", "start")]
+    assert (start["x"][0], start["y"][0]) == (ref.start[0] + 0.5, ref.start[1] + 0.5)
+    opt = traces[("", "optimum")]
+    assert np.sum(np.hypot(np.diff(opt["x"]), np.diff(opt["y"]))) == pytest.approx(ref.optimum, abs=1e-9)
+    astar = traces[("A*", "best")]
+    assert np.sum(np.hypot(np.diff(astar["x"]), np.diff(astar["y"]))) == pytest.approx(ref.optimum, abs=1e-9)
+    occ = np.asarray(fig["data"][0]["z"])
+    assert occ.shape == (20, 20) and occ.sum() == int(data.grid(ref).occupied.sum())
 
 
 def test_url_state_round_trips_and_legend_clicks_update_it():

@@ -51,6 +51,7 @@ class ExploreData:
     runs: pd.DataFrame
     problems: dict[str, list[ProblemRef]]  # experiment -> its problems in store order
     _maps: dict = field(default_factory=dict, repr=False)
+    _cache: dict = field(default_factory=dict, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     @property
@@ -58,7 +59,10 @@ class ExploreData:
         return list(self.problems)
 
     def labels(self, experiment: str) -> list[str]:
-        return list(dict.fromkeys(self.runs.loc[self.runs["experiment"] == experiment, "label"]))
+        """The experiment's planner labels in spec order (computed once: a problem view asks on every open)."""
+        if "_labels" not in self._cache:
+            self._cache["_labels"] = {ex: list(dict.fromkeys(g)) for ex, g in self.runs.groupby("experiment", sort=False)["label"]}
+        return self._cache["_labels"].get(experiment, [])
 
     def problem(self, experiment: str, slug: str) -> ProblemRef | None:
         return next((p for p in self.problems.get(experiment, []) if p.slug == slug), None)
@@ -68,7 +72,9 @@ class ExploreData:
 
     def problem_runs(self, ref: ProblemRef) -> pd.DataFrame:
         """The problem's runs with their paths and histories, read from the store now (one indexed query)."""
-        light = self.runs[(self.runs["experiment"] == ref.experiment) & (self.runs["pid"] == ref.pid)]
+        if "_rows" not in self._cache:  # row positions of each problem's runs, grouped once
+            self._cache["_rows"] = self.runs.groupby(["experiment", "pid"], sort=False).indices
+        light = self.runs.iloc[self._cache["_rows"][(ref.experiment, ref.pid)]]
         keys = list(light["key"])
         with _connect(self.path) as db:
             heavy = pd.read_sql_query(

@@ -12,6 +12,7 @@ from pathlib import Path as FsPath
 from typing import Callable
 
 import pandas as pd
+import plotly.io as pio
 
 from planbench.errors import ReportError
 from planbench.explore import tables
@@ -62,8 +63,8 @@ def _page(title: str, nav: str, body: list[str]) -> str:
 def _figures(v: ViewContent) -> list[str]:
     out = []
     for gid, fig in v.figures:
-        out.append(fig.to_html(full_html=False, include_plotlyjs=False, div_id=gid, config={"displaylogo": False},
-                               post_script=CLICK if gid == "heatmap-graph" else None))
+        out.append(pio.to_html(fig, full_html=False, include_plotlyjs=False, div_id=gid, config={"displaylogo": False},
+                               post_script=CLICK if gid == "heatmap-graph" else None, validate=False))
     return out
 
 

@@ -5,6 +5,9 @@ draws them. Every trace carries ``meta = [label, kind]`` so the app can tell whi
 """
 from __future__ import annotations
 
+import json
+from functools import lru_cache
+
 import numpy as np
 import pandas as pd
 import plotly.graph_objects as go
@@ -30,15 +33,35 @@ def _median_run(ok: pd.DataFrame) -> pd.Series:
     return s.iloc[(len(s) - 1) // 2]
 
 
+@lru_cache(maxsize=1)
+def _template_json() -> str:
+    import plotly.io as pio
+
+    return json.dumps(pio.templates["plotly"].to_plotly_json())
+
+
+def _template() -> dict:
+    """Plotly's default look as plain data (the same as the validated figures of the experiment view)."""
+    return json.loads(_template_json())
+
+
+def _scatter(x, y, **kw) -> dict:
+    """A Plotly scatter trace as plain data: a problem view builds tens of them, and plotly's validating objects cost
+    most of the view's time on a large store (the browser validates anyway)."""
+    return {"type": "scatter", "x": [None if v is None else float(v) for v in x],
+            "y": [None if v is None else float(v) for v in y], **kw}
+
+
 def map_figure(grid, ref: ProblemRef, runs: pd.DataFrame, labels: list[str], shown: set[str] | None,
-               optimum: np.ndarray | None) -> go.Figure:
+               optimum: np.ndarray | None) -> dict:
     """The map with every planner's best, median and all paths, the best run's smoothed path, start, goal and optimum.
 
     One legend group per planner, one item per kind; planners not in ``shown`` start hidden (``legendonly``)."""
     occ = np.asarray(grid.occupied, dtype=np.uint8)
     h, w = occ.shape
-    fig = go.Figure(go.Heatmap(z=occ, x0=0.5, dx=1, y0=0.5, dy=1, colorscale=[[0, FREE], [1, WALL]], zmin=0, zmax=1,
-                               showscale=False, hoverinfo="skip", name="map", meta=["", "map"]))
+    data: list[dict] = [{"type": "heatmap", "z": occ.tolist(), "x0": 0.5, "dx": 1, "y0": 0.5, "dy": 1,
+                         "colorscale": [[0, FREE], [1, WALL]], "zmin": 0, "zmax": 1, "showscale": False,
+                         "hoverinfo": "skip", "name": "map", "meta": ["", "map"]}]
     col = colours(labels)
     for label in labels:
         g = runs[runs["label"] == label]
@@ -46,76 +69,80 @@ def map_figure(grid, ref: ProblemRef, runs: pd.DataFrame, labels: list[str], sho
         if ok.empty:
             continue
         visible = True if shown is None or label in shown else "legendonly"
-        common = dict(legendgroup=label, legendgrouptitle_text=label, mode="lines")
+        common = dict(legendgroup=label, legendgrouptitle={"text": label}, mode="lines")
         best = ok.sort_values(["length", "seed"], kind="stable").iloc[0]
         pts = path_points(best["path"])
         if pts is not None:
-            fig.add_trace(go.Scatter(x=pts[:, 0], y=pts[:, 1], name="best", line=dict(color=col[label], width=3),
-                                     visible=visible, meta=[label, "best"],
-                                     hovertemplate=f"{label} best: length {best['length']:.3f} (seed {best['seed']})<extra></extra>",
-                                     **common))
+            data.append(_scatter(pts[:, 0], pts[:, 1], name="best", line=dict(color=col[label], width=3), visible=visible,
+                                 meta=[label, "best"],
+                                 hovertemplate=f"{label} best: length {best['length']:.3f} (seed {best['seed']})<extra></extra>",
+                                 **common))
         if len(ok) > 1:
             med = _median_run(ok)
             pts = path_points(med["path"])
             if pts is not None:
-                fig.add_trace(go.Scatter(x=pts[:, 0], y=pts[:, 1], name="median",
-                                         line=dict(color=col[label], width=2, dash="dash"), visible=visible,
-                                         meta=[label, "median"],
-                                         hovertemplate=f"{label} median: length {med['length']:.3f} (seed {med['seed']})<extra></extra>",
-                                         **common))
-            xs: list[float] = []
-            ys: list[float] = []
+                data.append(_scatter(pts[:, 0], pts[:, 1], name="median", line=dict(color=col[label], width=2, dash="dash"),
+                                     visible=visible, meta=[label, "median"],
+                                     hovertemplate=f"{label} median: length {med['length']:.3f} (seed {med['seed']})<extra></extra>",
+                                     **common))
+            xs: list = []
+            ys: list = []
             for p in ok["path"]:
                 pts = path_points(p)
                 if pts is not None:
                     xs += [*pts[:, 0], None]
                     ys += [*pts[:, 1], None]
-            fig.add_trace(go.Scatter(x=xs, y=ys, name=f"all {len(ok)} runs", opacity=0.35,
-                                     line=dict(color=col[label], width=1), visible="legendonly", meta=[label, "all"],
-                                     hoverinfo="skip", **common))
+            data.append(_scatter(xs, ys, name=f"all {len(ok)} runs", opacity=0.35, line=dict(color=col[label], width=1),
+                                 visible="legendonly", meta=[label, "all"], hoverinfo="skip", **common))
         sm = path_points(best.get("smoothed_path"))
         if sm is not None:
-            fig.add_trace(go.Scatter(x=sm[:, 0], y=sm[:, 1], name="smoothed", visible=visible,
-                                     line=dict(color=col[label], width=2, dash="dot"), meta=[label, "smoothed"],
-                                     hovertemplate=f"{label} smoothed: length {best['smoothed_length']:.3f}<extra></extra>",
-                                     **common))
+            data.append(_scatter(sm[:, 0], sm[:, 1], name="smoothed", visible=visible,
+                                 line=dict(color=col[label], width=2, dash="dot"), meta=[label, "smoothed"],
+                                 hovertemplate=f"{label} smoothed: length {best['smoothed_length']:.3f}<extra></extra>",
+                                 **common))
+    problem = dict(legendgroup="problem", legendgrouptitle={"text": "problem"})
     if optimum is not None:
-        fig.add_trace(go.Scatter(x=optimum[:, 0], y=optimum[:, 1], mode="lines", name=f"optimum ({ref.optimum:.3f})",
-                                 line=dict(color="black", width=1.5, dash="longdash"), meta=["", "optimum"],
-                                 legendgroup="problem", legendgrouptitle_text="problem"))
-    fig.add_trace(go.Scatter(x=[ref.start[0] + 0.5], y=[ref.start[1] + 0.5], mode="markers", name="start",
-                             marker=dict(color="#2ca02c", size=13, symbol="circle", line=dict(color="black", width=1)),
-                             meta=["", "start"], legendgroup="problem", legendgrouptitle_text="problem"))
-    fig.add_trace(go.Scatter(x=[ref.goal[0] + 0.5], y=[ref.goal[1] + 0.5], mode="markers", name="goal",
-                             marker=dict(color="#d62728", size=16, symbol="star", line=dict(color="black", width=1)),
-                             meta=["", "goal"], legendgroup="problem", legendgrouptitle_text="problem"))
-    fig.update_xaxes(range=[0, w], constrain="domain", showgrid=False, zeroline=False, title="x (column)")
-    fig.update_yaxes(range=[h, 0], scaleanchor="x", scaleratio=1, showgrid=False, zeroline=False, title="y (row)")
-    fig.update_layout(title=dict(text=f"{ref.slug}: {ref.grid} ({w}x{h}, {ref.corner}), {ref.start} -> {ref.goal}"),
-                      legend=dict(groupclick="toggleitem", itemsizing="constant"), uirevision=f"{ref.experiment}|{ref.slug}",
-                      height=max(480, min(820, 40 + 12 * h)), margin=dict(l=50, r=10, t=50, b=40), plot_bgcolor=FREE)
-    return fig
+        data.append(_scatter(optimum[:, 0], optimum[:, 1], mode="lines", name=f"optimum ({ref.optimum:.3f})",
+                             line=dict(color="black", width=1.5, dash="longdash"), meta=["", "optimum"], **problem))
+    data.append(_scatter([ref.start[0] + 0.5], [ref.start[1] + 0.5], mode="markers", name="start", meta=["", "start"],
+                         marker=dict(color="#2ca02c", size=13, symbol="circle", line=dict(color="black", width=1)), **problem))
+    data.append(_scatter([ref.goal[0] + 0.5], [ref.goal[1] + 0.5], mode="markers", name="goal", meta=["", "goal"],
+                         marker=dict(color="#d62728", size=16, symbol="star", line=dict(color="black", width=1)), **problem))
+    layout = {"title": {"text": f"{ref.slug}: {ref.grid} ({w}x{h}, {ref.corner}), {ref.start} -> {ref.goal}"},
+              "xaxis": {"range": [0, w], "constrain": "domain", "showgrid": False, "zeroline": False,
+                        "title": {"text": "x (column)"}},
+              "yaxis": {"range": [h, 0], "scaleanchor": "x", "scaleratio": 1, "showgrid": False, "zeroline": False,
+                        "title": {"text": "y (row)"}},
+              "legend": {"groupclick": "toggleitem", "itemsizing": "constant"}, "uirevision": f"{ref.experiment}|{ref.slug}",
+              "height": max(480, min(820, 40 + 12 * h)), "margin": {"l": 50, "r": 10, "t": 50, "b": 40},
+              "plot_bgcolor": FREE, "template": _template()}
+    return {"data": data, "layout": layout}
 
 
 def _step_median(curves: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
     """Median over runs of their best-so-far step functions, on the union of their clocks (NaN before any path)."""
+    import warnings
+
     ts = np.unique(np.concatenate([t for t, _ in curves]))
     vals = []
     for t, h in curves:
         idx = np.searchsorted(t, ts, side="right") - 1
         vals.append(np.where(idx >= 0, h[np.clip(idx, 0, None)], np.nan))
-    with np.errstate(all="ignore"):
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            return ts, np.nanmedian(np.vstack(vals), axis=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns: no run has a path yet at that second
+        return ts, np.nanmedian(np.vstack(vals), axis=0)
 
 
-def convergence_figure(runs: pd.DataFrame, labels: list[str], shown: set[str] | None, optimum: float) -> go.Figure:
+def _nan_none(v: np.ndarray) -> list:
+    return [None if not np.isfinite(x) else float(x) for x in v]
+
+
+def convergence_figure(runs: pd.DataFrame, labels: list[str], shown: set[str] | None, optimum: float) -> dict:
     """Best length so far, median over each planner's runs: per iteration (left) and per second (right)."""
-    fig = make_subplots(rows=1, cols=2, subplot_titles=("per iteration", "per second"), horizontal_spacing=0.08)
+    import warnings
+
     col = colours(labels)
+    data: list[dict] = []
     for label in labels:
         g = runs[runs["label"] == label]
         curves = [run_history(h, ht, ts) for h, ht, ts in zip(g["history"], g["history_time"], g["time_s"])]
@@ -125,27 +152,29 @@ def convergence_figure(runs: pd.DataFrame, labels: list[str], shown: set[str] | 
         visible = True if shown is None or label in shown else "legendonly"
         n = max(len(h) for _, h in curves)
         pad = np.vstack([np.concatenate([h, np.full(n - len(h), h[-1])]) for _, h in curves])
-        with np.errstate(all="ignore"):
-            import warnings
-
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                med = np.nanmedian(pad, axis=0)
-        fig.add_trace(go.Scatter(x=np.arange(1, n + 1), y=med, mode="lines+markers" if n < 3 else "lines", name=label,
-                                 line=dict(color=col[label], shape="hv"), legendgroup=label, visible=visible,
-                                 meta=[label, "iteration"]), row=1, col=1)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            med = np.nanmedian(pad, axis=0)
+        data.append({"type": "scatter", "x": list(range(1, n + 1)), "y": _nan_none(med), "name": label,
+                     "mode": "lines+markers" if n < 3 else "lines", "line": {"color": col[label], "shape": "hv"},
+                     "legendgroup": label, "visible": visible, "meta": [label, "iteration"], "xaxis": "x", "yaxis": "y"})
         ts, med_t = _step_median(curves)
-        fig.add_trace(go.Scatter(x=ts, y=med_t, mode="lines+markers" if len(ts) < 3 else "lines", name=label,
-                                 line=dict(color=col[label], shape="hv"), legendgroup=label, showlegend=False,
-                                 visible=visible, meta=[label, "second"]), row=1, col=2)
-    if np.isfinite(optimum):
-        for c in (1, 2):
-            fig.add_hline(y=optimum, line=dict(color="black", dash="longdash", width=1), row=1, col=c)
-    fig.update_xaxes(title_text="iteration", row=1, col=1)
-    fig.update_xaxes(title_text="seconds", type="log", row=1, col=2)
-    fig.update_yaxes(title_text="best length so far (median over runs)", row=1, col=1)
-    fig.update_layout(title="Convergence (dashed: the optimum)", height=380, margin=dict(l=60, r=10, t=60, b=40))
-    return fig
+        data.append({"type": "scatter", "x": _nan_none(ts), "y": _nan_none(med_t), "name": label, "showlegend": False,
+                     "mode": "lines+markers" if len(ts) < 3 else "lines", "line": {"color": col[label], "shape": "hv"},
+                     "legendgroup": label, "visible": visible, "meta": [label, "second"], "xaxis": "x2", "yaxis": "y2"})
+    shapes = [{"type": "line", "xref": f"{ax} domain", "yref": ay, "x0": 0, "x1": 1, "y0": optimum, "y1": optimum,
+               "line": {"color": "black", "dash": "longdash", "width": 1}}
+              for ax, ay in (("x", "y"), ("x2", "y2"))] if np.isfinite(optimum) else []
+    layout = {"title": {"text": "Convergence (dashed: the optimum)"}, "height": 380, "template": _template(),
+              "margin": {"l": 60, "r": 10, "t": 60, "b": 40}, "shapes": shapes,
+              "xaxis": {"domain": [0, 0.46], "title": {"text": "iteration"}, "anchor": "y"},
+              "xaxis2": {"domain": [0.54, 1], "title": {"text": "seconds"}, "type": "log", "anchor": "y2"},
+              "yaxis": {"title": {"text": "best length so far (median over runs)"}, "anchor": "x"},
+              "yaxis2": {"anchor": "x2"},
+              "annotations": [{"text": t, "x": x, "y": 1.0, "xref": "paper", "yref": "paper", "showarrow": False,
+                               "xanchor": "center", "yanchor": "bottom", "font": {"size": 14}}
+                              for t, x in (("per iteration", 0.23), ("per second", 0.77))]}
+    return {"data": data, "layout": layout}
 
 
 def cd_figure(result, title: str) -> go.Figure:
