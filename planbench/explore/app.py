@@ -74,7 +74,10 @@ def _chooser(data: ExploreData, ex: str, current: str | None) -> Any:
 
 def _experiment(data: ExploreData, st: ViewState) -> list[Any]:
     ex = st.experiment if st.experiment in data.problems else data.experiments[0]
-    v = experiment_view(data, ex, problem_link)
+    cache = data._cache.setdefault("experiment views", {})  # a store is read once: its statistics do not change
+    if ex not in cache:
+        cache[ex] = experiment_view(data, ex, problem_link)
+    v = cache[ex]
     return [html.H2(v.title, id="view-title"), _chooser(data, ex, None),
             *[html.P(n, className="note") for n in v.notes],
             html.H3("Planners across problems"), _table(v.tables["planners"], "experiment-planners-table"), *_figures(v)]

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from planbench.errors import StoreError
-from planbench.harness.results import problem_ids, run_gaps
+from planbench.harness.results import PROBLEM_KEY, problem_ids, run_gaps
 from planbench.harness.store import Store
 
 # Everything but the JSON columns (paths, histories, info): what the overview, experiment and failures views read.
@@ -105,6 +105,7 @@ def open_store(path: str | FsPath) -> ExploreData:
     path = FsPath(path)
     store = Store(path, create=False)  # refuses a missing, foreign or unreadable file with one actionable line
     try:
+        store.db.execute("PRAGMA mmap_size = 1073741824")  # one scan of a store's pages: map them, don't copy them
         have = {r[1] for r in store.db.execute("PRAGMA table_info(runs)")}
         tables = {r[0] for r in store.db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
         cols = ", ".join(f"r.{c}" if c in have else f"NULL AS {c}" for c in LIGHT_COLUMNS)
@@ -128,7 +129,11 @@ def open_store(path: str | FsPath) -> ExploreData:
     runs["raw_experiment"] = runs["experiment"]
     if runs["campaign"].nunique() > 1:  # two campaigns may both have an experiment "comparison"
         runs["experiment"] = runs["campaign"] + "/" + runs["experiment"]
-    runs["pid"] = problem_ids(runs)
+    # problem_ids on each distinct problem once (760 rows, not 36,000 string concatenations), then spread to its runs
+    key = ["map", *PROBLEM_KEY]
+    distinct = runs[key].drop_duplicates()
+    pids = pd.Series(problem_ids(distinct).to_numpy(), index=pd.MultiIndex.from_frame(distinct))
+    runs["pid"] = pids.reindex(pd.MultiIndex.from_frame(runs[key])).to_numpy()
     runs["gap_pct"] = run_gaps(runs)
     return ExploreData(path, runs, _index_problems(runs))
 
