@@ -1,13 +1,15 @@
 """The map-format and metric plugin interfaces, and loading a map file by its suffix."""
 from __future__ import annotations
 
+import errno
+import threading
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 from typing import Callable, ClassVar
 
 from planbench.core.gridmap import GridMap
-from planbench.errors import MapFormatError, PluginError
+from planbench.errors import MapFormatError, PlanbenchError, PluginError
 
 
 @dataclass(frozen=True)
@@ -59,10 +61,60 @@ def format_for(path: FsPath, formats: dict[str, MapFormat]) -> MapFormat:
     raise MapFormatError(f"{path}: no map format reads {suffix or 'files without a suffix'!r}; known suffixes: {', '.join(known)}")
 
 
-def read_map(path: str | FsPath, formats: dict[str, MapFormat], diagonal: str | None = None) -> GridMap:
-    """Load a map file with the format its suffix names; ``diagonal`` overrides the file's corner rule."""
+def require_map_file(path: str | FsPath) -> FsPath:
+    """``path`` as a readable map file, or a MapFormatError saying what it is instead (missing, a folder, a link loop)."""
     p = FsPath(path)
+    try:
+        p.stat()
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise MapFormatError(f"{p}: is a symbolic link that loops (or nests too deep); point it at a map file") from None
+        if exc.errno == errno.ENAMETOOLONG:
+            raise MapFormatError(f"{str(p)[:80]}...: the file name is too long") from None
+        if exc.errno in (errno.ENOENT, errno.ENOTDIR):
+            raise MapFormatError(f"{p}: no such map file") from None
+        raise MapFormatError(f"{p}: cannot read the map file ({exc.strerror or exc})") from None
+    if p.is_dir():
+        raise MapFormatError(f"{p}: is a folder, not a map file; give one of the map files in it")
     if not p.is_file():
-        raise MapFormatError(f"{p}: no such map file")
-    grid = format_for(p, formats).read(p)
+        raise MapFormatError(f"{p}: is not a regular file; give a map file")
+    return p
+
+
+def read_with(fmt: MapFormat, p: FsPath, time_limit: float | None = None) -> GridMap:
+    """``fmt.read(p)`` with a plugin's own failure (any exception but a PlanbenchError) reported as the plugin's, and
+    with ``time_limit`` seconds at most (a format plugin that hangs must not hang the command)."""
+    box: dict = {}
+
+    def call() -> None:
+        try:
+            box["grid"] = fmt.read(p)
+        except BaseException as exc:  # handed to the caller's thread
+            box["error"] = exc
+
+    if time_limit is None:
+        call()
+    else:
+        worker = threading.Thread(target=call, name=f"read-{fmt.name}", daemon=True)
+        worker.start()
+        worker.join(time_limit)
+        if worker.is_alive():
+            raise PluginError(f"{p}: map format {fmt.name!r} did not read the file within {time_limit:g} s; "
+                              "the format plugin hangs (or the map is far too large)")
+    exc = box.get("error")
+    if isinstance(exc, (PlanbenchError, KeyboardInterrupt)):
+        raise exc
+    if exc is not None:
+        raise PluginError(f"{p}: map format {fmt.name!r} failed: {type(exc).__name__}: {str(exc)[:300]}") from None
+    grid = box.get("grid")
+    if not isinstance(grid, GridMap):
+        raise PluginError(f"{p}: map format {fmt.name!r} returned {type(grid).__name__}, not a GridMap")
+    return grid
+
+
+def read_map(path: str | FsPath, formats: dict[str, MapFormat], diagonal: str | None = None,
+             time_limit: float | None = None) -> GridMap:
+    """Load a map file with the format its suffix names; ``diagonal`` overrides the file's corner rule."""
+    p = require_map_file(path)
+    grid = read_with(format_for(p, formats), p, time_limit)
     return grid.with_diagonal(diagonal) if diagonal else grid

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planbench.plaintext import plain
 from planbench.core.gridmap import MOVES
 from planbench.core.model import Path, Problem
 
@@ -52,9 +53,9 @@ def check_path(path: Path | None, problem: Problem) -> Verdict:
     if not np.all(np.isfinite(pts)):
         return Verdict(False, "path has non-finite coordinates")
     if np.abs(pts[0] - problem.start_point).max() > ENDPOINT_TOL:
-        return Verdict(False, f"path starts at {tuple(np.round(pts[0] - 0.5, 6))}, not at the start {problem.start}")
+        return Verdict(False, f"path starts at {plain(np.round(pts[0] - 0.5, 6))}, not at the start {plain(problem.start)}")
     if np.abs(pts[-1] - problem.goal_point).max() > ENDPOINT_TOL:
-        return Verdict(False, f"path ends at {tuple(np.round(pts[-1] - 0.5, 6))}, not at the goal {problem.goal}")
+        return Verdict(False, f"path ends at {plain(np.round(pts[-1] - 0.5, 6))}, not at the goal {plain(problem.goal)}")
     if path.cells is not None:
         v = _check_cells(path, problem)
         if not v:

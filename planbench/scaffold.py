@@ -7,13 +7,15 @@ planbench.testing.check_planner, so a plugin author starts from something that p
 from __future__ import annotations
 
 import re
+import shutil
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 from string import Template
 
 from planbench.errors import PlanbenchError
 
-NAME_RE = re.compile(r"^[a-z][a-z0-9]*(-[a-z0-9]+)*$")
+NAME_RE = re.compile(r"[a-z][a-z0-9]*(-[a-z0-9]+)*")
+MAX_NAME = 64  # characters: the package folder name stays far below a file system's 255-byte limit
 
 
 @dataclass(frozen=True)
@@ -27,7 +29,10 @@ class PluginNames:
 
     @classmethod
     def of(cls, name: str) -> "PluginNames":
-        if not NAME_RE.match(name):
+        if len(name) > MAX_NAME:
+            raise PlanbenchError(f"plugin name {name[:40]!r}... is {len(name)} characters; keep it to {MAX_NAME} (it names "
+                                 "the folder, the distribution and the package)")
+        if not NAME_RE.fullmatch(name):
             raise PlanbenchError(f"plugin name {name!r} must be lower-case words joined by '-', e.g. my-planner")
         parts = name.split("-")
         return cls(name, f"planbench-{name}", "planbench_" + "_".join(parts), "".join(p.capitalize() for p in parts) + "Planner")
@@ -214,10 +219,19 @@ def write_plugin(name: str, out: str | FsPath, taken: set[str] = frozenset()) ->
         "pyproject.toml": PYPROJECT, "README.md": README,
         f"{names.package}/__init__.py": PACKAGE, "tests/test_planner.py": TEST,
     }
+    fresh = not root.exists()
     written = []
-    for rel, template in files.items():
-        path = root / rel
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(template.substitute(subs), encoding="utf-8")
-        written.append(path)
+    try:
+        for rel, template in files.items():
+            path = root / rel
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(template.substitute(subs), encoding="utf-8")
+            written.append(path)
+    except OSError as exc:  # nothing half-written stays behind: a rerun must find the folder as it was
+        for d in ([root] if fresh else [root / rel.split("/")[0] for rel in files]):
+            if d.is_dir():
+                shutil.rmtree(d, ignore_errors=True)
+            elif d.exists():
+                d.unlink()
+        raise PlanbenchError(f"{root}: cannot write the plugin there ({exc.strerror or exc}); nothing was left behind") from None
     return written

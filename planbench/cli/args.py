@@ -2,8 +2,11 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
+import re
+from pathlib import Path as FsPath
 from typing import Any, Sequence
 
 from planbench.errors import ParameterError, ProblemError
@@ -14,6 +17,11 @@ EXIT_USAGE = 2
 
 class Parser(argparse.ArgumentParser):
     """argparse that reports a usage error as one line, like every other planbench error."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        # Values such as `--start -1,0` or `--penalty -100` are values, not options: argparse knows only `-1` and `-.5`.
+        self._negative_number_matcher = re.compile(r"^-(\d+(\.\d*)?|\.\d+)([eE][-+]?\d+)?(,\s*-?\d+(\.\d*)?)*$")
 
     def error(self, message: str):  # type: ignore[override]
         self.exit(EXIT_USAGE, f"planbench: error: {message} (see `{self.prog} --help`)\n")
@@ -77,3 +85,27 @@ def run_seed(text: str) -> int:
     if not 0 <= v <= SEED_MAX:
         raise argparse.ArgumentTypeError(f"must be between 0 and 2**63-1, got {text}")
     return v
+
+
+def one_line(fn):
+    """A command whose store or output fails underneath it (a damaged page, a full disk, `ulimit -f`, a read-only
+    file) ends with one line naming the file, as any other bad input, not with an internal error."""
+    @functools.wraps(fn)
+    def run(args) -> int:
+        import sqlite3
+
+        from planbench.errors import PlanbenchError
+
+        try:
+            return fn(args)
+        except sqlite3.DatabaseError as exc:
+            from planbench.harness.store import sqlite_error
+
+            raise sqlite_error(FsPath(getattr(args, "store", None) or "the store"), exc, writing=True) from None
+        except OSError as exc:
+            if isinstance(exc, (BrokenPipeError, ConnectionError)):
+                raise
+            where = exc.filename or getattr(args, "output", None) or getattr(args, "store", None) or ""
+            raise PlanbenchError(f"{where}: cannot write ({exc.strerror or exc}); check the disk, the folder's "
+                                 "permissions and `ulimit -f`") from None
+    return run

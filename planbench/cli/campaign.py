@@ -4,7 +4,20 @@ from __future__ import annotations
 import sys
 from pathlib import Path as FsPath
 
+from planbench.cli.args import one_line
+
 DEFAULT_STORE = "results.sqlite"
+
+
+def _refuse_tune_store(store: str) -> None:
+    """A campaign store and a tune store are kept apart: `results` and `report` would mix a tune's trial runs in."""
+    from planbench.errors import StoreError
+    from planbench.harness.store import campaigns_in
+
+    tunes = [c for c in campaigns_in(store) if c.startswith("tune:")]
+    if tunes:
+        raise StoreError(f"{store}: holds the tuning runs of {tunes[0]!r}; give the campaign its own --store "
+                         "(a tune keeps its studies in SPEC.tune.sqlite)")
 
 
 def _workers(text: str) -> int:
@@ -20,6 +33,7 @@ def _workers(text: str) -> int:
     return v
 
 
+@one_line
 def _cmd_run(args) -> int:
     from planbench.harness import load_spec, make_executor, run_campaign
     from planbench.registry import registry
@@ -28,6 +42,7 @@ def _cmd_run(args) -> int:
     executor = make_executor(args.workers, args.dask, serial=args.serial)
     spec = load_spec(args.spec, reg, tuned=args.tuned)
     store = args.store or str(FsPath(args.spec).with_suffix(".sqlite"))
+    _refuse_tune_store(store)
     s = run_campaign(spec, store, executor, reg, quiet=args.quiet, retry_failed=args.retry_failed)
     print("\n".join(s.lines(spec.name, args.spec)))
     return 0
@@ -39,6 +54,7 @@ def _fmt(v) -> str:
     return "nan" if isinstance(v, float) and v != v else fmt_value(v, decimals=3)
 
 
+@one_line
 def _cmd_results(args) -> int:
     from planbench.harness import aggregate_table, load_runs
     from planbench.harness.results import suite_table
@@ -67,19 +83,26 @@ def _cmd_results(args) -> int:
     return 0
 
 
+@one_line
 def _cmd_report(args) -> int:
     from planbench.report import build_report
 
     from planbench.cli.report_options import report_options
+    from planbench.writable import require_writable_dir
 
-    out = build_report(args.store, args.output, args.campaign, options=report_options(args))
+    options = report_options(args)
+    require_writable_dir(args.output, "-o")
+    out = build_report(args.store, args.output, args.campaign, options=options)
     print(f"report written to {out}/ (report.md, index.html, figures/, tables/)")
     return 0
 
 
+@one_line
 def _cmd_export(args) -> int:
     from planbench.export_ompl import write_ompl_logs
+    from planbench.writable import require_writable_file
 
+    require_writable_file(args.output, "-o")
     for e in write_ompl_logs(args.store, args.output, args.campaign):
         print(f"{e.path}: map {e.map}, {e.planners} planners, {e.runs} runs")
     print("turn them into a Planner Arena database with: ompl_benchmark_statistics -d FILE.db LOG...")
@@ -87,8 +110,10 @@ def _cmd_export(args) -> int:
 
 
 REPORTS_DIR = FsPath(__file__).resolve().parents[2] / "reports"
+BUNDLED = ("paper", "head-to-head", "suite", "suite-movingai")
 
 
+@one_line
 def _cmd_reproduce(args) -> int:
     from planbench.errors import SpecError
     from planbench.harness import load_spec, make_executor, run_campaign
@@ -96,17 +121,25 @@ def _cmd_reproduce(args) -> int:
     from planbench.cli.report_options import report_options
     from planbench.report import build_report
 
+    if (args.which is None) == (args.spec is None):
+        raise SpecError("planbench reproduce: name one bundled spec (" + ", ".join(BUNDLED) + ") or give --spec FILE"
+                        + (", not both" if args.which else "; it runs the whole campaign, then writes its report"))
     spec_path = FsPath(args.spec) if args.spec else REPORTS_DIR / f"{args.which}.toml"
     if not spec_path.is_file():
         raise SpecError(f"{spec_path}: spec not found; run from a planbench checkout (pip install -e .) or pass --spec FILE")
     store = FsPath(args.store) if args.store else spec_path.with_suffix(".sqlite")
+    _refuse_tune_store(str(store))
     out = FsPath(args.output) if args.output else spec_path.parent / spec_path.stem
+    options = report_options(args)
+    from planbench.writable import require_writable_dir
+
+    require_writable_dir(out, "-o")
     reg = registry()
     executor = make_executor(args.workers, args.dask)
     spec = load_spec(spec_path, reg)
     s = run_campaign(spec, store, executor, reg, quiet=args.quiet, retry_failed=args.retry_failed)
     print("\n".join(s.lines(spec.name, str(spec_path))))
-    build_report(store, out, spec.name, options=report_options(args))
+    build_report(store, out, spec.name, options=options)
     print(f"report written to {out}/ (report.md, index.html, figures/, tables/)")
     return 0
 
@@ -150,7 +183,8 @@ def add_commands(sub) -> None:
     s.set_defaults(func=_cmd_export)
 
     s = sub.add_parser("reproduce", help="run a bundled spec (reports/NAME.toml) and write its report")
-    s.add_argument("which", nargs="?", default="paper", choices=("paper", "head-to-head", "suite", "suite-movingai"))
+    s.add_argument("which", nargs="?", choices=BUNDLED,
+                   help="the bundled spec to run, named on purpose (paper alone is 1560 runs); or --spec FILE")
     s.add_argument("--spec", help="another spec file instead of reports/NAME.toml")
     s.add_argument("--store", help="SQLite store (default: next to the spec)")
     s.add_argument("-o", "--output", help="output folder (default: reports/NAME/)")

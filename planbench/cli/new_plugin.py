@@ -8,8 +8,11 @@ def cmd_new_plugin(args: argparse.Namespace) -> int:
     from planbench.registry import registry
     from planbench.scaffold import PluginNames, write_plugin
 
+    from planbench.writable import require_writable_dir
+
     names = PluginNames.of(args.name)
     out = args.output or names.distribution
+    require_writable_dir(out, "-o")
     files = write_plugin(args.name, out, set(registry().planners))
     print(f"wrote {names.distribution} to {out}/: " + ", ".join(str(f.relative_to(out)) for f in files))
     print(f"next: pip install -e {out} && planbench plugins {args.name} && pytest {out}")

@@ -5,20 +5,24 @@ import math
 import sys
 from pathlib import Path as FsPath
 
-from planbench.cli.args import parse_cell, parse_params, positive_seconds, run_seed, strict_json
+from planbench.cli.args import one_line, parse_cell, parse_params, positive_seconds, run_seed, strict_json
 from planbench.errors import PlanbenchError, ProblemError
 
 DEFAULT_TIME_LIMIT = 300.0
+CHECK_TIME_LIMIT = 60.0
 
 
-def load_problem(map_file: str, start: str | None, goal: str | None, corner: str | None):
-    """Read a map and build a Problem; a .scen file without --start/--goal uses its first line."""
+def load_problem(map_file: str, start: str | None, goal: str | None, corner: str | None, read_limit: float | None = None):
+    """Read a map (within ``read_limit`` seconds) and build a Problem; a .scen file without --start/--goal uses its
+    first line."""
     from planbench.core.model import Problem
     from planbench.formats import format_for, read_map
     from planbench.registry import registry
 
     formats = registry().formats
-    grid = read_map(map_file, formats, diagonal=corner)
+    grid = read_map(map_file, formats, diagonal=corner, time_limit=read_limit)
+    if (start is None) != (goal is None):
+        raise ProblemError("give both --start X,Y and --goal X,Y, or neither (a .scen file then plans its first line)")
     if start is None or goal is None:
         scen = format_for(FsPath(map_file), formats).scenarios(FsPath(map_file))
         if not scen:
@@ -57,6 +61,7 @@ def _plan_in_sandbox(args, reg, problem, smoother_name):
     return record["outcome"]
 
 
+@one_line
 def _cmd_plan(args) -> int:
     import numpy as np
 
@@ -73,7 +78,7 @@ def _cmd_plan(args) -> int:
             smoother_name = None
         if smoother_name:
             reg.smoother(smoother_name).configure(parse_params(args.smoother_param))
-    problem = load_problem(args.map, args.start, args.goal, args.corner)
+    problem = load_problem(args.map, args.start, args.goal, args.corner, read_limit=args.time_limit)
     require_reachable(problem)
     if args.plot:
         check_plot_target(args.plot)
@@ -99,7 +104,8 @@ def _cmd_plan(args) -> int:
         print(f"  iterations {out.iterations}, convergence generation {out.convergence_generation}, time {out.time_s * 1e3:.1f} ms")
         if out.smoothed:
             s = out.smoothed
-            print(f"  smoothed by {s['smoother']}: valid {s['valid']}, length {s.get('length')}, max curvature {s.get('max_curvature')}")
+            print(f"  smoothed by {s['smoother']}: valid {s['valid']}, length {s.get('length')}, max curvature {s.get('max_curvature')}"
+                  + (f" ({s['reason']})" if not s.get("valid") and s.get("reason") else ""))
     return 0 if out.status == "solved" and out.valid else 1
 
 
@@ -113,6 +119,9 @@ def check_plot_target(target: str) -> None:
         raise PlanbenchError(f"--plot {target!r}: the file name must end in one of {', '.join(PLOT_SUFFIXES)}")
     if not p.parent.is_dir():
         raise PlanbenchError(f"--plot {target!r}: folder {str(p.parent)!r} does not exist")
+    from planbench.writable import require_writable_file
+
+    require_writable_file(p, "--plot")
 
 
 def _cmd_check_map(args) -> int:
@@ -121,7 +130,7 @@ def _cmd_check_map(args) -> int:
     from planbench.oracle import optimum
     from planbench.registry import registry
 
-    grid = read_map(args.map, registry().formats)
+    grid = read_map(args.map, registry().formats, time_limit=args.time_limit)
     print(f"map {grid.name}: {grid.width}x{grid.height}, obstacle ratio {grid.obstacle_ratio:.3f}, "
           f"free cells {int((~grid.occupied).sum())}, default corner rule {grid.diagonal}")
     if (args.start is None) != (args.goal is None):
@@ -159,6 +168,8 @@ def add_commands(sub) -> None:
 
     s = sub.add_parser("check-map", help="size, obstacle ratio, reachability and optimum for both corner rules")
     s.add_argument("map")
+    s.add_argument("--time-limit", type=positive_seconds, default=CHECK_TIME_LIMIT,
+                   help=f"seconds the map's format plugin may take to read it (default {CHECK_TIME_LIMIT:g})")
     s.add_argument("--start")
     s.add_argument("--goal")
     s.set_defaults(func=_cmd_check_map)

@@ -1,19 +1,79 @@
 """`planbench tune SPEC -o TUNED.toml`: the same TPE trial budget for every planner entry of a spec."""
 from __future__ import annotations
 
+import argparse
+import math
 import sys
 from pathlib import Path as FsPath
 
+from planbench.cli.args import one_line
 
+MAX_TRIALS = 100_000
+MAX_SEED = 2**32 - 1 - MAX_TRIALS  # trial n samples with seed + n, and TPE's numpy generator takes 32-bit seeds
+
+
+def _seed(text: str) -> int:
+    """argparse type: the TPE seed, a whole number in 0..MAX_SEED."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 0 <= v <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"must be between 0 and {MAX_SEED}, got {text}")
+    return v
+
+
+def _trials(text: str) -> int:
+    """argparse type: trials per planner entry, a whole number in 1..MAX_TRIALS."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 1 <= v <= MAX_TRIALS:
+        raise argparse.ArgumentTypeError(f"must be between 1 and {MAX_TRIALS:,}, got {text}")
+    return v
+
+
+def _penalty(text: str) -> float:
+    """argparse type: the gap % an unsolved run counts, a finite number >= 0 (a negative one would reward failing)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(v) and v >= 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0 (a gap %%), got {text}")
+    return v
+
+
+def _workers(text: str) -> int:
+    """argparse type: sandboxed worker processes, at least 1."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
+    return v
+
+
+@one_line
 def _cmd_tune(args) -> int:
+    from planbench.errors import StoreError
     from planbench.harness import load_spec
+    from planbench.harness.store import campaigns_in
     from planbench.registry import registry
     from planbench.tune import tune_spec, write_tuned
     from planbench.tune.study import resolve_executor
+    from planbench.writable import require_writable_file
 
     reg = registry()
     spec = load_spec(args.spec, reg)
+    require_writable_file(args.output, "-o")
     store = args.store or str(FsPath(args.spec).with_suffix(".tune.sqlite"))
+    others = [c for c in campaigns_in(store) if not c.startswith("tune:")]
+    if others:
+        raise StoreError(f"{store}: holds the runs of campaign {others[0]!r}; tune into a store of its own (the default "
+                         "is SPEC.tune.sqlite), so `results` and `report` never mix trial runs into a campaign")
     log = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     s = tune_spec(spec, store, resolve_executor(args.workers, args.dask, args.serial), reg, trials=args.trials, seed=args.seed,
                   penalty=args.penalty, log=log)
@@ -33,12 +93,13 @@ def add_commands(sub) -> None:
     s = sub.add_parser("tune", help="tune every planner entry of a spec with the same Optuna (TPE) budget; writes TUNED.toml")
     s.add_argument("spec", help="training spec: its problems, seeds (runs, seed) and planner entries")
     s.add_argument("-o", "--output", required=True, help="TUNED.toml to write (one table per planner label)")
-    s.add_argument("--trials", type=int, default=30, help="trials per planner entry (default 30)")
-    s.add_argument("--seed", type=int, default=0, help="TPE seed (default 0)")
-    s.add_argument("--penalty", type=float, default=100.0, help="gap %% counted for a run without a valid path (default 100)")
+    s.add_argument("--trials", type=_trials, default=30, help=f"trials per planner entry, 1..{MAX_TRIALS:,} (default 30)")
+    s.add_argument("--seed", type=_seed, default=0, help=f"TPE seed, 0..{MAX_SEED} (default 0)")
+    s.add_argument("--penalty", type=_penalty, default=100.0,
+                   help="gap %% (>= 0) counted for a run without a valid path (default 100)")
     s.add_argument("--store", help="SQLite file for the studies and their runs (default: the spec's name with .tune.sqlite)")
     g = s.add_mutually_exclusive_group()
-    g.add_argument("--workers", type=int, default=None, help="sandboxed worker processes (default: one per core)")
+    g.add_argument("--workers", type=_workers, default=None, help="sandboxed worker processes (default: one per core)")
     g.add_argument("--dask", metavar="ADDR", help="tcp://HOST:PORT of a Dask scheduler, or 'local'")
     s.add_argument("--serial", action="store_true", help="run in this process (no isolation; for debugging)")
     s.add_argument("--quiet", action="store_true", help="no progress output")

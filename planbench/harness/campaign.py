@@ -12,6 +12,7 @@ import numpy as np
 from planbench.core.model import Path
 from planbench.evaluate import smoothed_values
 from planbench.metrics import convergence_generation, path_metrics
+from planbench.plaintext import plain
 from planbench.seeds import INT64_MAX
 
 from planbench.harness.progress import Progress
@@ -130,8 +131,8 @@ def _sanitise(out, record: dict[str, Any]) -> str | None:
     """Numbers a plugin returned that the store cannot hold or that make no sense: the run is invalid."""
     iters = _as_int64(out.iterations)
     if iters is None:
-        out.iterations = 0
-        return f"iterations = {str(out.iterations)[:40]} is not a whole number in 0..2**63-1"
+        given, out.iterations = out.iterations, 0
+        return f"iterations = {plain(given)[:40]} is not a whole number in 0..2**63-1"
     out.iterations = iters
     history = _finite_list(out.history)
     if history is None:

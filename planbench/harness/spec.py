@@ -4,8 +4,10 @@ See ``reports/example.toml`` for an annotated example. Paths in a spec are relat
 """
 from __future__ import annotations
 
+import errno
 import math
 import tomllib
+import unicodedata
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
@@ -31,6 +33,9 @@ EXPERIMENT_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float)
                    "tuning_budget": str, "summary": bool, "reference": str, "rivals": list}
 DEFAULT_TIME_LIMIT = 300.0
 MAX_RUNS = 1_000_000
+PAPER_TABLES = ("3", "6-8")  # the NMS-EACO paper's tables a report can print beside ours
+MAX_HEADING = 1e4  # radians; a larger heading has lost its angle to rounding (1e16 rad is 2 rad from its neighbours)
+MAX_MEMORY_MIB = 2.0 ** 40  # 1 EiB: more than any machine holds, still a limit the OS can set
 
 
 @dataclass(frozen=True)
@@ -145,6 +150,17 @@ def _int_list(file: FsPath, where: str, key: str, value) -> tuple[int, ...]:
     return tuple(value)
 
 
+def _heading(file: FsPath, where: str, t: dict, key: str) -> float | None:
+    """A heading in radians, wrapped to [-pi, pi) here so the planner and the referee see the same angle."""
+    if key not in t:
+        return None
+    v = float(t[key])
+    if abs(v) > MAX_HEADING:
+        raise SpecError(f"{file}: {where}: {key} = {t[key]!r} is not a usable angle; headings are radians, "
+                        f"within +-{MAX_HEADING:g} (e.g. between -3.1416 and 3.1416)")
+    return math.remainder(v, 2 * math.pi) if abs(v) > math.pi else v
+
+
 def _family_entry(file: FsPath, where: str, t: dict) -> MapEntry:
     """A ``generate = KIND`` entry: its keys checked here, its maps drawn when the campaign expands."""
     kind = t["generate"]
@@ -171,8 +187,8 @@ def _family_entry(file: FsPath, where: str, t: dict) -> MapEntry:
     except SpecError as exc:
         raise SpecError(f"{file}: {where}: {exc}") from None
     return MapEntry(path=None, name=fam.name, corner=fam.corner, family=fam,
-                    start_heading=float(t["start_heading"]) if "start_heading" in t else None,
-                    goal_heading=float(t["goal_heading"]) if "goal_heading" in t else None)
+                    start_heading=_heading(file, where, t, "start_heading"),
+                    goal_heading=_heading(file, where, t, "goal_heading"))
 
 
 def _map_entry(file: FsPath, i: int, t: dict, within: str = "") -> MapEntry:
@@ -189,7 +205,16 @@ def _map_entry(file: FsPath, i: int, t: dict, within: str = "") -> MapEntry:
         raise SpecError(f"{file}: {where}: give exactly one of 'file' (a map), 'scen' (a Moving AI scenario) "
                         "or 'generate' (a map family)")
     rel = t.get("file") or t["scen"]
-    path = (file.parent / rel).resolve()
+    try:
+        path = (file.parent / rel).resolve()
+        path.stat()
+    except RuntimeError:  # Python < 3.13 reports a symlink loop so
+        raise SpecError(f"{file}: {where}: map file {rel!r} is a symbolic link that loops; point it at a map file") from None
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise SpecError(f"{file}: {where}: map file {rel!r} is a symbolic link that loops; point it at a map file") from None
+    if path.is_dir():
+        raise SpecError(f"{file}: {where}: map file {rel!r} is a folder; give one map file")
     if not path.is_file():
         raise SpecError(f"{file}: {where}: map file {rel!r} not found (looked at {path})")
     corner = t.get("corner")
@@ -220,8 +245,8 @@ def _map_entry(file: FsPath, i: int, t: dict, within: str = "") -> MapEntry:
         every=t.get("every", 1),
         lines=_int_list(file, where, "lines", t["lines"]) if "lines" in t else None,
         limit=t.get("limit"),
-        start_heading=float(t["start_heading"]) if "start_heading" in t else None,
-        goal_heading=float(t["goal_heading"]) if "goal_heading" in t else None,
+        start_heading=_heading(file, where, t, "start_heading"),
+        goal_heading=_heading(file, where, t, "goal_heading"),
     )
 
 
@@ -244,6 +269,10 @@ def _planner_entry(file: FsPath, i: int, t: dict, registry, within: str = "") ->
         raise SpecError(f"{file}: {where}: {exc}") from None
     if not 1 <= t.get("runs", 1) <= MAX_RUNS:
         raise SpecError(f"{file}: {where}: runs must be between 1 and {MAX_RUNS}")
+    if t.get("smoother_params") and t.get("smoother") in (None, "none"):
+        raise SpecError(f"{file}: {where}: smoother_params without a smoother; add smoother = \"NAME\" or remove them")
+    if "label" in t:
+        _check_name(file, where, "label", t["label"], "it names the planner's rows, columns and figure legends")
     return PlannerEntry(
         name=t["name"],
         label=t.get("label", t["name"]),
@@ -255,6 +284,15 @@ def _planner_entry(file: FsPath, i: int, t: dict, registry, within: str = "") ->
     )
 
 
+def _check_name(file: FsPath, where: str, key: str, value: str, why: str) -> None:
+    """A name a report shows: one line, not blank, no control characters, no leading or trailing blanks."""
+    bad = next((c for c in value if unicodedata.category(c)[0] == "C"), None)
+    if not value.strip() or value != value.strip() or bad is not None:
+        what = "is empty" if not value.strip() else (f"holds the control character {bad!r}" if bad is not None
+                                                      else "starts or ends with blanks")
+        raise SpecError(f"{file}: {where}: {key} {value!r} {what}; give a visible one-line name ({why})")
+
+
 def _number(file: FsPath, where: str, table: dict, key: str, default, low: float, strict: bool = False):
     v = table.get(key, default)
     if v is not None and (v <= low if strict else v < low):
@@ -262,8 +300,10 @@ def _number(file: FsPath, where: str, table: dict, key: str, default, low: float
     return v
 
 
-def _apply_tuned(file: FsPath, where: str, planners: tuple[PlannerEntry, ...], tuned: FsPath, registry) -> tuple[PlannerEntry, ...]:
-    """Entries whose label has a table in the tuned file get its parameters; the entry's own ``params`` win."""
+def _apply_tuned(file: FsPath, where: str, planners: tuple[PlannerEntry, ...], tuned: FsPath, registry,
+                 hits: set[str]) -> tuple[PlannerEntry, ...]:
+    """Entries whose label has a table in the tuned file get its parameters; the entry's own ``params`` win.
+    The labels that found a table are added to ``hits``."""
     from planbench.tune.tuned import read_tuned
 
     table = read_tuned(tuned)
@@ -273,6 +313,7 @@ def _apply_tuned(file: FsPath, where: str, planners: tuple[PlannerEntry, ...], t
         if te is None:
             out.append(pe)
             continue
+        hits.add(pe.label)
         if te.planner != pe.name:
             raise SpecError(f"{file}: {where}: {tuned.name} tunes {pe.label!r} as planner {te.planner!r}, the spec runs {pe.name!r}")
         params = {**te.params, **pe.params}
@@ -285,6 +326,10 @@ def _apply_tuned(file: FsPath, where: str, planners: tuple[PlannerEntry, ...], t
 
 
 def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults: dict) -> Experiment:
+    if "paper_table" in t and t["paper_table"] not in PAPER_TABLES:
+        raise SpecError(f"{file}: {where}: paper_table must be one of {', '.join(map(repr, PAPER_TABLES))} (the NMS-EACO "
+                        f"paper's tables planbench knows), got {t['paper_table']!r}")
+    _number(file, where, t, "turning_radius", None, 0, strict=True)
     for section in ("maps", "planners"):
         if not t.get(section):
             raise SpecError(f"{file}: {where}: no [[{section}]] entries; an experiment needs at least one")
@@ -302,7 +347,12 @@ def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults
     tuned = defaults.get("tuned_override") or t.get("tuned") or defaults.get("tuned")
     if tuned:
         path = tuned if isinstance(tuned, FsPath) else (file.parent / tuned).resolve()
-        planners = _apply_tuned(file, where, planners, path, registry)
+        hits: set[str] = set()
+        planners = _apply_tuned(file, where, planners, path, registry, hits)
+        if t.get("tuned") and not defaults.get("tuned_override") and not hits:  # this experiment's own tuned file
+            raise SpecError(f"{file}: {where}: {path.name} has no table for any planner label of this experiment "
+                            f"({', '.join(map(repr, (p.label for p in planners)))}); its tables are named by label")
+        defaults.setdefault("tuned_hits", set()).update(hits)
     labels = [p.label for p in planners]
     if "reference" in t and t["reference"] not in labels:
         raise SpecError(f"{file}: {where}: reference {t['reference']!r} is not a planner label of this experiment; "
@@ -344,6 +394,7 @@ def parse_spec(text: str, file: FsPath, registry, tuned: str | FsPath | None = N
 
     ``tuned`` (a TUNED.toml, e.g. from `planbench run --tuned`) applies to every experiment, before the spec's own
     ``tuned`` keys; an entry's label picks its table."""
+    text = text.removeprefix("\ufeff")  # a byte-order mark some editors write; TOML itself does not allow one
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -353,6 +404,7 @@ def parse_spec(text: str, file: FsPath, registry, tuned: str | FsPath | None = N
     camp = doc.get("campaign", {})
     _check_keys(file, "[campaign]", camp, CAMPAIGN_KEYS)
     name = camp.get("name", file.stem)
+    _check_name(file, "[campaign]", "name", name, "it keys the campaign's runs in the store")
     defaults = {k: camp[k] for k in ("runs", "seed", "budget", "tuned") if k in camp}
     if tuned is not None:
         defaults["tuned_override"] = FsPath(tuned).resolve()
@@ -379,8 +431,15 @@ def parse_spec(text: str, file: FsPath, registry, tuned: str | FsPath | None = N
         if not doc.get("planners"):
             raise SpecError(f"{file}: no [[planners]] entries; a campaign needs at least one planner")
         experiments = [_experiment(file, "top level", {"maps": doc["maps"], "planners": doc["planners"]}, registry, name, defaults)]
+    if (tuned is not None or "tuned" in camp) and not defaults.get("tuned_hits"):
+        which = FsPath(tuned).name if tuned is not None else camp["tuned"]
+        raise SpecError(f"{file}: {which} has no table for any planner label of the campaign; its tables are named by "
+                        "label (see the file's [\"LABEL\"] headers)")
     limit = float(_number(file, "[campaign]", camp, "time_limit", DEFAULT_TIME_LIMIT, 0, strict=True))
     memory = _number(file, "[campaign]", camp, "memory_limit", None, 0, strict=True)
+    if memory is not None and memory > MAX_MEMORY_MIB:
+        raise SpecError(f"{file}: [campaign]: memory_limit = {memory:g} MiB is beyond what a machine holds (at most "
+                        f"{MAX_MEMORY_MIB:g}); give the MiB one run may allocate, or leave the key out for no limit")
     return CampaignSpec(
         name=name,
         experiments=tuple(experiments),

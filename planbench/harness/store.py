@@ -76,6 +76,42 @@ def _curvature(v) -> float | None:
 
 
 REQUIRED_TABLES = {"campaigns", "runs", "maps"}
+RUN_STATUSES = ("solved", "failed", "timeout", "error", "crashed", "invalid", "memory")  # what a stored run may be
+MAX_MESSAGE = 4096  # characters of a stored reason; a plugin's 10 MB exception text must not fill the store and reports
+
+
+def capped(text: str | None) -> str:
+    """A stored message of at most MAX_MESSAGE characters, saying how much was cut."""
+    text = "" if text is None else str(text)
+    if len(text) <= MAX_MESSAGE:
+        return text
+    return text[:MAX_MESSAGE] + f" [... {len(text) - MAX_MESSAGE:,} more characters cut]"
+
+
+def sqlite_error(path: FsPath, exc: sqlite3.DatabaseError, writing: bool) -> StoreError:
+    """What an SQLite failure on open means for the user: a file that is no store, or one that cannot be written/read here."""
+    text = str(exc)
+    if "not a database" in text or "malformed" in text:
+        return StoreError(f"{path}: not a planbench result store, or a damaged one ({text}); give the .sqlite file a "
+                          "campaign wrote, or restore it")
+    if writing:
+        return StoreError(f"{path}: cannot write the store ({text}); check that the file and its folder are writable "
+                          "and not full (disk space, `ulimit -f`), or give another --store")
+    return StoreError(f"{path}: cannot read the store ({text}); check that the file and its folder are readable")
+
+
+def _usage(path: FsPath, exc: Exception) -> StoreError:
+    """An SQLite or file error while using an open store, as one actionable line."""
+    return sqlite_error(path, exc, writing=True) if isinstance(exc, sqlite3.DatabaseError) else \
+        StoreError(f"{path}: cannot write the store ({getattr(exc, 'strerror', None) or exc}); check the disk and `ulimit -f`")
+
+
+def campaigns_in(path: str | FsPath) -> list[str]:
+    """The campaigns a store holds runs of ([] when there is no file yet)."""
+    if not FsPath(path).is_file() or FsPath(path).stat().st_size == 0:
+        return []
+    with Store(path, create=False) as store:
+        return store.campaigns()
 
 
 class Store:
@@ -95,7 +131,7 @@ class Store:
             raise StoreError(f"{self.path}: is not a file; give a SQLite file name for the store")
         try:
             if self.readonly:
-                self.db = sqlite3.connect(f"{self.path.resolve().as_uri()}?mode=ro", uri=True, timeout=30.0, isolation_level=None)
+                self.db = self._connect_readonly()
                 self._require_planbench()
             else:
                 fresh = not self.path.is_file() or self.path.stat().st_size == 0
@@ -111,9 +147,24 @@ class Store:
                     if col not in have:
                         self.db.execute(f"ALTER TABLE runs ADD COLUMN {col} {kind}")
         except sqlite3.DatabaseError as exc:
-            raise StoreError(f"{self.path}: not a planbench result store ({exc})") from None
+            raise sqlite_error(self.path, exc, writing=not self.readonly) from None
         except OSError as exc:
             raise StoreError(f"{self.path}: cannot open the store ({exc.strerror or exc})") from None
+
+    def _connect_readonly(self) -> sqlite3.Connection:
+        """A read-only connection; in a folder we may not write (a WAL store needs its -shm file there), the file is
+        opened immutable when no -wal file holds uncommitted pages, so a valid store on a read-only disk still reads."""
+        uri = self.path.resolve().as_uri()
+        db = sqlite3.connect(f"{uri}?mode=ro", uri=True, timeout=30.0, isolation_level=None)
+        try:
+            db.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()
+            return db
+        except sqlite3.OperationalError:
+            db.close()
+            wal = self.path.with_name(self.path.name + "-wal")
+            if wal.exists() and wal.stat().st_size > 0:
+                raise
+            return sqlite3.connect(f"{uri}?immutable=1", uri=True, timeout=30.0, isolation_level=None)
 
     def _require_planbench(self) -> None:
         tables = {r[0] for r in self.db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
@@ -170,15 +221,24 @@ class Store:
         ``replace`` (a retried run) swaps out a stored failed run in the same transaction, so the old row
         is gone only once the new one is in."""
         row = self._row(task, record)
-        with self.db:
-            self.db.execute("BEGIN IMMEDIATE")
-            if replace:
-                self.db.execute("DELETE FROM runs WHERE campaign = ? AND experiment = ? AND key = ?",
-                                (task.campaign, task.experiment, task.key))
-            cur = self.db.execute(
-                f"INSERT OR IGNORE INTO runs ({', '.join(COLUMNS)}) VALUES ({', '.join('?' * len(COLUMNS))})",
-                [row.get(c) for c in COLUMNS],
-            )
+        if row["status"] not in RUN_STATUSES:  # a plugin's own word is not a status the reports know
+            row.update(status="error", valid=0, reason=f"harness: the run ended with unknown status {str(row['status'])[:60]!r} "
+                       f"(a run is one of {', '.join(RUN_STATUSES)}); " + (row.get("reason") or ""))
+        for col in ("reason", "smoothed_reason"):
+            if row.get(col) is not None:
+                row[col] = capped(row[col])
+        try:
+            with self.db:
+                self.db.execute("BEGIN IMMEDIATE")
+                if replace:
+                    self.db.execute("DELETE FROM runs WHERE campaign = ? AND experiment = ? AND key = ?",
+                                    (task.campaign, task.experiment, task.key))
+                cur = self.db.execute(
+                    f"INSERT OR IGNORE INTO runs ({', '.join(COLUMNS)}) VALUES ({', '.join('?' * len(COLUMNS))})",
+                    [row.get(c) for c in COLUMNS],
+                )
+        except (sqlite3.DatabaseError, OSError) as exc:
+            raise _usage(self.path, exc) from None
         return cur.rowcount == 1
 
     @staticmethod

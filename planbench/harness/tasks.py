@@ -111,6 +111,24 @@ def problems_of(entry: MapEntry, registry) -> list[tuple[GridMap, str, tuple, tu
     if not entry.scen:
         return [(grid, entry.name, entry.start, entry.goal)]
     lines = format_for(entry.path, registry.formats).scenarios(entry.path)
+    chosen = select_lines(entry, lines)
+    return [(grid, f"{entry.name}#{s.index}", s.start, s.goal) for s in chosen]
+
+
+def select_lines(entry: MapEntry, lines: list) -> list:
+    """The scenario lines a map entry's selection (buckets, lines, every, limit) picks; a selection that names what the
+    file does not hold, or picks nothing, is a SpecError (a campaign of 0 runs is a mistake, not a result)."""
+    where = f"map entry {entry.name!r} ({entry.path.name})"
+    if not lines:
+        raise SpecError(f"{where}: 'scen' needs a scenario file (Moving AI .scen); this file holds no problems, "
+                        "use 'file' with start and goal")
+    have = sorted({s.bucket for s in lines})
+    missing = [b for b in entry.buckets or () if b not in have]
+    if missing:
+        raise SpecError(f"{where}: no line is in bucket {missing[0]}; the file's buckets are {have[0]}..{have[-1]}")
+    bad = [i for i in entry.lines or () if not 0 <= i < len(lines)]
+    if bad:
+        raise SpecError(f"{where}: line {bad[0]} does not exist; lines are numbered 0..{len(lines) - 1}")
     chosen = [s for s in lines if entry.buckets is None or s.bucket in entry.buckets]
     if entry.lines is not None:
         wanted = set(entry.lines)
@@ -118,7 +136,9 @@ def problems_of(entry: MapEntry, registry) -> list[tuple[GridMap, str, tuple, tu
     chosen = chosen[:: entry.every]
     if entry.limit is not None:
         chosen = chosen[: entry.limit]
-    return [(grid, f"{entry.name}#{s.index}", s.start, s.goal) for s in chosen]
+    if not chosen:
+        raise SpecError(f"{where}: the selection (buckets, lines, every, limit) picks no problem; widen it")
+    return chosen
 
 
 def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:

@@ -18,7 +18,7 @@ from planbench.report import figures, tables
 from planbench.report.latex import latex_table
 from planbench.report import suite_stats
 from planbench.report.numbers import fmt_value
-from planbench.report.output import ReportFolder, ReportOptions
+from planbench.report.output import ReportFolder, ReportOptions, md_text
 from planbench.report.stats import ALPHA
 from planbench.report.verdict import lead_sentences
 
@@ -50,9 +50,9 @@ def _slug(s: str) -> str:
 
 
 def md_table(df: pd.DataFrame) -> str:
-    head = "| " + " | ".join(map(str, df.columns)) + " |"
+    head = "| " + " | ".join(html.escape(str(c), quote=False) for c in df.columns) + " |"
     rule = "|" + "|".join("---" for _ in df.columns) + "|"
-    rows = ["| " + " | ".join(fmt_value(v, str(c)).replace("|", "/") for c, v in zip(df.columns, r)) + " |"
+    rows = ["| " + " | ".join(html.escape(fmt_value(v, str(c)), quote=False).replace("|", "/") for c, v in zip(df.columns, r)) + " |"
             for r in df.itertuples(index=False)]
     return "\n".join([head, rule, *rows])
 
@@ -85,8 +85,10 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
     with Store(store_path, create=False) as store:
         names = store.campaigns()
         if campaign is None:
+            if not names:
+                raise StoreError(f"{store_path}: holds no runs yet; run a campaign into it first (planbench run SPEC --store {store_path})")
             if len(names) != 1:
-                raise StoreError(f"{store_path}: holds campaigns {names}; choose one with --campaign")
+                raise StoreError(f"{store_path}: holds campaigns {', '.join(names)}; choose one with --campaign")
             campaign = names[0]
         elif campaign not in names:
             raise StoreError(f"{store_path}: no campaign {campaign!r}; it holds {', '.join(names) or 'none'}")
@@ -94,6 +96,7 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
         runs = load_runs(store_path, campaign)
         grids = {m: store.load_map(campaign, m) for m in dict.fromkeys(runs["grid"])}
     folder = ReportFolder.open(out_dir, force=options.force)
+    folder.reserve([(e, m) for e in dict.fromkeys(runs["experiment"]) for m in (None, *dict.fromkeys(runs.loc[runs["experiment"] == e, "map"]))])
     try:
         meta = _experiments_meta(spec_text)
         camp_doc = tomllib.loads(spec_text).get("campaign", {}) if spec_text else {}
@@ -184,7 +187,7 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
     for m in dict.fromkeys(runs["map"]):
         r_m, h_m, a_m = runs[runs["map"] == m], hist[hist["map"] == m], agg[agg["map"] == m]
         s = Section(f"{ex}: {m}", level=3)
-        slug = _slug(f"{ex}-{m}")
+        slug = fig.folder.name(ex, m)
         main = tables.main_table(a_m)
         several = int(a_m["problems"].max()) > 1
         if several:  # figures of one problem (the longest); tables per-problem normalised
@@ -278,7 +281,7 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
         sections.insert(1, s)
     if paper_table == "6-8" and ref is not None and agg["map"].nunique() > 1:
         s = Section(f"{ex}: Table 9 and the paper's orderings", level=3)
-        s.table(f"{_slug(ex)}-table9", tables.table9(agg, ref), "Mean over the maps of (other - NMS-EACO); positive = "
+        s.table(f"{fig.folder.name(ex)}-table9", tables.table9(agg, ref), "Mean over the maps of (other - NMS-EACO); positive = "
                 "NMS-EACO lower. The paper's row is its Alg.4 - Alg.5.")
         s.items(tables.orderings(agg, ref))
         sections.append(s)
@@ -291,7 +294,7 @@ def _across_problems(ex: str, runs, matrix, ref: str | None, rivals: list[str] |
     from planbench.report import buckets, profiles
 
     s = Section(f"{ex}: across {len(matrix)} problems", level=3)
-    slug = _slug(ex)
+    slug = fig.folder.name(ex)
     lengths, times = matrix.replace(np.inf, np.nan), suite_stats.time_matrix(runs, solved_only=True)
     paired = suite_stats.wilcoxon_table(runs, ref) if ref is not None else None
     result = suite_stats.friedman(matrix) if matrix.shape[1] >= 3 else None  # Friedman needs >= 3 planners
@@ -351,17 +354,17 @@ def _write_markdown(folder: ReportFolder, title: str, sections: list[Section]) -
     """report.md; each table also goes to tables/NAME.csv and tables/NAME.tex (booktabs)."""
     lines = [f"# {title}", ""]
     for s in sections:
-        lines += ["#" * s.level + " " + s.title, ""]
+        lines += ["#" * s.level + " " + md_text(s.title), ""]
         for b in s.blocks:
             if b[0] == "text":
-                lines += [b[1], ""]
+                lines += [md_text(b[1]), ""]
             elif b[0] == "list":
-                lines += [f"- {x}" for x in b[1]] + [""]
+                lines += [f"- {md_text(x)}" for x in b[1]] + [""]
             elif b[0] == "table":
                 _, name, df, caption = b
                 df.to_csv(folder.claim(f"tables/{name}.csv"), index=False, float_format="%.6g")
                 folder.claim(f"tables/{name}.tex").write_text(latex_table(df, caption, name), encoding="utf-8")
-                lines += [md_table(df), "", f"*{caption}* (`tables/{name}.csv`, `tables/{name}.tex`)" if caption else "", ""]
+                lines += [md_table(df), "", f"*{md_text(caption)}* (`tables/{name}.csv`, `tables/{name}.tex`)" if caption else "", ""]
             elif b[0] == "figure":
                 _, paths, caption = b
                 shown = _shown(paths)
@@ -369,6 +372,7 @@ def _write_markdown(folder: ReportFolder, title: str, sections: list[Section]) -
                 if shown is not None:
                     lines += [f"![{caption}](figures/{shown.name})", ""]
                 lines += [f"*{caption}*" + (f" ({others})" if others else ""), ""]
+    lines[0] = f"# {md_text(title)}"
     folder.claim("report.md").write_text("\n".join(lines), encoding="utf-8")
 
 

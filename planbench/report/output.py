@@ -5,18 +5,63 @@ report (DIR/.planbench-report.json); any other non-empty folder is refused unles
 files listed in the previous manifest are replaced or, when a new report no longer writes them,
 removed; everything else in DIR stays untouched. The manifest lists relative paths only (no times,
 no hashes), so regenerating a committed report changes it only when the set of files changes.
+
+The manifest is rewritten (atomically) each time the report claims a file, so a report killed half-way
+still owns what it wrote and its rerun replaces it. Nothing is written or removed through a symbolic
+link, and a manifest entry is believed only when it names a file of the shape a report writes
+(report.md, index.html, figures/NAME.png|svg|pdf, tables/NAME.csv|tex) that is a regular file here.
 """
 from __future__ import annotations
 
+import hashlib
 import json
+import os
+import re
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
+from typing import Iterable
 
 from planbench.errors import ReportError
 
 MANIFEST = ".planbench-report.json"
 FORMATS = ("png", "svg", "pdf")
 MANIFEST_KIND = "planbench-report"
+SUBFOLDERS = ("figures", "tables")
+OWNED = re.compile(r"(report\.md|index\.html|figures/[A-Za-z0-9][A-Za-z0-9._-]*\.(png|svg|pdf)|"
+                   r"tables/[A-Za-z0-9][A-Za-z0-9._-]*\.(csv|tex))")
+
+
+def slug(text: str) -> str:
+    """Lower-case ASCII words joined by '-': the readable part of a file name."""
+    return re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
+
+
+def md_text(text: str) -> str:
+    """Markdown text with HTML taken literally: names from a spec (labels, maps) may hold ``<script>``; `code spans` are
+    already literal and stay as written."""
+    parts = re.split(r"(`[^`]*`)", str(text))
+    return "".join(p if p.startswith("`") and p.endswith("`") and len(p) > 1 else
+                   p.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;") for p in parts)
+
+
+def file_stems(keys: Iterable[tuple[str, str | None]]) -> dict[tuple[str, str | None], str]:
+    """A file-name stem per (experiment, entry) (entry None: the experiment's own files), unique within one report.
+
+    The stem is slug("experiment-entry"); where two keys share a slug ("Map A" and "map-a"; experiments "" and "!!") or
+    the slug is empty, each of them gets a short hash of its exact names as well, so no report file stands for two."""
+    keys = list(dict.fromkeys(keys))
+    base = {k: slug(k[0] if k[1] is None else f"{k[0]}-{k[1]}") for k in keys}
+    count: dict[str, int] = {}
+    for b in base.values():
+        count[b] = count.get(b, 0) + 1
+    out = {}
+    for k, b in base.items():
+        if count[b] > 1 or not b:
+            tag = hashlib.sha256(json.dumps(list(k)).encode()).hexdigest()[:8]
+            b = f"{b}-{tag}" if b else tag
+        out[k] = b
+    return out
 
 
 @dataclass(frozen=True)
@@ -58,9 +103,20 @@ def read_manifest(out: FsPath) -> list[str] | None:
 
 
 def _inside(out: FsPath, rel: str) -> bool:
-    """A manifest entry may name only a file below the report folder (a tampered '../x' is ignored)."""
-    p = FsPath(rel)
-    return not p.is_absolute() and ".." not in p.parts and rel != MANIFEST
+    """A manifest entry is believed only for a file of the shape a report writes (a tampered '../x', 'tables/../../x' or
+    an entry below another folder is ignored); whether it is a regular file here is checked where it is used."""
+    return bool(OWNED.fullmatch(rel))
+
+
+def _no_links(root: FsPath) -> None:
+    """The report folder's own parts must not be symbolic links: writing or removing through one reaches outside."""
+    for sub in (MANIFEST, *SUBFOLDERS):
+        if (root / sub).is_symlink():
+            raise ReportError(f"{root / sub}: is a symbolic link; planbench report never writes or removes through a "
+                              "link (it could reach outside the report folder); remove the link or choose another folder")
+    for sub in SUBFOLDERS:
+        if (root / sub).exists() and not (root / sub).is_dir():
+            raise ReportError(f"{root / sub}: exists and is not a folder; the report writes its {sub} there")
 
 
 @dataclass
@@ -71,27 +127,51 @@ class ReportFolder:
     force: bool = False
     previous: set[str] = field(default_factory=set)
     written: list[str] = field(default_factory=list)
+    stems: dict = field(default_factory=dict)
 
     @classmethod
     def open(cls, out: str | FsPath, force: bool = False) -> "ReportFolder":
         root = FsPath(out)
         if root.exists() and not root.is_dir():
             raise ReportError(f"{root}: exists and is not a folder")
+        if root.is_dir():
+            _no_links(root)
         previous = read_manifest(root) if root.is_dir() else None
         if previous is None and root.is_dir() and any(root.iterdir()) and not force:
             raise ReportError(f"{root}: folder is not empty and holds no earlier planbench report "
                               f"({MANIFEST}); choose a new folder, or pass --force to write beside its files")
-        for sub in ("figures", "tables"):
-            (root / sub).mkdir(parents=True, exist_ok=True)
-        return cls(root, force, set(previous or ()))
+        try:
+            for sub in SUBFOLDERS:
+                (root / sub).mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ReportError(f"{root}: cannot create the report folder ({exc.strerror or exc}); choose one you can write") from None
+        folder = cls(root, force, set(previous or ()))
+        folder._write(folder.previous)  # from now on the folder is a report's: a killed report's rerun needs no --force
+        return folder
+
+    def name(self, experiment: str, entry: str | None = None) -> str:
+        """The file-name stem of an experiment's (or one of its entries') tables and figures; unique per report once
+        ``reserve`` has seen every (experiment, entry) of it."""
+        key = (experiment, entry)
+        if key not in self.stems:
+            self.stems = file_stems([*self.stems, key])
+        return self.stems[key]
+
+    def reserve(self, keys: Iterable[tuple[str, str | None]]) -> None:
+        """Every (experiment, entry) this report will name, so that colliding names are told apart from the start."""
+        self.stems = file_stems(keys)
 
     def claim(self, rel: str) -> FsPath:
         """The path to write ``rel`` to; refuses to overwrite a file that an earlier report did not write."""
         path = self.root / rel
+        if path.is_symlink():
+            raise ReportError(f"{path}: is a symbolic link; planbench report never writes through a link (it could reach "
+                              "outside the report folder); remove it")
         if path.exists() and rel not in self.previous and rel not in self.written and not self.force:
             raise ReportError(f"{path}: exists and was not written by planbench report; move it or pass --force")
         if rel not in self.written:
             self.written.append(rel)
+            self._write(set(self.written) | self.previous)
         return path
 
     def finish(self) -> list[str]:
@@ -99,7 +179,7 @@ class ReportFolder:
         removed = []
         for rel in sorted(self.previous - set(self.written)):
             p = self.root / rel
-            if p.is_file():
+            if _inside(self.root, rel) and not p.is_symlink() and not p.parent.is_symlink() and p.is_file():
                 p.unlink()
                 removed.append(rel)
         self._write(self.written)
@@ -112,4 +192,12 @@ class ReportFolder:
     def _write(self, files) -> None:
         doc = {"kind": MANIFEST_KIND, "note": "files written by `planbench report`; it replaces or removes only these",
                "files": sorted(files)}
-        (self.root / MANIFEST).write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+        fd, tmp = tempfile.mkstemp(prefix=".planbench-report-", suffix=".tmp", dir=self.root)
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as fh:
+                fh.write(json.dumps(doc, indent=1) + "\n")
+            os.replace(tmp, self.root / MANIFEST)  # atomic: a killed report leaves the old manifest or the new one
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise

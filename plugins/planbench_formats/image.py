@@ -23,13 +23,43 @@ def load_gray(path: FsPath) -> np.ndarray:
             if w * h > MAX_PIXELS:
                 raise MapFormatError(f"{path}: the image is {w}x{h} pixels, more than the {MAX_PIXELS:,} a map may have")
             im.load()
-            if im.mode in ("I", "I;16", "I;16B", "F"):
+            if im.mode.startswith("I") or im.mode == "F":
                 arr = np.asarray(im, dtype=np.float64)
-                top = 65535.0 if arr.max() > 255 else 255.0
-                return arr / top
+                return arr / _full_scale(path, im)
             return np.asarray(im.convert("L"), dtype=np.float64) / 255.0
     except (UnidentifiedImageError, OSError, ValueError, Image.DecompressionBombError) as exc:
         raise MapFormatError(f"{path}: not a readable image ({exc})") from None
+
+
+def _full_scale(path: FsPath, im) -> float:
+    """White of a wide-pixel image, from the file's declared depth (never from its pixels: an all-dark 16-bit image is
+    dark): 65535 for 16-bit PNG/PGM, the PGM header's maxval, 1 for float images."""
+    if im.mode == "F":
+        return 1.0
+    if im.mode.startswith("I;16"):
+        return 65535.0
+    if im.format == "PNG":
+        with open(path, "rb") as fh:
+            head = fh.read(26)
+        return float(2 ** head[24] - 1) if len(head) == 26 and head[12:16] == b"IHDR" else 65535.0
+    if im.format == "PPM":
+        return _pgm_maxval(path)
+    raise MapFormatError(f"{path}: {im.mode}-mode {im.format or ''} images are not supported; save it as 8- or 16-bit grey")
+
+
+def _pgm_maxval(path: FsPath) -> float:
+    """The maxval of a PGM header (magic, width, height, maxval; comments start with '#')."""
+    with open(path, "rb") as fh:
+        head = fh.read(1024)
+    words: list[bytes] = []
+    for line in head.split(b"\n"):
+        words += line.split(b"#", 1)[0].split()
+        if len(words) >= 4:
+            break
+    try:
+        return float(int(words[3]))
+    except (IndexError, ValueError):
+        raise MapFormatError(f"{path}: the PGM header has no maxval") from None
 
 
 class ImageFormat(MapFormat):

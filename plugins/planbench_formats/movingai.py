@@ -6,6 +6,8 @@ so a Moving AI map defaults to the ``no-cut`` rule.
 """
 from __future__ import annotations
 
+import math
+import re
 from pathlib import Path as FsPath
 
 import numpy as np
@@ -21,7 +23,7 @@ BLOCKED = frozenset("@OTW")
 
 def _header_int(path: FsPath, lineno: int, line: str, key: str) -> int:
     parts = line.split()
-    if len(parts) != 2 or parts[0] != key or not parts[1].isdigit() or int(parts[1]) == 0:
+    if len(parts) != 2 or parts[0] != key or not re.fullmatch(r"[0-9]{1,9}", parts[1]) or int(parts[1]) == 0:
         raise MapFormatError(f"{path}:{lineno}: expected '{key} N' with N a positive whole number")
     return int(parts[1])
 
@@ -40,6 +42,9 @@ class MovingAIMap(MapFormat):
         (n0, l0), (n1, l1), (n2, l2), (n3, l3) = lines[:4]
         if l0.split()[:1] != ["type"]:
             raise MapFormatError(f"{path}:{n0}: expected 'type octile' on the first line; is this a Moving AI .map file?")
+        if l0.split() != ["type", "octile"]:
+            raise MapFormatError(f"{path}:{n0}: map type {' '.join(l0.split()[1:]) or '(none)'!r} is not supported; "
+                                 "planbench reads 8-connected square grids ('type octile') only")
         height = _header_int(path, n1, l1, "height")
         width = _header_int(path, n2, l2, "width")
         if l3.strip() != "map":
@@ -108,7 +113,7 @@ class MovingAIScen(MapFormat):
         lineno, parts = self._lines(path)[0]
         map_path = scenario_map(path, lineno, parts[1])
         grid = MovingAIMap().read(map_path)
-        if (grid.width, grid.height) != (int(parts[2]), int(parts[3])):
+        if (grid.width, grid.height) != (_whole(path, lineno, parts[2], "width"), _whole(path, lineno, parts[3], "height")):
             raise MapFormatError(
                 f"{path}:{lineno}: the scenario says {parts[2]}x{parts[3]} but {map_path.name} is {grid.width}x{grid.height}"
             )
@@ -118,15 +123,21 @@ class MovingAIScen(MapFormat):
         out = []
         for i, (lineno, p) in enumerate(self._lines(path)):
             try:
-                out.append(
-                    ScenarioLine(
-                        start=(int(p[4]), int(p[5])),
-                        goal=(int(p[6]), int(p[7])),
-                        optimum=float(p[8]),
-                        bucket=int(p[0]),
-                        index=i,
-                    )
-                )
+                optimum = float(p[8])
             except ValueError:
-                raise MapFormatError(f"{path}:{lineno}: fields 1 and 3-9 must be numbers") from None
+                raise MapFormatError(f"{path}:{lineno}: field 9 (the optimal length) must be a number, got {p[8]!r}") from None
+            if not (math.isfinite(optimum) and optimum >= 0):
+                raise MapFormatError(f"{path}:{lineno}: field 9 (the optimal length) must be a finite number >= 0, got {p[8]!r}")
+            whole = [_whole(path, lineno, p[k], what) for k, what in ((0, "bucket"), (4, "start x"), (5, "start y"),
+                                                                       (6, "goal x"), (7, "goal y"))]
+            out.append(ScenarioLine(start=(whole[1], whole[2]), goal=(whole[3], whole[4]), optimum=optimum,
+                                    bucket=whole[0], index=i))
         return out
+
+
+def _whole(path: FsPath, lineno: int, text: str, what: str) -> int:
+    """A whole-number field of a scenario line (written as digits, as Moving AI writes them), or a MapFormatError."""
+    t = text.strip()
+    if not re.fullmatch(r"-?[0-9]{1,18}", t):
+        raise MapFormatError(f"{path}:{lineno}: the {what} field must be a whole number written as digits, got {text!r}")
+    return int(t)

@@ -1,8 +1,10 @@
 """ROS map_server maps: a YAML file (image, resolution, origin, negate, thresholds) beside a PGM/PNG.
 
-Occupancy follows map_server's trinary mode: p = (1 - grey) (or grey when negate is 1); p >
-occupied_thresh is occupied, p < free_thresh is free, and unknown space in between is treated as
-occupied, because a planner must not drive through what the robot never saw.
+Occupancy follows map_server: p = (1 - grey) (or grey when negate is 1); p > occupied_thresh is
+occupied, p < free_thresh is free. In between is unknown (``mode: trinary``, the default) or a
+partial cost (``mode: scale``); a planbench grid is binary, so both block, because a planner must not
+drive through what the robot never saw or only half trusts: the two modes give the same grid.
+``mode: raw`` (pixel values as occupancy) is refused.
 """
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ from planbench.formats import MapFormat
 from planbench_formats.image import load_gray
 
 REQUIRED = ("image", "resolution", "origin")
+MODES = ("trinary", "scale")
 
 
 class RosMapFormat(MapFormat):
@@ -35,11 +38,20 @@ class RosMapFormat(MapFormat):
         missing = [k for k in REQUIRED if k not in doc]
         if missing:
             raise MapFormatError(f"{path}: missing key {missing[0]!r}; a ROS map needs {', '.join(REQUIRED)}")
+        if not isinstance(doc["origin"], list) or not 2 <= len(doc["origin"]) <= 3:
+            raise MapFormatError(f"{path}: origin must be a list [x, y, yaw] of numbers, got {doc['origin']!r}")
+        mode = doc.get("mode", "trinary")
+        if mode not in MODES:
+            raise MapFormatError(f"{path}: mode {mode!r} is not supported; use one of {', '.join(MODES)} "
+                                 "(raw occupancy values cannot be thresholded into a grid)")
         try:
             resolution = float(doc["resolution"])
             origin = [float(v) for v in doc["origin"]]
             occ_t = float(doc.get("occupied_thresh", 0.65))
             free_t = float(doc.get("free_thresh", 0.196))
+            if any(isinstance(v, bool) or isinstance(v, str) for v in
+                   (doc["resolution"], *doc["origin"], doc.get("occupied_thresh", 0), doc.get("free_thresh", 0))):
+                raise TypeError
         except (TypeError, ValueError, OverflowError):
             raise MapFormatError(f"{path}: resolution and thresholds must be numbers and origin a list of numbers [x, y, yaw]") from None
         negate = doc.get("negate", 0)
@@ -64,5 +76,5 @@ class RosMapFormat(MapFormat):
             resolution=resolution,
             origin=(origin[0], origin[1]),
             source=str(path),
-            meta={"occupied_thresh": occ_t, "free_thresh": free_t, "negate": negate},
+            meta={"occupied_thresh": occ_t, "free_thresh": free_t, "negate": negate, "mode": mode},
         )
