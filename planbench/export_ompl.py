@@ -12,16 +12,20 @@ placed evenly over the run's time (the generation is kept exactly in ``iteration
 from __future__ import annotations
 
 import math
+import os
 import platform
 import re
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 
 import pandas as pd
 
+from planbench.errors import ReportError
 from planbench.harness.results import load_runs, problem_ids, run_history
 
-STATUSES = ("solved", "failed", "timeout", "error", "crashed", "invalid")
+STATUSES = ("solved", "failed", "timeout", "error", "crashed", "invalid", "memory")  # appended only: indices stay
+HEADER = "planbench version"  # the first line of every log written here: a file without it is not ours to replace
 RUN_PROPERTIES = (  # (name in the log, type, column or function of the run row)
     ("time", "REAL", "time_s"),
     ("solved", "BOOLEAN", lambda r: int(r.status == "solved")),
@@ -105,8 +109,10 @@ def _block(name: str, settings: dict, runs: pd.DataFrame) -> list[str]:
     return lines
 
 
-def write_ompl_logs(store: str | FsPath, output: str | FsPath, campaign: str | None = None) -> list[Exported]:
-    """Write one OMPL benchmark log per map of the campaign; returns what was written."""
+def write_ompl_logs(store: str | FsPath, output: str | FsPath, campaign: str | None = None,
+                    force: bool = False) -> list[Exported]:
+    """Write one OMPL benchmark log per map of the campaign; returns what was written. A file in the way that an
+    earlier export did not write is refused unless ``force``, before any log is written; each log is written whole."""
     runs = load_runs(store, campaign)
     out = FsPath(output)
     maps = list(dict.fromkeys(runs["map"]))
@@ -148,7 +154,38 @@ def write_ompl_logs(store: str | FsPath, output: str | FsPath, campaign: str | N
             settings = {"planner": planner, "params": br.iloc[0].params, "smoother": br.iloc[0].smoother or "none"}
             lines += _block(name, settings, br)
         path = out.with_name(f"{out.stem}.{_safe(m)}{out.suffix or '.log'}") if several else out
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text("\n".join(lines) + "\n")
-        written.append(Exported(path, m, len(blocks), len(mr)))
-    return written
+        written.append((Exported(path, m, len(blocks), len(mr)), lines))
+    for e, _ in written:
+        _may_replace(e.path, force)
+    for e, lines in written:
+        _write_whole(e.path, "\n".join(lines) + "\n")
+    return [e for e, _ in written]
+
+
+def _may_replace(path: FsPath, force: bool) -> None:
+    """Refuse to overwrite a file that is not a log this command wrote (or a folder, or a link) unless ``force``."""
+    if path.is_dir() or path.is_symlink():
+        raise ReportError(f"{path}: is a {'folder' if path.is_dir() else 'symbolic link'}; give a log file name")
+    if not path.exists() or force:
+        return
+    try:
+        with open(path, "rb") as fh:
+            ours = fh.read(len(HEADER)).decode("ascii", "replace") == HEADER
+    except OSError:
+        ours = False
+    if not ours:
+        raise ReportError(f"{path}: exists and is not an OMPL log planbench wrote; choose another -o name or pass --force")
+
+
+def _write_whole(path: FsPath, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file beside it, so a full disk never leaves half a log."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise

@@ -25,7 +25,13 @@ def _refuse(option: str, target: str | FsPath, why: str) -> PlanbenchError:
 
 def require_writable_file(target: str | FsPath, option: str) -> FsPath:
     """``target`` as a file this process can create or replace (nothing is left behind by the check)."""
-    p = FsPath(target)
+    try:
+        return _writable_file(FsPath(target), option, target)
+    except OSError as exc:  # a stat of an invalid path (a name too long, a loop) fails before any write
+        raise _refuse(option, target, _why(exc)) from None
+
+
+def _writable_file(p: FsPath, option: str, target) -> FsPath:
     if str(target) == "" or "\x00" in str(target):
         raise _refuse(option, target, "not a file name")
     if p.is_dir():
@@ -51,10 +57,10 @@ def require_writable_dir(target: str | FsPath, option: str) -> FsPath:
     p = FsPath(target)
     if str(target) == "" or "\x00" in str(target):
         raise _refuse(option, target, "not a folder name")
-    if p.exists() and not p.is_dir():
-        raise _refuse(option, target, "it exists and is not a folder")
     made: list[FsPath] = []
     try:
+        if p.exists() and not p.is_dir():
+            raise _refuse(option, target, "it exists and is not a folder")
         q = p
         while not q.exists():
             made.append(q)

@@ -103,7 +103,7 @@ def _cmd_export(args) -> int:
     from planbench.writable import require_writable_file
 
     require_writable_file(args.output, "-o")
-    for e in write_ompl_logs(args.store, args.output, args.campaign):
+    for e in write_ompl_logs(args.store, args.output, args.campaign, force=args.force):
         print(f"{e.path}: map {e.map}, {e.planners} planners, {e.runs} runs")
     print("turn them into a Planner Arena database with: ompl_benchmark_statistics -d FILE.db LOG...")
     return 0
@@ -180,6 +180,7 @@ def add_commands(sub) -> None:
     s.add_argument("store")
     s.add_argument("--campaign")
     s.add_argument("-o", "--output", required=True, help="log file (FILE.<map>.log per map when there are several)")
+    s.add_argument("--force", action="store_true", help="replace files in the way that an earlier export did not write")
     s.set_defaults(func=_cmd_export)
 
     s = sub.add_parser("reproduce", help="run a bundled spec (reports/NAME.toml) and write its report")

@@ -10,25 +10,43 @@ KINDS = ("planners", "smoothers", "formats", "metrics")
 
 
 def _entries(reg) -> list[dict[str, Any]]:
-    """Every registered plugin as a plain dict: kind, name, one-line doc, distribution, and its details."""
+    """Every registered plugin as a plain dict: kind, name, one-line doc, distribution, and its details. A plugin whose
+    description cannot be built (its doc or parameters raise, or are not text) is listed as broken, not shown."""
     from planbench.core.interfaces import describe_params, first_doc_line
 
+    def planner_like(kind, name, cls):
+        params = [{"name": p, "type": t, "default": d, "doc": _text(doc)} for p, t, d, doc in describe_params(cls.Params)]
+        return {"kind": kind, "name": name, "doc": _text(first_doc_line(cls)),
+                "distribution": reg.origins.get(f"{kind[:-1]}:{name}", ""), "params": params}
+
+    def fmt_entry(name, fmt):
+        return {"kind": "formats", "name": name, "doc": _text(first_doc_line(type(fmt))),
+                "distribution": reg.origins.get(f"format:{name}", ""), "suffixes": [_text(x) for x in fmt.suffixes],
+                "writable": bool(fmt.writable)}
+
+    def metric_entry(name, metric):
+        return {"kind": "metrics", "name": name, "doc": _text(metric.doc), "distribution": reg.origins.get(f"metric:{name}", "")}
+
+    jobs = [(kind, name, lambda k=kind, n=name, c=table[name]: planner_like(k, n, c))
+            for kind, table in (("planners", reg.planners), ("smoothers", reg.smoothers)) for name in sorted(table)]
+    jobs += [("formats", name, lambda n=name: fmt_entry(n, reg.formats[n])) for name in sorted(reg.formats)]
+    jobs += [("metrics", name, lambda n=name: metric_entry(n, reg.metrics[n])) for name in sorted(reg.metrics)]
     out: list[dict[str, Any]] = []
-    for kind, table in (("planners", reg.planners), ("smoothers", reg.smoothers)):
-        for name in sorted(table):
-            cls = table[name]
-            params = [{"name": p, "type": t, "default": d, "doc": doc} for p, t, d, doc in describe_params(cls.Params)]
-            out.append({"kind": kind, "name": name, "doc": first_doc_line(cls),
-                        "distribution": reg.origins.get(f"{kind[:-1]}:{name}", ""), "params": params})
-    for name in sorted(reg.formats):
-        fmt = reg.formats[name]
-        out.append({"kind": "formats", "name": name, "doc": first_doc_line(type(fmt)),
-                    "distribution": reg.origins.get(f"format:{name}", ""), "suffixes": list(fmt.suffixes),
-                    "writable": bool(fmt.writable)})
-    for name in sorted(reg.metrics):
-        out.append({"kind": "metrics", "name": name, "doc": reg.metrics[name].doc,
-                    "distribution": reg.origins.get(f"metric:{name}", "")})
+    for kind, name, job in jobs:
+        try:
+            out.append(job())
+        except Exception as exc:  # a plugin's description is the plugin's: it must not take the listing down
+            reg.broken[f"{kind[:-1]} {name}"] = f"cannot be described: {type(exc).__name__}: {str(exc)[:200]}"
     return out
+
+
+def _text(v: Any) -> str:
+    """A plugin's description as text; anything but a string (or None) is the plugin's mistake."""
+    if v is None:
+        return ""
+    if not isinstance(v, str):
+        raise TypeError(f"expected text, got {type(v).__name__}")
+    return v
 
 
 def _jsonable(v: Any) -> Any:

@@ -17,7 +17,7 @@ from planbench.seeds import INT64_MAX
 
 from planbench.harness.progress import Progress
 from planbench.harness.spec import CampaignSpec
-from planbench.harness.store import Store
+from planbench.harness.store import RUN_STATUSES, Store
 from planbench.harness.tasks import Task, expand
 from planbench.referee import check_path
 
@@ -93,6 +93,11 @@ def referee_again(task: Task, record: dict[str, Any], metrics) -> None:
     if out is None:
         return
     problem = task.problem()
+    if str(out.status) not in RUN_STATUSES:  # a plugin's own word: recorded as the run's error, with what it said
+        out.reason = (f"harness: the planner returned status {str(out.status)[:60]!r}, not one of {', '.join(RUN_STATUSES)}"
+                      + (f"; {out.reason}" if out.reason else ""))
+        out.status, out.valid, out.metrics, out.smoothed, out.convergence_generation = "error", False, {}, None, math.nan
+        return
     bad = _sanitise(out, record)
     path = None
     if out.path is not None and not bad:

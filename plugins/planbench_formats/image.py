@@ -33,7 +33,7 @@ def load_gray(path: FsPath) -> np.ndarray:
 
 def _full_scale(path: FsPath, im) -> float:
     """White of a wide-pixel image, from the file's declared depth (never from its pixels: an all-dark 16-bit image is
-    dark): 65535 for 16-bit PNG/PGM, the PGM header's maxval, 1 for float images."""
+    dark): 65535 for 16-bit PNG and PGM (whatever its maxval), 2**depth - 1 for other wide PNGs, 1 for float images."""
     if im.mode == "F":
         return 1.0
     if im.mode.startswith("I;16"):
@@ -42,24 +42,9 @@ def _full_scale(path: FsPath, im) -> float:
         with open(path, "rb") as fh:
             head = fh.read(26)
         return float(2 ** head[24] - 1) if len(head) == 26 and head[12:16] == b"IHDR" else 65535.0
-    if im.format == "PPM":
-        return _pgm_maxval(path)
+    if im.format == "PPM":  # Pillow scales a PGM's maxval (256..65535) to 16 bits itself
+        return 65535.0
     raise MapFormatError(f"{path}: {im.mode}-mode {im.format or ''} images are not supported; save it as 8- or 16-bit grey")
-
-
-def _pgm_maxval(path: FsPath) -> float:
-    """The maxval of a PGM header (magic, width, height, maxval; comments start with '#')."""
-    with open(path, "rb") as fh:
-        head = fh.read(1024)
-    words: list[bytes] = []
-    for line in head.split(b"\n"):
-        words += line.split(b"#", 1)[0].split()
-        if len(words) >= 4:
-            break
-    try:
-        return float(int(words[3]))
-    except (IndexError, ValueError):
-        raise MapFormatError(f"{path}: the PGM header has no maxval") from None
 
 
 class ImageFormat(MapFormat):
