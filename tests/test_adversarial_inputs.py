@@ -678,6 +678,13 @@ def test_ulimit_during_run_and_report_is_one_line(tmp_path, store):
     assert "not a planbench result store" not in msg and ("ulimit" in msg or "cannot write" in msg)
     r = sub_cli("report", store, "-o", tmp_path / "rep", fsize=20000)
     sub_one_line(r)
+    valid = tmp_path / "valid.sqlite"  # a valid store that cannot grow: not "not a planbench result store"
+    with sqlite3.connect(store) as src, sqlite3.connect(valid) as dst:
+        src.backup(dst)
+    r = sub_cli("run", write_spec(tmp_path, BASIC.replace('name = "basic"', 'name = "other"'), "other.toml"), "--store", valid,
+                "--serial", "--quiet", fsize=valid.stat().st_size)
+    msg = sub_one_line(r)
+    assert "not a planbench result store" not in msg and "cannot write" in msg
 
 
 def test_report_on_an_empty_store(tmp_path, capsys):
@@ -964,3 +971,31 @@ def test_generate_under_ulimit_leaves_no_partial_family(tmp_path):
                 fsize=3000)
     sub_one_line(r)
     assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
+
+
+SMOOTHER_PLUGIN = """
+    import planbench as pb
+    from planbench.errors import PluginError
+
+
+    class Stubborn(pb.Smoother):
+        \"\"\"A smoother that always says why it cannot smooth.\"\"\"
+
+        name = "stubborn"
+
+        def smooth(self, path, problem):
+            raise PluginError("the corridor is too narrow for a curve")
+
+
+    @pb.hookimpl
+    def register_smoothers(register):
+        register(Stubborn)
+"""
+
+
+def test_plan_prints_the_smoothers_failure_reason(tmp_path):
+    env = plugin_site(tmp_path, "pb_stubborn", SMOOTHER_PLUGIN)
+    r = sub_cli("plan", MAP1, "--start", "0,0", "--goal", "29,29", "--planner", "astar", "--smoother", "stubborn", env=env)
+    assert r.returncode == 0, r.stderr
+    line = next(ln for ln in r.stdout.splitlines() if "smoothed by stubborn" in ln)
+    assert "valid False" in line and "the corridor is too narrow for a curve" in line
