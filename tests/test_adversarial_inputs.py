@@ -682,7 +682,7 @@ def test_ulimit_during_run_and_report_is_one_line(tmp_path, store):
     with sqlite3.connect(store) as src, sqlite3.connect(valid) as dst:
         src.backup(dst)
     r = sub_cli("run", write_spec(tmp_path, BASIC.replace('name = "basic"', 'name = "other"'), "other.toml"), "--store", valid,
-                "--serial", "--quiet", fsize=valid.stat().st_size)
+                "--serial", "--quiet", fsize=4096)
     msg = sub_one_line(r)
     assert "not a planbench result store" not in msg and "cannot write" in msg
 

@@ -101,7 +101,7 @@ def one_line(fn):
         except sqlite3.DatabaseError as exc:
             from planbench.harness.store import sqlite_error
 
-            raise sqlite_error(FsPath(getattr(args, "store", None) or "the store"), exc, writing=True) from None
+            raise sqlite_error(_store_of(args), exc, writing=True) from None
         except OSError as exc:
             if isinstance(exc, (BrokenPipeError, ConnectionError)):
                 raise
@@ -109,3 +109,13 @@ def one_line(fn):
             raise PlanbenchError(f"{where}: cannot write ({exc.strerror or exc}); check the disk, the folder's "
                                  "permissions and `ulimit -f`") from None
     return run
+
+
+def _store_of(args) -> FsPath:
+    """The store a command uses: --store, else the one its spec names by default."""
+    if getattr(args, "store", None):
+        return FsPath(args.store)
+    spec = getattr(args, "spec", None)
+    if spec:
+        return FsPath(spec).with_suffix(".tune.sqlite" if getattr(args, "command", "") == "tune" else ".sqlite")
+    return FsPath("the store")
