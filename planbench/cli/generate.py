@@ -16,9 +16,6 @@ def _cmd_generate(args) -> int:
     name = args.name if args.name is not None else f"{args.kind}-{args.size[0]}x{args.size[1]}"
     fam = Family(args.kind, name, args.size[0], args.size[1], given.get(shape_key, default), args.count, args.problems,
                  args.seed, args.corner)
-    from planbench.writable import require_writable_dir
-
-    require_writable_dir(args.output, "-o")
     files = write_family(fam, args.output, force=args.force)
     maps = sum(f.suffix == ".map" for f in files)
     print(f"{maps} {args.kind} map{'s' if maps != 1 else ''} with {args.problems} problem{'s' if args.problems != 1 else ''} "
