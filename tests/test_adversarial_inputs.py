@@ -661,14 +661,18 @@ def test_a_valid_store_in_an_immutable_folder_reads(tmp_path, store, immutable):
     d = tmp_path / "ro"
     d.mkdir()
     copy = d / "basic.sqlite"
-    with sqlite3.connect(store) as src, sqlite3.connect(copy) as dst:
-        src.backup(dst)
-    with sqlite3.connect(copy) as db:
-        db.execute("PRAGMA journal_mode=WAL")
+    src, dst = sqlite3.connect(store), sqlite3.connect(copy)
+    src.backup(dst)
+    src.close()
+    dst.close()  # the last connection closed: no -wal or -shm file beside it, and the folder cannot make them
+    assert sorted(p.name for p in d.iterdir()) == ["basic.sqlite"]
     immutable(d)
     r = sub_cli("results", copy)
     assert r.returncode == 0, r.stderr
     assert "astar" in r.stdout and "not a planbench result store" not in r.stderr
+    spec = write_spec(tmp_path, BASIC.replace('name = "basic"', 'name = "more"'))
+    msg = sub_one_line(sub_cli("run", spec, "--store", copy, "--serial", "--quiet"))
+    assert "not a planbench result store" not in msg and "cannot write the store" in msg
 
 
 def test_ulimit_during_run_and_report_is_one_line(tmp_path, store):
@@ -679,8 +683,10 @@ def test_ulimit_during_run_and_report_is_one_line(tmp_path, store):
     r = sub_cli("report", store, "-o", tmp_path / "rep", fsize=20000)
     sub_one_line(r)
     valid = tmp_path / "valid.sqlite"  # a valid store that cannot grow: not "not a planbench result store"
-    with sqlite3.connect(store) as src, sqlite3.connect(valid) as dst:
-        src.backup(dst)
+    src, dst = sqlite3.connect(store), sqlite3.connect(valid)
+    src.backup(dst)
+    src.close()
+    dst.close()
     r = sub_cli("run", write_spec(tmp_path, BASIC.replace('name = "basic"', 'name = "other"'), "other.toml"), "--store", valid,
                 "--serial", "--quiet", fsize=4096)
     msg = sub_one_line(r)
