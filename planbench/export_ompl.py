@@ -16,8 +16,10 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import platform
 import re
+import tempfile
 import tomllib
 from dataclasses import dataclass
 from datetime import datetime, timezone
@@ -25,11 +27,13 @@ from pathlib import Path as FsPath
 
 import pandas as pd
 
+from planbench.errors import ReportError
 from planbench.harness.results import load_runs, problem_ids, run_history
 from planbench.harness.spec import DEFAULT_TIME_LIMIT
 from planbench.harness.store import Store
 
-STATUSES = ("solved", "failed", "timeout", "error", "crashed", "invalid")
+STATUSES = ("solved", "failed", "timeout", "error", "crashed", "invalid", "memory")  # appended only: indices stay
+HEADER = "planbench version"  # the first line of every log written here: a file without it is not ours to replace
 STOPPED_BY = ("budget", "cap", "done")  # what ended a run (PlanResult.info["stopped_by"], stored in the run's info)
 
 
@@ -207,8 +211,11 @@ def _log_lines(campaign: str, m: str, pname: str, pr: pd.DataFrame, limits: Limi
     return lines, len(blocks)
 
 
-def write_ompl_logs(store: str | FsPath, output: str | FsPath, campaign: str | None = None) -> list[Exported]:
-    """Write one OMPL benchmark log (one Planner Arena experiment) per problem of the campaign; returns what was written."""
+def write_ompl_logs(store: str | FsPath, output: str | FsPath, campaign: str | None = None,
+                    force: bool = False) -> list[Exported]:
+    """Write one OMPL benchmark log (one Planner Arena experiment) per problem of the campaign; returns what was written.
+    A file in the way that an earlier export did not write is refused unless ``force``, before any log is written; each
+    log is written whole."""
     runs = load_runs(store, campaign)
     runs = runs.assign(_pid=problem_ids(runs))
     out = FsPath(output)
@@ -230,7 +237,38 @@ def write_ompl_logs(store: str | FsPath, output: str | FsPath, campaign: str | N
             path = out.with_name(f"{out.stem}.{_safe(m)}{out.suffix or '.log'}")
         else:
             path = out
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text("\n".join(lines) + "\n")
-        written.append(Exported(path, m, planners, len(pr), pname))
-    return written
+        written.append((Exported(path, m, planners, len(pr), pname), lines))
+    for e, _ in written:
+        _may_replace(e.path, force)
+    for e, lines in written:
+        _write_whole(e.path, "\n".join(lines) + "\n")
+    return [e for e, _ in written]
+
+
+def _may_replace(path: FsPath, force: bool) -> None:
+    """Refuse to overwrite a file that is not a log this command wrote (or a folder, or a link) unless ``force``."""
+    if path.is_dir() or path.is_symlink():
+        raise ReportError(f"{path}: is a {'folder' if path.is_dir() else 'symbolic link'}; give a log file name")
+    if not path.exists() or force:
+        return
+    try:
+        with open(path, "rb") as fh:
+            ours = fh.read(len(HEADER)).decode("ascii", "replace") == HEADER
+    except OSError:
+        ours = False
+    if not ours:
+        raise ReportError(f"{path}: exists and is not an OMPL log planbench wrote; choose another -o name or pass --force")
+
+
+def _write_whole(path: FsPath, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file beside it, so a full disk never leaves half a log."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise

@@ -32,29 +32,46 @@ def _load(reg, kind: str, table, name: str) -> Any:
 
 
 def _entries(reg) -> list[dict[str, Any]]:
-    """Every registered plugin as a plain dict: kind, name, first sentence of its doc, distribution, details."""
+    """Every registered plugin as a plain dict: kind, name, first sentence of its doc, distribution, details. A plugin
+    that cannot be loaded or described (its doc or parameters raise, or are not text) is listed as broken, not shown."""
     from planbench.core.interfaces import describe_params
+    from planbench.errors import PluginError
 
+    def planner_like(kind, name, cls):
+        params = [{"name": p, "type": t, "default": d, "doc": _text(doc)} for p, t, d, doc in describe_params(cls.Params)]
+        return {"kind": kind, "name": name, "doc": _text(first_sentence(cls)),
+                "distribution": reg.origins.get(f"{kind[:-1]}:{name}", ""), "params": params}
+
+    def fmt_entry(name, fmt):
+        return {"kind": "formats", "name": name, "doc": _text(first_sentence(type(fmt))),
+                "distribution": reg.origins.get(f"format:{name}", ""), "suffixes": [_text(x) for x in fmt.suffixes],
+                "writable": bool(fmt.writable)}
+
+    def metric_entry(name, metric):
+        return {"kind": "metrics", "name": name, "doc": _text(metric.doc), "distribution": reg.origins.get(f"metric:{name}", "")}
+
+    jobs = [(kind, name, lambda k=kind, n=name, t=table: planner_like(k, n, t[n]))
+            for kind, table in (("planners", reg.planners), ("smoothers", reg.smoothers)) for name in sorted(table)]
+    jobs += [("formats", name, lambda n=name: fmt_entry(n, reg.formats[n])) for name in sorted(reg.formats)]
+    jobs += [("metrics", name, lambda n=name: metric_entry(n, reg.metrics[n])) for name in sorted(reg.metrics)]
     out: list[dict[str, Any]] = []
-    for kind, table in (("planners", reg.planners), ("smoothers", reg.smoothers)):
-        for name in sorted(table):
-            cls = _load(reg, kind[:-1], table, name)
-            if cls is None:
-                continue
-            params = [{"name": p, "type": t, "default": d, "doc": doc} for p, t, d, doc in describe_params(cls.Params)]
-            out.append({"kind": kind, "name": name, "doc": first_sentence(cls),
-                        "distribution": reg.origins.get(f"{kind[:-1]}:{name}", ""), "params": params})
-    for name in sorted(reg.formats):
-        fmt = _load(reg, "format", reg.formats, name)
-        if fmt is None:
-            continue
-        out.append({"kind": "formats", "name": name, "doc": first_sentence(type(fmt)),
-                    "distribution": reg.origins.get(f"format:{name}", ""), "suffixes": list(fmt.suffixes),
-                    "writable": bool(fmt.writable)})
-    for name in sorted(reg.metrics):
-        out.append({"kind": "metrics", "name": name, "doc": reg.metrics[name].doc,
-                    "distribution": reg.origins.get(f"metric:{name}", "")})
+    for kind, name, job in jobs:
+        try:
+            out.append(job())
+        except PluginError as exc:  # a declared plugin that fails to load: its own one-line reason
+            reg.broken[f"{kind[:-1]}:{name}"] = str(exc)
+        except Exception as exc:  # a plugin's description is the plugin's: it must not take the listing down
+            reg.broken[f"{kind[:-1]} {name}"] = f"cannot be described: {type(exc).__name__}: {str(exc)[:200]}"
     return out
+
+
+def _text(v: Any) -> str:
+    """A plugin's description as text; anything but a string (or None) is the plugin's mistake."""
+    if v is None:
+        return ""
+    if not isinstance(v, str):
+        raise TypeError(f"expected text, got {type(v).__name__}")
+    return v
 
 
 def _jsonable(v: Any) -> Any:

@@ -13,11 +13,12 @@ from planbench.core.model import Path
 from planbench.evaluate import smoothed_values
 from planbench.harness import provenance
 from planbench.metrics import convergence_generation, path_metrics
+from planbench.plaintext import plain
 from planbench.seeds import INT64_MAX
 
 from planbench.harness.progress import Progress
 from planbench.harness.spec import CampaignSpec
-from planbench.harness.store import Store, store_lock
+from planbench.harness.store import RUN_STATUSES, Store, store_lock
 from planbench.harness.tasks import Task, expand
 from planbench.referee import check_path
 
@@ -160,6 +161,11 @@ def referee_again(task: Task, record: dict[str, Any], metrics) -> None:
     if out is None:
         return
     problem = task.problem()
+    if str(out.status) not in RUN_STATUSES:  # a plugin's own word: recorded as the run's error, with what it said
+        out.reason = (f"harness: the planner returned status {str(out.status)[:60]!r}, not one of {', '.join(RUN_STATUSES)}"
+                      + (f"; {out.reason}" if out.reason else ""))
+        out.status, out.valid, out.metrics, out.smoothed, out.convergence_generation = "error", False, {}, None, math.nan
+        return
     bad = _too_long(out) or _sanitise(out, record)
     if bad and out.path is not None and len(out.path) > 1000:
         out.path = None  # never store what was refused for its size
@@ -204,8 +210,8 @@ def _sanitise(out, record: dict[str, Any]) -> str | None:
     """Numbers a plugin returned that the store cannot hold or that make no sense: the run is invalid."""
     iters = _as_int64(out.iterations)
     if iters is None:
-        out.iterations = 0
-        return f"iterations = {str(out.iterations)[:40]} is not a whole number in 0..2**63-1"
+        given, out.iterations = out.iterations, 0
+        return f"iterations = {plain(given)[:40]} is not a whole number in 0..2**63-1"
     out.iterations = iters
     history = _finite_list(out.history)
     if history is None:
