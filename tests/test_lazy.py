@@ -68,8 +68,8 @@ def test_plan_parent_imports_only_what_plan_needs():
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["valid"] is True
     assert _tops(mods) & {"pandas", "matplotlib", "ompl", "seaborn", "dask", "optuna"} == set()
-    # numba itself loads the scipy package and scipy.linalg's BLAS; nothing of planbench's asks for more of scipy
-    assert {m for m in mods if m.split(".")[:2][-1] in ("stats", "ndimage", "sparse", "interpolate", "spatial",
+    # numba itself loads the scipy package and scipy.linalg's BLAS; the referee's clearance field adds scipy.ndimage
+    assert {m for m in mods if m.split(".")[:2][-1] in ("stats", "sparse", "interpolate", "spatial",
                                                         "optimize", "special") and m.startswith("scipy.")} == set()
     # only the search plugin's implementation is imported, not ACO's engine, the smoothers or OMPL's planners
     assert "planbench_search.planners" in mods
@@ -219,19 +219,3 @@ def test_first_run_note_when_numba_has_no_cache(tmp_path):
     assert r.returncode == 0, r.stderr
     assert r.stdout.split() == ["True", "True", "True", "False", "True"]
 
-
-def test_distance_transform_matches_scipy_exactly():
-    """The referee's compiled distance transform gives scipy's numbers bit for bit (so no metric moves)."""
-    import numpy as np
-    from scipy.ndimage import distance_transform_edt
-
-    from planbench.core.edt import centre_distance
-
-    rng = np.random.default_rng(3)
-    shapes = [(1, 1), (1, 9), (9, 1), (2, 3), (40, 40), (17, 63), (128, 96)]
-    for i, (h, w) in enumerate(shapes * 4):
-        occ = rng.random((h, w)) < (0.002, 0.05, 0.3, 0.9)[i % 4]
-        occ[rng.integers(h), rng.integers(w)] = True
-        assert np.array_equal(centre_distance(occ), distance_transform_edt(~occ))
-    assert np.isinf(centre_distance(np.zeros((3, 4), dtype=bool))).all()
-    assert centre_distance(np.eye(3, dtype=bool))[0, 2] == np.sqrt(2)

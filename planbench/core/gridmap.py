@@ -148,12 +148,17 @@ class GridMap:
     def centre_distance(self) -> np.ndarray:
         """float [H, W]: distance from each cell centre to the nearest occupied cell centre (inf without any).
 
-        One exact Euclidean distance transform per map (planbench.core.edt, compiled: no scipy in the referee),
-        so ``min_clearance`` bounds every point in O(1) and measures exactly only the few that can hold the minimum.
+        One Euclidean distance transform per map (scipy.ndimage, imported here, not at start-up, so commands that
+        referee nothing never load it), so ``min_clearance`` bounds every point in O(1) and measures exactly only the
+        few that can hold the minimum. scipy's transform is kept rather than a compiled one of our own: it costs
+        ``plan`` about 0.7 s CPU of import, which is not worth a second implementation to keep exact.
         """
-        from planbench.core.edt import centre_distance
+        if not self.occupied.any():
+            dist = np.full(self.occupied.shape, np.inf)
+        else:
+            from scipy.ndimage import distance_transform_edt
 
-        dist = centre_distance(self.occupied)
+            dist = np.ascontiguousarray(distance_transform_edt(~self.occupied), dtype=np.float64)
         dist.setflags(write=False)
         return dist
 
