@@ -112,9 +112,14 @@ def read_with(fmt: MapFormat, p: FsPath, time_limit: float | None = None) -> Gri
     return grid
 
 
-def read_map(path: str | FsPath, formats: dict[str, MapFormat], diagonal: str | None = None,
+def read_map(path: str | FsPath, formats: Mapping[str, MapFormat] | None = None, diagonal: str | None = None,
              time_limit: float | None = None) -> GridMap:
-    """Load a map file with the format its suffix names; ``diagonal`` overrides the file's corner rule."""
+    """Load a map file with the format its suffix names (the installed formats by default); ``diagonal`` overrides
+    the file's corner rule."""
+    if formats is None:
+        from planbench.registry import registry
+
+        formats = registry().formats
     p = require_map_file(path)
     grid = read_with(format_for(p, formats), p, time_limit)
     return grid.with_diagonal(diagonal) if diagonal else grid

@@ -446,6 +446,14 @@ def test_huge_start_heading_is_refused_and_a_large_one_wrapped_for_planner_and_r
     assert _parse(tmp_path, body.format(h="-3.0")).maps[0].start_heading == -3.0  # within one turn: kept as written
 
 
+def test_campaign_start_heading_is_checked_and_wrapped_like_a_map_entrys(tmp_path):
+    body = BASIC.replace("time_limit = 60", "time_limit = 60\nstart_heading = {h}")
+    with pytest.raises(SpecError, match="start_heading = 1e\\+16 is not a usable angle"):
+        _parse(tmp_path, body.format(h="1e16"))
+    ex = _parse(tmp_path, body.format(h="7.0")).experiments[0]
+    assert ex.start_heading == pytest.approx(7.0 - 2 * math.pi, abs=1e-12)
+
+
 def test_memory_limit_beyond_any_machine_is_refused(tmp_path):
     body = BASIC.replace("time_limit = 60", "time_limit = 60\nmemory_limit = {m}")
     with pytest.raises(SpecError, match="memory_limit = 1e\\+300 MiB is beyond"):

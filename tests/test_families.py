@@ -282,7 +282,7 @@ def test_a_store_from_before_families_reads_with_one_map_per_entry(tmp_path):
     assert "grid" in {r[1] for r in sqlite3.connect(store).execute("PRAGMA table_info(runs)")}
 
 
-def test_a_family_entry_exports_as_one_ompl_log_with_a_problem_per_run(tmp_path):
+def test_a_family_entry_exports_one_planner_arena_experiment_per_problem(tmp_path):
     import sqlite3
 
     from planbench.export_ompl import write_ompl_logs
@@ -291,17 +291,20 @@ def test_a_family_entry_exports_as_one_ompl_log_with_a_problem_per_run(tmp_path)
     spec = load_spec(_family_spec(tmp_path, MAPS, PLANNERS), reg)
     run_campaign(spec, tmp_path / "f.sqlite", SerialExecutor(), reg, quiet=True)
     logs = write_ompl_logs(tmp_path / "f.sqlite", tmp_path / "f.log")
-    assert [(e.map, e.runs) for e in logs] == [("random-24", 24), ("maze-19", 12)]
-    assert "6 problems (run property 'problem')" in logs[0].path.read_text()
+    per_map: dict[str, list[int]] = {}
+    for e in logs:
+        per_map.setdefault(e.map, []).append(e.runs)
+    assert per_map == {"random-24": [4] * 6, "maze-19": [4] * 3}  # A* and Theta* once, ACO twice, on every problem
+    assert len({e.path for e in logs}) == 9
     db = tmp_path / "arena.db"
     s = subprocess.run([str(Path(sys.executable).parent / "ompl_benchmark_statistics"), "-d", str(db),
                         *(str(e.path) for e in logs)], capture_output=True, text=True)
     assert s.returncode == 0, s.stderr + s.stdout
     con = sqlite3.connect(db)
-    got = con.execute("SELECT e.name, COUNT(DISTINCT r.problem) FROM runs r JOIN experiments e ON r.experimentid = e.id "
-                      "GROUP BY e.name ORDER BY e.name").fetchall()
+    got = con.execute("SELECT COUNT(*), COUNT(DISTINCT name) FROM experiments").fetchone()
+    runs = con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
     con.close()
-    assert got == [("maze-19", 3), ("random-24", 6)]
+    assert got == (9, 9) and runs == 36
 
 
 def test_a_family_report_draws_its_maps_and_never_pools_lengths(tmp_path):

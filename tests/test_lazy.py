@@ -69,8 +69,9 @@ def test_plan_parent_imports_only_what_plan_needs():
     assert json.loads(r.stdout)["valid"] is True
     assert _tops(mods) & {"pandas", "matplotlib", "ompl", "seaborn", "dask", "optuna"} == set()
     # numba itself loads the scipy package and scipy.linalg's BLAS; the referee's clearance field adds scipy.ndimage
+    # (and the parts of scipy.special it loads)
     assert {m for m in mods if m.split(".")[:2][-1] in ("stats", "sparse", "interpolate", "spatial",
-                                                        "optimize", "special") and m.startswith("scipy.")} == set()
+                                                        "optimize") and m.startswith("scipy.")} == set()
     # only the search plugin's implementation is imported, not ACO's engine, the smoothers or OMPL's planners
     assert "planbench_search.planners" in mods
     assert {"planbench_aco.engine", "planbench_smooth.bspline", "planbench_ompl.planners",

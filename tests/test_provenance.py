@@ -73,3 +73,18 @@ def test_a_store_without_provenance_says_so(tmp_path):
     md = (out / "report.md").read_text()
     assert "records no environment for these runs" in md
     assert "Not recorded at run time, resolved now from the stored overrides" in md and "e/aco" in md
+
+
+def test_task_table_states_the_robot_pose_budget_and_what_ended_each_run():
+    """Constructed runs: the counts of budget / cap / done come from each run's info, the task from the spec."""
+    from planbench.report.provenance import task_table
+
+    info = ['{"stopped_by": "budget"}'] * 3 + ['{"stopped_by": "cap"}'] + [None] + ['{"stopped_by": "done"}'] * 2
+    runs = pd.DataFrame({"experiment": ["anytime"] * 5 + ["kin"] * 2, "label": ["aco"] * 5 + ["hybrid"] * 2, "info": info})
+    meta = {"anytime": {"budget": 0.5}, "kin": {"turning_radius": 1.5, "robot_radius": 0.2}}
+    t = task_table(runs, meta, {"robot_radius": 0.1}).set_index("experiment")
+    assert t.loc["anytime", "robot"] == "disc of radius 0.1" and t.loc["kin", "robot"] == "disc of radius 0.2"
+    assert t.loc["anytime", "start pose"] == "free (geometric paths)" and t.loc["kin", "start pose"] == "facing the goal"
+    assert t.loc["anytime", "budget s"] == "0.5" and t.loc["kin", "budget s"] == "-"
+    assert (t.loc["anytime", "ended by budget"], t.loc["anytime", "ended by a cap"], t.loc["anytime", "not recorded"]) == (3, 1, 1)
+    assert (t.loc["kin", "finished"], t.loc["kin", "runs"]) == (2, 2)

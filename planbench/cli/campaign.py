@@ -183,11 +183,11 @@ def add_commands(sub) -> None:
     add_report_options(s)
     s.set_defaults(func=_cmd_report)
 
-    s = sub.add_parser("export", help="write a store as OMPL benchmark logs (one per map) for ompl_benchmark_statistics")
+    s = sub.add_parser("export", help="write a store as OMPL benchmark logs (one per problem) for ompl_benchmark_statistics")
     s.add_argument("format", choices=["ompl"])
     s.add_argument("store")
     s.add_argument("--campaign")
-    s.add_argument("-o", "--output", required=True, help="log file (FILE.<map>.log per map when there are several)")
+    s.add_argument("-o", "--output", required=True, help="log file (FILE.<map>.log per map, FILE.<map>.<problem>.log per problem, when there are several)")
     s.add_argument("--force", action="store_true", help="replace files in the way that an earlier export did not write")
     s.set_defaults(func=_cmd_export)
 

@@ -144,6 +144,7 @@ def check_plot_target(target: str) -> None:
     require_writable_file(p, "--plot")
 
 
+@one_line
 def _cmd_check_map(args) -> int:
     from planbench.core.model import Problem
     from planbench.formats import read_map
@@ -189,7 +190,7 @@ def add_commands(sub) -> None:
 
     s = sub.add_parser("check-map", help="size, obstacle ratio, reachability and optimum for both corner rules")
     s.add_argument("map")
-    s.add_argument("--time-limit", type=positive_seconds, default=CHECK_TIME_LIMIT,
+    s.add_argument("--time-limit", type=time_limit_seconds, default=CHECK_TIME_LIMIT,
                    help=f"seconds the map's format plugin may take to read it (default {CHECK_TIME_LIMIT:g})")
     s.add_argument("--start")
     s.add_argument("--goal")

@@ -20,17 +20,6 @@ def first_sentence(obj: Any) -> str:
     return _SENTENCE_END.split(paragraph, 1)[0] if paragraph else ""
 
 
-def _load(reg, kind: str, table, name: str) -> Any:
-    """The plugin object, or None with the load error kept in ``reg.broken`` (a listing shows the others)."""
-    from planbench.errors import PluginError
-
-    try:
-        return table[name]
-    except PluginError as exc:
-        reg.broken[f"{kind}:{name}"] = str(exc)
-        return None
-
-
 def _entries(reg) -> list[dict[str, Any]]:
     """Every registered plugin as a plain dict: kind, name, first sentence of its doc, distribution, details. A plugin
     that cannot be loaded or described (its doc or parameters raise, or are not text) is listed as broken, not shown."""

@@ -538,7 +538,7 @@ def main() -> None:
         except (_Closed, EOFError):
             sys.stderr.flush()
             os._exit(0)  # a plugin's leftover non-daemon thread must not keep the child alive
-        task = message if isinstance(message, Task) else message[1]
+        task = message if isinstance(message, Task) else next((m for m in message[1:] if isinstance(m, Task)), None)
         limit_memory(getattr(task, "memory_limit", None))
         try:
             record = _handle(message)

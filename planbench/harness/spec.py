@@ -15,6 +15,7 @@ from typing import Any
 from planbench.core.gridmap import CORNER_RULES
 from planbench.errors import PlanbenchError, SpecError
 from planbench.generate.family import DEFAULT_PROBLEMS, KINDS, Family
+from planbench.processes import MAX_MEMORY_LIMIT
 from planbench.seeds import INT64_MAX
 
 CAMPAIGN_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "time_limit": (int, float), "description": str,
@@ -36,7 +37,6 @@ DEFAULT_TIME_LIMIT = 300.0
 MAX_RUNS = 1_000_000
 PAPER_TABLES = ("3", "6-8")  # the NMS-EACO paper's tables a report can print beside ours
 MAX_HEADING = 1e4  # radians; a larger heading has lost its angle to rounding (1e16 rad is 2 rad from its neighbours)
-MAX_MEMORY_MIB = 2.0 ** 40  # 1 EiB: more than any machine holds, still a limit the OS can set
 
 
 @dataclass(frozen=True)
@@ -380,7 +380,7 @@ def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults
         raise SpecError(f"{file}: {where}: runs must be at most {MAX_RUNS}, got {runs}")
     seed = _number(file, where, t, "seed", defaults.get("seed", 0), 0)
     robot = _number(file, where, t, "robot_radius", defaults.get("robot_radius", 0.0), 0)
-    heading = t.get("start_heading", defaults.get("start_heading"))
+    heading = _heading(file, where, {**defaults, **t}, "start_heading")
     most = max([runs] + [p.runs or 0 for p in planners])
     if seed + most - 1 > INT64_MAX:
         raise SpecError(f"{file}: {where}: seeds run from seed to seed + runs - 1, which must stay <= 2**63 - 1; got seed {seed}")
@@ -393,7 +393,7 @@ def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults
         budget=float(budget) if budget is not None else None,
         description=t.get("description", ""),
         robot_radius=float(robot),
-        start_heading=float(heading) if heading is not None else None,
+        start_heading=heading,
         turning_radius=float(t["turning_radius"]) if "turning_radius" in t else None,
     )
 
@@ -447,9 +447,9 @@ def parse_spec(text: str, file: FsPath, registry, tuned: str | FsPath | None = N
                         "label (see the file's [\"LABEL\"] headers)")
     limit = float(_number(file, "[campaign]", camp, "time_limit", DEFAULT_TIME_LIMIT, 0, strict=True))
     memory = _number(file, "[campaign]", camp, "memory_limit", None, 0, strict=True)
-    if memory is not None and memory > MAX_MEMORY_MIB:
+    if memory is not None and memory > MAX_MEMORY_LIMIT:
         raise SpecError(f"{file}: [campaign]: memory_limit = {memory:g} MiB is beyond what a machine holds (at most "
-                        f"{MAX_MEMORY_MIB:g}); give the MiB one run may allocate, or leave the key out for no limit")
+                        f"{MAX_MEMORY_LIMIT:g}, 1 PiB); give the MiB one run may allocate, or leave the key out for no limit")
     return CampaignSpec(
         name=name,
         experiments=tuple(experiments),

@@ -121,7 +121,7 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
         if readings is not None:
             sections.append(readings)
         sections.append(_failures(runs))
-        sections.append(_what_ran(runs, sessions))
+        sections.append(_what_ran(runs, sessions, meta, camp_doc))
         title = f"planbench report: {campaign}"
         _write_markdown(folder, title, sections)
         _write_html(folder, title, sections)
@@ -467,10 +467,15 @@ def _readings(runs: pd.DataFrame, sessions) -> Section | None:
     return s
 
 
-def _what_ran(runs: pd.DataFrame, sessions) -> Section:
+def _what_ran(runs: pd.DataFrame, sessions, meta: dict, camp_doc: dict) -> Section:
     """What ran and where, as the store recorded it when the runs were made (never the rendering machine's)."""
     s = Section("What ran")
     s.text(provenance.run_dates(runs))
+    s.table("what-ran-task", provenance.task_table(runs, meta, camp_doc),
+            "The task each entry faced, one per experiment: the robot every path was refereed as (a disc keeps at "
+            "least its radius from every obstacle), the start pose of kinematic entries, the time budget per run and "
+            "the turning radius; and what ended its runs, as each planner recorded it: the budget, a cap (iterations "
+            "or nodes), or the planner finishing by itself (`not recorded`: a planner that does not say, or a failed run).")
     env = provenance.environment_table(sessions, runs)
     if env.empty:
         s.text("The store records no environment for these runs (they were made before planbench recorded it): "

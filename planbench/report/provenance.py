@@ -130,3 +130,40 @@ def _resolve(ex: str, label: str, g: pd.DataFrame, registry) -> dict:
     return {"planner": name, "distribution": dist, "distribution version": _version(dist) if dist else "",
             "planner version": str(r.get("planner_version", "")), "params": params, "smoother": smoother,
             "smoother params": sm_params}
+
+
+def _stopped_by(info) -> str | None:
+    """What ended a run, as the planner recorded it (``info["stopped_by"]``: budget, cap or done)."""
+    if not isinstance(info, str) or "stopped_by" not in info:
+        return None
+    try:
+        v = json.loads(info).get("stopped_by")
+    except (ValueError, AttributeError):
+        return None
+    return v if v in ("budget", "cap", "done") else None
+
+
+def task_table(runs: pd.DataFrame, meta: dict[str, dict], camp: dict) -> pd.DataFrame:
+    """Per experiment and entry, the task every planner of it faced (robot, start pose, budget, turning radius) and
+    what ended its runs: the budget, a cap (iterations, nodes) or the planner finishing, counted from the runs."""
+    rows = []
+    for (ex, label), g in runs.groupby(["experiment", "label"], sort=False):
+        m = {**{k: camp[k] for k in ("robot_radius", "start_heading", "budget") if k in camp}, **meta.get(ex, {})}
+        robot = float(m.get("robot_radius", 0) or 0)
+        if "start_heading" in m:
+            pose = f"{float(m['start_heading']):.4g} rad"
+        else:
+            pose = "facing the goal" if "turning_radius" in m else "free (geometric paths)"
+        ended = g["info"].map(_stopped_by).value_counts()
+        budget = m.get("budget")
+        rows.append({
+            "experiment": ex, "algorithm": label,
+            "robot": f"disc of radius {robot:g}" if robot > 0 else "point",
+            "start pose": pose,
+            "budget s": f"{float(budget):g}" if budget is not None else "-",
+            "turning radius": f"{float(m['turning_radius']):g}" if "turning_radius" in m else "-",
+            "runs": len(g),
+            "ended by budget": int(ended.get("budget", 0)), "ended by a cap": int(ended.get("cap", 0)),
+            "finished": int(ended.get("done", 0)), "not recorded": int(len(g) - ended.sum()),
+        })
+    return pd.DataFrame(rows)
