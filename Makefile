@@ -10,10 +10,10 @@ $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
-	$(MAKE) --no-print-directory warm
+	test -n "$(NO_WARM)" || $(MAKE) --no-print-directory warm
 	touch $(STAMP)
 
-# Compile (and cache) numba's kernels once, with the README's first commands, so that they answer at once later.
+# Compile (and cache) numba's kernels once (`make setup NO_WARM=1` skips it), with the README's first commands, so that they answer at once later.
 # `plan` exits 1 when a capped ACO run finds no path: that still compiled everything it needed.
 WARM_PLAN := $(BIN)/planbench plan maps/map2.txt --start 0,0 --goal 39,39
 warm:

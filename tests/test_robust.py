@@ -463,7 +463,9 @@ def test_fresh_clone_plugin_campaign_from_parent_folder(tmp_path):
     clone = parent / "planbench"
     subprocess.run(["git", "clone", "--quiet", str(ROOT), str(clone)], check=True, timeout=120)
     env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "VIRTUAL_ENV"))}
-    r = subprocess.run(["make", "-C", str(clone), "setup"], capture_output=True, text=True, env=env, timeout=900)
+    # NO_WARM=1: the kernels compile on first use instead (make warm is the README's plan, covered by make setup itself)
+    r = subprocess.run(["make", "-C", str(clone), "setup", "NO_WARM=1"], capture_output=True, text=True, env=env,
+                       timeout=900)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     plugin = tmp_path / "pf-plugin"
     (plugin / "pf_astar").mkdir(parents=True)
