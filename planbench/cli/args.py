@@ -143,3 +143,14 @@ def _store_of(args) -> FsPath:
     if spec:
         return FsPath(spec).with_suffix(".tune.sqlite" if getattr(args, "command", "") == "tune" else ".sqlite")
     return FsPath("the store")
+
+
+def workers(text: str) -> int:
+    """argparse type: a whole number of worker processes, at least 1."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
+    return v

@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path as FsPath
 
-from planbench.cli.args import one_line
+from planbench.cli.args import one_line, workers
 
 DEFAULT_STORE = "results.sqlite"
 
@@ -19,18 +19,6 @@ def _refuse_tune_store(store: str) -> None:
         raise StoreError(f"{store}: holds the tuning runs of {tunes[0]!r}; give the campaign its own --store "
                          "(a tune keeps its studies in SPEC.tune.sqlite)")
 
-
-def _workers(text: str) -> int:
-    """argparse type: a whole number of worker processes, at least 1."""
-    import argparse
-
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
-    return v
 
 
 @one_line
@@ -157,7 +145,7 @@ def add_commands(sub) -> None:
     s = sub.add_parser("run", help="run (or resume) a campaign spec into a SQLite store")
     s.add_argument("spec")
     s.add_argument("--store", help="SQLite file (default: the spec's name with .sqlite)")
-    s.add_argument("--workers", type=_workers, default=None, help="worker processes, >= 1 (default: one per core)")
+    s.add_argument("--workers", type=workers, default=None, help="worker processes, >= 1 (default: one per core)")
     s.add_argument("--dask", metavar="ADDR", help="tcp://HOST:PORT of a Dask scheduler, or 'local' for an embedded cluster")
     s.add_argument("--serial", action="store_true",
                    help="run in this process, for debugging: no isolation, time_limit and memory_limit are NOT enforced "
@@ -197,7 +185,7 @@ def add_commands(sub) -> None:
     s.add_argument("--spec", help="another spec file instead of reports/NAME.toml")
     s.add_argument("--store", help="SQLite store (default: next to the spec)")
     s.add_argument("-o", "--output", help="output folder (default: reports/NAME/)")
-    s.add_argument("--workers", type=_workers, default=None)
+    s.add_argument("--workers", type=workers, default=None)
     s.add_argument("--dask", metavar="ADDR")
     s.add_argument("--quiet", action="store_true")
     s.add_argument("--retry-failed", action="store_true", help="also recompute stored failed runs")

@@ -6,7 +6,7 @@ import math
 import sys
 from pathlib import Path as FsPath
 
-from planbench.cli.args import one_line
+from planbench.cli.args import one_line, workers
 
 MAX_TRIALS = 100_000
 MAX_SEED = 2**32 - 1 - MAX_TRIALS  # trial n samples with seed + n, and TPE's numpy generator takes 32-bit seeds
@@ -44,16 +44,6 @@ def _penalty(text: str) -> float:
         raise argparse.ArgumentTypeError(f"must be a finite number >= 0 (a gap %%), got {text}")
     return v
 
-
-def _workers(text: str) -> int:
-    """argparse type: sandboxed worker processes, at least 1."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
-    return v
 
 
 @one_line
@@ -99,7 +89,7 @@ def add_commands(sub) -> None:
                    help="gap %% (>= 0) counted for a run without a valid path (default 100)")
     s.add_argument("--store", help="SQLite file for the studies and their runs (default: the spec's name with .tune.sqlite)")
     g = s.add_mutually_exclusive_group()
-    g.add_argument("--workers", type=_workers, default=None, help="sandboxed worker processes (default: one per core)")
+    g.add_argument("--workers", type=workers, default=None, help="sandboxed worker processes (default: one per core)")
     g.add_argument("--dask", metavar="ADDR", help="tcp://HOST:PORT of a Dask scheduler, or 'local'")
     s.add_argument("--serial", action="store_true", help="run in this process, for debugging: no isolation, no time or memory limit")
     s.add_argument("--quiet", action="store_true", help="no progress output")
