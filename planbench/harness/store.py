@@ -339,8 +339,8 @@ def store_lock(path: str | FsPath):
         lock.parent.mkdir(parents=True, exist_ok=True)
         f = open(lock, "a+")
     except OSError as exc:
-        raise StoreError(f"{path}: cannot write the store: its lock file {lock.name} cannot be made in "
-                         f"{str(lock.parent)!r} ({exc.strerror or exc}); a read-only folder can be read "
+        raise StoreError(f"{path}: cannot write the store (cannot open its lock file {lock.name} in "
+                         f"{str(lock.parent)!r}: {exc.strerror or exc}); a read-only folder can be read "
                          "(results, report) but not run into: give another --store") from None
     try:
         fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
