@@ -100,15 +100,25 @@ def mebibytes(text: str) -> float:
     return v
 
 
-def run_seed(text: str) -> int:
-    """argparse type: a run seed, a whole number in 0..2**63-1 (used whole, never reduced)."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if not 0 <= v <= SEED_MAX:
-        raise argparse.ArgumentTypeError(f"must be between 0 and 2**63-1, got {text}")
-    return v
+def whole_number(low: int, high: int | None = None, shown: str | None = None):
+    """An argparse type for a whole number in low..high (no upper bound when high is None); ``shown`` writes the
+    range in the error (e.g. '2**63-1'). One factory, so every count and seed argument says the same thing."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if high is None and v < low:
+            raise argparse.ArgumentTypeError(f"must be >= {low}, got {v}")
+        if high is not None and not low <= v <= high:
+            raise argparse.ArgumentTypeError(f"must be between {low} and {shown or f'{high:,}'}, got {text}")
+        return v
+
+    return parse
+
+
+run_seed = whole_number(0, SEED_MAX, "2**63-1")  # a run seed, used whole, never reduced
+workers = whole_number(1)  # worker processes
 
 
 def one_line(fn):
@@ -143,14 +153,3 @@ def _store_of(args) -> FsPath:
     if spec:
         return FsPath(spec).with_suffix(".tune.sqlite" if getattr(args, "command", "") == "tune" else ".sqlite")
     return FsPath("the store")
-
-
-def workers(text: str) -> int:
-    """argparse type: a whole number of worker processes, at least 1."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
-    return v

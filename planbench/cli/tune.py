@@ -6,32 +6,14 @@ import math
 import sys
 from pathlib import Path as FsPath
 
-from planbench.cli.args import one_line, workers
+from planbench.cli.args import one_line, whole_number, workers
 
 MAX_TRIALS = 100_000
 MAX_SEED = 2**32 - 1 - MAX_TRIALS  # trial n samples with seed + n, and TPE's numpy generator takes 32-bit seeds
 
 
-def _seed(text: str) -> int:
-    """argparse type: the TPE seed, a whole number in 0..MAX_SEED."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if not 0 <= v <= MAX_SEED:
-        raise argparse.ArgumentTypeError(f"must be between 0 and {MAX_SEED}, got {text}")
-    return v
-
-
-def _trials(text: str) -> int:
-    """argparse type: trials per planner entry, a whole number in 1..MAX_TRIALS."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if not 1 <= v <= MAX_TRIALS:
-        raise argparse.ArgumentTypeError(f"must be between 1 and {MAX_TRIALS:,}, got {text}")
-    return v
+_seed = whole_number(0, MAX_SEED, str(MAX_SEED))  # the TPE seed
+_trials = whole_number(1, MAX_TRIALS)  # trials per planner entry
 
 
 def _penalty(text: str) -> float:
