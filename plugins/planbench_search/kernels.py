@@ -240,8 +240,72 @@ def centres_collide(occ, x0, y0, x1, y1, closed) -> bool:
 
 
 @numba.njit(cache=True)
-def thetastar(occ, cut, mask, sx, sy, gx, gy, g, parent, heap):
+def _box_distance(px, py, qx, qy, bx, by) -> float:
+    """Exact distance from segment p-q to the unit square [bx, bx+1] x [by, by+1] (0 when they meet)."""
+    t0, t1 = 0.0, 1.0
+    hit = True
+    for axis in range(2):
+        d = qx - px if axis == 0 else qy - py
+        a = px if axis == 0 else py
+        low = bx if axis == 0 else by
+        if d == 0.0:
+            if a < low or a > low + 1.0:
+                hit = False
+            continue
+        ta = (low - a) / d
+        tb = (low + 1.0 - a) / d
+        if ta > tb:
+            ta, tb = tb, ta
+        t0 = max(t0, ta)
+        t1 = min(t1, tb)
+    if hit and t0 <= t1:
+        return 0.0
+    best = np.inf
+    for k in range(2):  # segment ends to the square
+        x = px if k == 0 else qx
+        y = py if k == 0 else qy
+        ex = max(bx - x, 0.0, x - bx - 1.0)
+        ey = max(by - y, 0.0, y - by - 1.0)
+        best = min(best, math.hypot(ex, ey))
+    dx = qx - px
+    dy = qy - py
+    n = dx * dx + dy * dy
+    for cx in range(2):  # square corners to the segment
+        for cy in range(2):
+            x = bx + cx
+            y = by + cy
+            t = 0.0 if n == 0.0 else min(1.0, max(0.0, ((x - px) * dx + (y - py) * dy) / n))
+            best = min(best, math.hypot(x - px - t * dx, y - py - t * dy))
+    return best
+
+
+@numba.njit(cache=True)
+def disc_sight(occ, x0, y0, x1, y1, r) -> bool:
+    """Whether the segment between the centres of cells (x0, y0) and (x1, y1) keeps clearance ``r`` from every
+    occupied square and the map edge: each column the widened segment crosses, only the rows it can reach."""
+    h, w = occ.shape
+    ax, ay, bx, by = x0 + 0.5, y0 + 0.5, x1 + 0.5, y1 + 0.5
+    for cx in range(int(math.floor(min(ax, bx) - r)), int(math.floor(max(ax, bx) + r)) + 1):
+        if ax == bx:
+            ylo, yhi = min(ay, by), max(ay, by)
+        else:
+            ta = min(1.0, max(0.0, (cx - r - ax) / (bx - ax)))
+            tb = min(1.0, max(0.0, (cx + 1.0 + r - ax) / (bx - ax)))
+            ya, yb = ay + ta * (by - ay), ay + tb * (by - ay)
+            ylo, yhi = min(ya, yb), max(ya, yb)
+        for cy in range(int(math.floor(ylo - r)), int(math.floor(yhi + r)) + 1):
+            if cx < 0 or cy < 0 or cx >= w or cy >= h or occ[cy, cx]:
+                if _box_distance(ax, ay, bx, by, float(cx), float(cy)) < r:
+                    return False
+    return True
+
+
+@numba.njit(cache=True)
+def thetastar(occ, cut, mask, sx, sy, gx, gy, g, parent, heap, r=0.0):
     """Theta* with re-opening: any-angle parents through line of sight, never longer than the octile optimum.
+
+    ``r`` > 0 plans for a disc robot of that radius: ``mask`` is then the inflated map's move mask and a shortcut
+    needs ``disc_sight`` (clearance r along the segment) instead of the point's line of sight between centres.
 
     Nodes are re-opened when their g improves and the search stops only when the smallest f on the
     open list reaches g(goal); with the admissible Euclidean heuristic this makes the result no longer
@@ -284,7 +348,9 @@ def thetastar(occ, cut, mask, sx, sy, gx, gy, g, parent, heap):
                 via = g[p] + math.hypot(vx - px, vy - py)
                 # Line of sight only matters when the shortcut would improve v: skipping it otherwise
                 # changes nothing (cand >= via >= g[v] either way) and saves most of the checks.
-                if via < cand and via < g[v] - 1e-12 and not centres_collide(occ, px, py, vx, vy, closed_rule):
+                if via < cand and via < g[v] - 1e-12 and (
+                        disc_sight(occ, px, py, vx, vy, r) if r > 0.0
+                        else not centres_collide(occ, px, py, vx, vy, closed_rule)):
                     cand = via
                     par = p
             if cand < g[v] - 1e-12:
