@@ -269,3 +269,19 @@ def test_wilcoxon_says_when_a_planner_is_behind_only_through_its_failures():
     text = suite_stats.wilcoxon_sentence(table.reset_index(), "ref")
     assert "both solved: length on the problems both solved): ref is significantly shorter than o (Holm p = 0.031" in text
     assert "counting for the solver): ref is significantly longer than o" in text
+
+
+def test_wilcoxon_by_signed_rank_pattern_is_scipys_answer_exactly():
+    """The pattern cache (signed ranks + zeros) gives scipy's W and p to the bit, ties and zeros included."""
+    from planbench.report.suite_stats import wilcoxon
+
+    rng = np.random.default_rng(0)
+    for i in range(600):
+        n = int(rng.integers(1, 40))
+        d = np.round(rng.normal(size=n) * rng.choice([1, 3]), int(rng.integers(0, 2)))
+        if i % 3 == 0:
+            d[: n // 3] = 0
+        if not (d != 0).any():
+            continue
+        r = stats.wilcoxon(d)
+        assert wilcoxon(d) == (float(r.statistic), float(r.pvalue))

@@ -9,6 +9,8 @@ solved; every problem with failures penalised) and take their direction from the
 """
 from __future__ import annotations
 
+import functools
+
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 
@@ -119,13 +121,29 @@ def paired_differences(ref: pd.Series, other: pd.Series) -> np.ndarray:
 
 def wilcoxon(d: np.ndarray) -> tuple[float, float]:
     """scipy's two-sided Wilcoxon signed-rank test on paired differences (zeros dropped, scipy's default):
-    (W, p); (0, 1) when every difference is zero (scipy's own answer, without its division warning)."""
-    from scipy import stats
+    (W, p); (0, 1) when every difference is zero (scipy's own answer, without its division warning).
 
+    The test sees only the signed ranks of the non-zero differences and how many zeros it dropped, so each such
+    pattern is computed once: a suite repeats few patterns many times, and with ties on a dozen problems scipy takes
+    its exact permutation path, which is most of a suite report's statistics time otherwise."""
     if len(d) == 0:
         return (np.nan, np.nan)
-    if not np.any(d != 0):
+    d = np.asarray(d, dtype=float)
+    nz = d[d != 0]
+    if len(nz) == 0:
         return (0.0, 1.0)
+    from scipy.stats import rankdata
+
+    signed = np.sign(nz) * rankdata(np.abs(nz))
+    return _wilcoxon_of_pattern(tuple(sorted(signed.tolist())), len(d) - len(nz))
+
+
+@functools.lru_cache(maxsize=4096)
+def _wilcoxon_of_pattern(signed_ranks: tuple[float, ...], zeros: int) -> tuple[float, float]:
+    """scipy's answer for differences with these signed ranks and this many zeros (they steer its choice of method)."""
+    from scipy import stats
+
+    d = np.asarray(signed_ranks + (0.0,) * zeros, dtype=float)
     r = stats.wilcoxon(d, alternative="two-sided")
     return (float(r.statistic), float(r.pvalue))
 
