@@ -175,8 +175,12 @@ def test_every_registered_ompl_planner_returns_refereed_paths(reg):
     assert {"ompl-rrtstar", "ompl-informed-rrtstar", "ompl-bitstar", "ompl-prmstar", "ompl-fmt", "ompl-rrtconnect",
             "ompl-kpiece1"} <= set(names)
 
+    # The anytime planners stop at 1.5 s with their best path so far; FMT* stops by itself after one batch of
+    # samples (500 take about 0.5 s alone, 1000 took over 1.5 s on the loaded CI machine), so its budget is only a guard.
+    budgets = {"ompl-fmt": {"time_limit": 30, "num_samples": 500}}
+
     def plan(name):
-        return name, reg.planner(name).configure({"time_limit": 1.5}).plan(problem, seed=1)
+        return name, reg.planner(name).configure(budgets.get(name, {"time_limit": 1.5})).plan(problem, seed=1)
 
     with ThreadPoolExecutor(2) as pool:
         results = dict(pool.map(plan, names))

@@ -107,3 +107,29 @@ def test_unreachable_goal_fails(reg):
     occ[:, 2] = True
     res = _plan(reg, "astar", Problem(GridMap(occ), (0, 0), (4, 4)))
     assert res.status == "failed" and res.path is None
+
+
+def test_searches_resume_exactly_when_the_heap_grows():
+    """A one-row heap grows many times mid-search; lengths, expansions and parents equal a roomy heap's."""
+    from planbench_search import kernels
+
+    rng = np.random.default_rng(4)  # reachable, and its heap grows nine times from one row
+    occ = rng.random((60, 70)) < 0.25
+    occ[0, 0] = occ[59, 69] = False
+    grid = GridMap(occ)
+    n = grid.height * grid.width
+    mask, occ = grid.move_mask, grid.occupied
+    for search in ("astar", "thetastar"):
+        out = []
+        for rows in (1, n):
+            g, parent = np.empty(n), np.zeros(n, dtype=np.int64)
+            if search == "astar":
+                L, e, heap = kernels.astar(mask, grid.width, 0, 0, 69, 59, kernels.H_OCTILE, g, parent, np.empty((rows, 3)))
+            else:
+                L, e, heap = kernels.thetastar(occ, False, mask, 0, 0, 69, 59, g, parent, np.empty((rows, 3)))
+            out.append((L, e, parent.copy(), heap.shape[0]))
+        (L1, e1, p1, grown), (L2, e2, p2, _) = out
+        assert math.isfinite(L1) and L1 == L2 and e1 == e2 and np.array_equal(p1, p2), search
+        assert grown >= 16, search  # it did grow
+    small = kernels.distance_field(mask, 1, 2, 0, 0)  # a 2-cell map: the heap starts smaller than ROOM
+    assert small.shape == (1, 2)

@@ -272,16 +272,25 @@ def test_wilcoxon_says_when_a_planner_is_behind_only_through_its_failures():
 
 
 def test_wilcoxon_by_signed_rank_pattern_is_scipys_answer_exactly():
-    """The pattern cache (signed ranks + zeros) gives scipy's W and p to the bit, ties and zeros included."""
+    """W and p equal scipy's to the bit, ties and zeros included: on its exact permutation path (n <= 13 with ties
+    or zeros, which the subset-sum count replaces), its exact path (no ties) and its normal approximation."""
+    from planbench.report import suite_stats
     from planbench.report.suite_stats import wilcoxon
 
+    suite_stats._wilcoxon_of_pattern.cache_clear()
     rng = np.random.default_rng(0)
-    for i in range(600):
-        n = int(rng.integers(1, 40))
+    sizes = [int(n) for n in rng.integers(1, 11, size=36)] + [13] + [int(n) for n in rng.integers(14, 40, size=12)]
+    checked = 0
+    for i, n in enumerate(sizes):
         d = np.round(rng.normal(size=n) * rng.choice([1, 3]), int(rng.integers(0, 2)))
         if i % 3 == 0:
             d[: n // 3] = 0
         if not (d != 0).any():
             continue
         r = stats.wilcoxon(d)
-        assert wilcoxon(d) == (float(r.statistic), float(r.pvalue))
+        assert wilcoxon(d) == (float(r.statistic), float(r.pvalue)), d
+        checked += 1
+    assert checked >= 44
+    # the count itself: ranks 1, 2.5, 2.5, 4 and R+ = 4; 7 of the 16 sign patterns give R+ <= 4 ({}, {1}, {2.5} twice,
+    # {1, 2.5} twice, {4}) and 10 give R+ >= 4, so p = 2 x 7/16
+    assert suite_stats._exact_signed_rank_p(np.array([1.0, 2.5, 2.5, 4.0]), 4.0) == 0.875

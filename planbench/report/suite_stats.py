@@ -138,14 +138,41 @@ def wilcoxon(d: np.ndarray) -> tuple[float, float]:
     return _wilcoxon_of_pattern(tuple(sorted(signed.tolist())), len(d) - len(nz))
 
 
+PERMUTATION_MAX_N = 13  # scipy's own rule: with ties or zeros and at most 13 differences its p is exact (all 2^n signs)
+
+
 @functools.lru_cache(maxsize=4096)
 def _wilcoxon_of_pattern(signed_ranks: tuple[float, ...], zeros: int) -> tuple[float, float]:
-    """scipy's answer for differences with these signed ranks and this many zeros (they steer its choice of method)."""
+    """scipy's answer for differences with these signed ranks and this many zeros (they steer its choice of method).
+
+    Where scipy would enumerate all 2^n sign flips (ties or zeros, n <= 13: up to seconds per test), the same exact
+    p comes from the null distribution of R+ counted by a subset-sum recurrence over the doubled ranks instead."""
+    ranks = np.abs(np.asarray(signed_ranks, dtype=float))
+    tied = len(np.unique(ranks)) < len(ranks)
+    if (tied or zeros) and len(ranks) + zeros <= PERMUTATION_MAX_N:
+        r_plus = float(sum(r for r in signed_ranks if r > 0))
+        r_minus = float(-sum(r for r in signed_ranks if r < 0))
+        return (min(r_plus, r_minus), _exact_signed_rank_p(ranks, r_plus))
     from scipy import stats
 
     d = np.asarray(signed_ranks + (0.0,) * zeros, dtype=float)
     r = stats.wilcoxon(d, alternative="two-sided")
     return (float(r.statistic), float(r.pvalue))
+
+
+def _exact_signed_rank_p(ranks: np.ndarray, r_plus: float) -> float:
+    """Two-sided exact p of R+ under random signs (2 x the smaller tail, at most 1), as scipy's permutation test.
+
+    Average ranks are multiples of 1/2, so doubled they are integers and counts[k] = number of sign patterns
+    whose doubled R+ is k (exact integers; a zero difference doubles every count and cancels)."""
+    doubled = np.rint(2 * ranks).astype(np.int64)
+    counts = np.zeros(int(doubled.sum()) + 1, dtype=np.int64)
+    counts[0] = 1
+    for r in doubled:
+        counts[r:] = counts[r:] + counts[: len(counts) - r]
+    k = int(round(2 * r_plus))
+    tails = min(int(counts[: k + 1].sum()), int(counts[k:].sum()))
+    return min(1.0, 2 * (tails / 2.0 ** len(doubled)))
 
 
 QUESTIONS = {

@@ -106,6 +106,13 @@ def _octile(x0, y0, x1, y1) -> float:
     return (dx + dy) + (SQRT2 - 2.0) * min(dx, dy)
 
 
+# The search loops below never reassign their heap: a loop that may swap the array for a grown copy makes numba
+# keep reference counts and reload its data pointer on every push, which cost a third of A*'s time. Each loop
+# expands a node only with room for its ROOM successors and otherwise returns done=False; its driver grows the
+# heap and calls it again, which resumes exactly where it stopped (all state is in g, parent, heap and n).
+ROOM = 8
+
+
 @numba.njit(cache=True)
 def astar(mask, w, sx, sy, gx, gy, heuristic, g, parent, heap):
     """Octile A* (heuristic=1) or Dijkstra (0) over a move mask (GridMap.move_mask), in a reused workspace.
@@ -117,8 +124,20 @@ def astar(mask, w, sx, sy, gx, gy, heuristic, g, parent, heap):
     goal = gy * w + gx
     g[s] = 0.0
     n = _push(heap, 0, _octile(sx, sy, gx, gy) * heuristic, 0.0, s)
-    expanded = 0
+    n, expanded, done = _astar_loop(mask, w, goal, gx, gy, heuristic, g, parent, heap, n, 0)
+    while not done:
+        heap = _grow(heap)
+        n, expanded, done = _astar_loop(mask, w, goal, gx, gy, heuristic, g, parent, heap, n, expanded)
+    return g[goal], expanded, heap
+
+
+@numba.njit(cache=True)
+def _astar_loop(mask, w, goal, gx, gy, heuristic, g, parent, heap, n, expanded):
+    """A*'s main loop from an open list of n entries; returns (n, expanded, done)."""
+    room = heap.shape[0] - ROOM
     while n > 0:
+        if n > room:
+            return n, expanded, False
         u = int(heap[0, 2])
         gu = heap[0, 1]
         n = _pop(heap, n)
@@ -141,10 +160,8 @@ def astar(mask, w, sx, sy, gx, gy, heuristic, g, parent, heap):
             if nd < g[vu]:
                 g[vu] = nd
                 parent[vu] = u
-                if n == heap.shape[0]:
-                    heap = _grow(heap)
                 n = _push(heap, n, nd + heuristic * _octile(vx, vy, gx, gy), nd, v)
-    return g[goal], expanded, heap
+    return n, expanded, True
 
 
 @numba.njit(cache=True)
@@ -155,8 +172,20 @@ def distance_field(mask, h, w, gx, gy):
     heap = np.empty((h * w, 3))
     s = gy * w + gx
     g[s] = 0.0
-    n = _push(heap, 0, 0.0, 0.0, s)
+    n, done = _distance_loop(mask, w, g, closed, heap, _push(heap, 0, 0.0, 0.0, s))
+    while not done:
+        heap = _grow(heap)
+        n, done = _distance_loop(mask, w, g, closed, heap, n)
+    return g.reshape(h, w)
+
+
+@numba.njit(cache=True)
+def _distance_loop(mask, w, g, closed, heap, n):
+    """Dijkstra's main loop for distance_field; returns (n, done)."""
+    room = heap.shape[0] - ROOM
     while n > 0:
+        if n > room:
+            return n, False
         u = int(heap[0, 2])
         gu = heap[0, 0]
         n = _pop(heap, n)
@@ -173,10 +202,8 @@ def distance_field(mask, h, w, gx, gy):
             nd = gu + COST[d]
             if nd < g[v]:
                 g[v] = nd
-                if n == heap.shape[0]:
-                    heap = _grow(heap)
                 n = _push(heap, n, nd, nd, v)
-    return g.reshape(h, w)
+    return n, True
 
 
 @numba.njit(cache=True)
@@ -311,16 +338,28 @@ def thetastar(occ, cut, mask, sx, sy, gx, gy, g, parent, heap, r=0.0):
     open list reaches g(goal); with the admissible Euclidean heuristic this makes the result no longer
     than any 8-connected path (each grid move is still relaxed), which plain Theta* does not promise.
     """
-    h, w = occ.shape
+    w = occ.shape[1]
     g[:] = np.inf
     s = sy * w + sx
     goal = gy * w + gx
     g[s] = 0.0
     parent[s] = s
-    closed_rule = not cut
     n = _push(heap, 0, math.hypot(gx - sx, gy - sy), 0.0, s)
-    expanded = 0
+    n, expanded, done = _thetastar_loop(occ, cut, mask, w, goal, gx, gy, g, parent, heap, r, n, 0)
+    while not done:
+        heap = _grow(heap)
+        n, expanded, done = _thetastar_loop(occ, cut, mask, w, goal, gx, gy, g, parent, heap, r, n, expanded)
+    return g[goal], expanded, heap
+
+
+@numba.njit(cache=True)
+def _thetastar_loop(occ, cut, mask, w, goal, gx, gy, g, parent, heap, r, n, expanded):
+    """Theta*'s main loop from an open list of n entries; returns (n, expanded, done)."""
+    closed_rule = not cut
+    room = heap.shape[0] - ROOM
     while n > 0:
+        if n > room:
+            return n, expanded, False
         f_min = heap[0, 0]
         u = int(heap[0, 2])
         gu = heap[0, 1]
@@ -356,10 +395,8 @@ def thetastar(occ, cut, mask, sx, sy, gx, gy, g, parent, heap, r=0.0):
             if cand < g[v] - 1e-12:
                 g[v] = cand
                 parent[v] = par
-                if n == heap.shape[0]:
-                    heap = _grow(heap)
                 n = _push(heap, n, cand + math.hypot(gx - vx, gy - vy), cand, v)
-    return g[goal], expanded, heap
+    return n, expanded, True
 
 
 @numba.njit(cache=True)
