@@ -7,13 +7,13 @@ from __future__ import annotations
 
 import os
 import sys
-from typing import Sequence
+from typing import NoReturn, Sequence
 
 from planbench.cli.args import (EXIT_USAGE, Parser, parse_cell, parse_params, positive_seconds, run_seed,
                                 strict_json)
 from planbench.errors import PlanbenchError
 
-__all__ = ["EXIT_USAGE", "build_parser", "main", "parse_cell", "parse_params", "positive_seconds", "run_seed",
+__all__ = ["EXIT_USAGE", "build_parser", "main", "program", "parse_cell", "parse_params", "positive_seconds", "run_seed",
            "strict_json"]
 
 
@@ -33,9 +33,35 @@ def build_parser() -> Parser:
     return p
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def main(argv: Sequence[str] | None = None, *, leave_at_once: bool = False) -> int:
+    """Run one command; its exit status. ``leave_at_once`` (the installed program only) ends the process right after
+    a command that may skip the interpreter's teardown (see _leave)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    code = _run(args)
+    if leave_at_once and getattr(args, "leave_at_once", False):
+        _leave(code)
+    return code
+
+
+def program() -> NoReturn:
+    """The ``planbench`` executable (and ``python -m planbench.cli``)."""
+    sys.exit(main(leave_at_once=True))
+
+
+def _leave(code: int) -> NoReturn:
+    """Flush and end the process without tearing the interpreter down. Tearing down numba's compiler state costs
+    about 0.3 s CPU, a tenth of a `plan`; the commands that opt in (``leave_at_once`` in their defaults) have closed
+    their sandboxes and files before they return, and no thread of theirs is left."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # the reader went away: nothing more can be said to it
+            pass
+    os._exit(code)
+
+
+def _run(args) -> int:
     try:
         return int(args.func(args) or 0)
     except PlanbenchError as exc:

@@ -1,6 +1,4 @@
 """``python -m planbench.cli``: the same as the ``planbench`` command."""
-import sys
+from planbench.cli import program
 
-from planbench.cli import main
-
-sys.exit(main())
+program()

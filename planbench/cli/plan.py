@@ -186,7 +186,7 @@ def add_commands(sub) -> None:
     s.add_argument("--smoother-param", action="append", metavar="K=V")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--plot", metavar="FILE.png")
-    s.set_defaults(func=_cmd_plan)
+    s.set_defaults(func=_cmd_plan, leave_at_once=True)
 
     s = sub.add_parser("check-map", help="size, obstacle ratio, reachability and optimum for both corner rules")
     s.add_argument("map")
@@ -194,4 +194,4 @@ def add_commands(sub) -> None:
                    help=f"seconds the map's format plugin may take to read it (default {CHECK_TIME_LIMIT:g})")
     s.add_argument("--start")
     s.add_argument("--goal")
-    s.set_defaults(func=_cmd_check_map)
+    s.set_defaults(func=_cmd_check_map, leave_at_once=True)

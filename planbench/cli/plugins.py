@@ -135,4 +135,4 @@ def add_command(sub) -> None:
     s.add_argument("name", nargs="?", help="one plugin's name: show it with its parameters")
     s.add_argument("--kind", choices=KINDS, help="only this kind of plugin")
     s.add_argument("--json", action="store_true", help="print JSON (a list, or one object when NAME is given)")
-    s.set_defaults(func=cmd_plugins)
+    s.set_defaults(func=cmd_plugins, leave_at_once=True)
