@@ -456,18 +456,9 @@ def test_ros_yaml_values_checked(capsys, tmp_path, line, what):
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.mark.skipif(not (ROOT / ".git").exists(), reason="needs the project's git checkout to clone")
-def test_fresh_clone_plugin_campaign_from_parent_folder(tmp_path):
-    parent = tmp_path / "work"
-    parent.mkdir()
-    clone = parent / "planbench"
-    subprocess.run(["git", "clone", "--quiet", str(ROOT), str(clone)], check=True, timeout=120)
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "VIRTUAL_ENV"))}
-    # NO_WARM=1: the kernels compile on first use instead (make warm is the README's plan, covered by make setup itself)
-    r = subprocess.run(["make", "-C", str(clone), "setup", "NO_WARM=1"], capture_output=True, text=True, env=env,
-                       timeout=900)
-    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
-    plugin = tmp_path / "pf-plugin"
+def _user_plugin(where: Path) -> Path:
+    """A user's out-of-tree planner plugin (A* under another name), written only against the public API."""
+    plugin = where / "pf-plugin"
     (plugin / "pf_astar").mkdir(parents=True)
     (plugin / "pyproject.toml").write_text(
         '[build-system]\nrequires = ["setuptools>=61"]\nbuild-backend = "setuptools.build_meta"\n'
@@ -480,20 +471,54 @@ def test_fresh_clone_plugin_campaign_from_parent_folder(tmp_path):
         "    def plan(self, problem, *, seed=0, budget=None):\n"
         '        return pb.registry().planner("astar")().plan(problem, seed=seed, budget=budget)\n\n'
         "@pb.hookimpl\ndef register_planners(register):\n    register(PfAstar)\n")
-    venv_py = clone / ".venv" / "bin" / "python"
-    r = subprocess.run([str(venv_py), "-m", "pip", "install", "--quiet", "--no-build-isolation", str(plugin)],
-                       capture_output=True, text=True, env=env, timeout=300)
-    assert r.returncode == 0, r.stderr
+    return plugin
+
+
+def _user_campaign(parent: Path, planbench: Path, env: dict[str, str]) -> None:
+    """From a folder outside the checkout: a spec whose map path is relative to it, the plugin against A*."""
     (parent / "maps").mkdir()
     (parent / "maps" / "m.txt").write_text("\n".join(["0000000000"] * 10) + "\n")
     (parent / "campaign.toml").write_text(
         '[campaign]\nname = "user"\nruns = 3\n[[maps]]\nfile = "maps/m.txt"\nstart = [0, 0]\ngoal = [9, 9]\n'
         '[[planners]]\nname = "pf-astar"\n[[planners]]\nname = "astar"\n')
-    r = subprocess.run([str(clone / ".venv" / "bin" / "planbench"), "run", "campaign.toml", "--workers", "2", "--quiet"],
+    r = subprocess.run([str(planbench), "run", "campaign.toml", "--workers", "2", "--quiet"],
                        capture_output=True, text=True, cwd=parent, env=env, timeout=300)
     assert r.returncode == 0 and "6 runs" in r.stdout and "0 failed" in r.stdout, r.stdout + r.stderr
     with sqlite3.connect(parent / "campaign.sqlite") as db:
         assert db.execute("SELECT COUNT(*), SUM(status = 'solved'), SUM(valid) FROM runs").fetchone() == (6, 6, 6)
+
+
+def test_out_of_tree_plugin_campaign_from_another_folder(tmp_path):
+    """The plugin is pip-installed into a folder of its own on PYTHONPATH (this .venv stays as it is), and the
+    campaign runs from a folder that is not the checkout; the fresh-clone version below adds `make setup`."""
+    site = tmp_path / "site"
+    r = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-build-isolation", "--no-deps",
+                        "--target", str(site), str(_user_plugin(tmp_path))], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    parent = tmp_path / "work"
+    parent.mkdir()
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "VIRTUAL_ENV"))}
+    env["PYTHONPATH"] = str(site)
+    _user_campaign(parent, Path(sys.executable).with_name("planbench"), env)
+
+
+@pytest.mark.slow  # a whole `make setup` (a new .venv, every dependency): CI's own fresh set-up covers it too
+@pytest.mark.skipif(not (ROOT / ".git").exists(), reason="needs the project's git checkout to clone")
+def test_fresh_clone_plugin_campaign_from_parent_folder(tmp_path):
+    parent = tmp_path / "work"
+    parent.mkdir()
+    clone = parent / "planbench"
+    subprocess.run(["git", "clone", "--quiet", str(ROOT), str(clone)], check=True, timeout=120)
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "VIRTUAL_ENV"))}
+    # NO_WARM=1: the kernels compile on first use instead (make warm is the README's plan, covered by make setup itself)
+    r = subprocess.run(["make", "-C", str(clone), "setup", "NO_WARM=1"], capture_output=True, text=True, env=env,
+                       timeout=900)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    venv_py = clone / ".venv" / "bin" / "python"
+    r = subprocess.run([str(venv_py), "-m", "pip", "install", "--quiet", "--no-build-isolation", str(_user_plugin(tmp_path))],
+                       capture_output=True, text=True, env=env, timeout=300)
+    assert r.returncode == 0, r.stderr
+    _user_campaign(parent, clone / ".venv" / "bin" / "planbench", env)
 
 
 def test_a_map_name_used_twice_in_an_experiment_is_refused(capsys, tmp_path):
