@@ -16,11 +16,11 @@ def _pyplot():
     return plt
 
 
-def draw_map(ax, grid) -> None:
+def draw_map(ax, grid, cells: bool = True) -> None:
     """Obstacles grey on white; cell (x, y) covers [x, x+1] x [y, y+1], y grows downwards.
 
     Axes are in cells, with faint cell lines on maps small enough to count cells, so a reader can
-    locate a waypoint (x = column, y = row, as the CLI takes them).
+    locate a waypoint (x = column, y = row, as the CLI takes them); ``cells=False`` leaves them out (small multiples).
     """
     from matplotlib.ticker import MaxNLocator, MultipleLocator
 
@@ -34,11 +34,14 @@ def draw_map(ax, grid) -> None:
     side = max(grid.width, grid.height)
     for axis in (ax.xaxis, ax.yaxis):
         axis.set_major_locator(MultipleLocator(5 if side <= 60 else 10) if side <= 150 else MaxNLocator(nbins=10, integer=True))
-    if max(grid.width, grid.height) <= 80:
-        ax.set_xticks(np.arange(grid.width + 1), minor=True)
-        ax.set_yticks(np.arange(grid.height + 1), minor=True)
-        ax.grid(which="minor", color="0.5", alpha=0.18, lw=0.4)
-        ax.tick_params(which="minor", length=0)
+    if cells and max(grid.width, grid.height) <= 80:
+        # One collection of cell lines, not a minor tick per cell: 160 ticks (each with its lines and labels)
+        # made a 64x64 map take 0.6 s to draw; this draws the same lines at the grid's place, under the paths.
+        from matplotlib.collections import LineCollection
+
+        w, h = grid.width, grid.height
+        lines = [((x, 0), (x, h)) for x in range(w + 1)] + [((0, y), (w, y)) for y in range(h + 1)]
+        ax.add_collection(LineCollection(lines, colors="0.5", alpha=0.18, linewidths=0.4, zorder=1.5), autolim=False)
 
 
 def offset_polyline(points: np.ndarray, d: float) -> np.ndarray:

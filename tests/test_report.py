@@ -353,3 +353,33 @@ def test_committed_reports_carry_their_manifest(name):
     files = read_manifest(root)
     present = sorted(str(p.relative_to(root)) for p in root.rglob("*") if p.is_file() and p.name != ".planbench-report.json")
     assert files is not None and sorted(files) == present and "report.md" in files
+
+
+def test_figures_written_by_forked_children_are_the_inline_bytes_and_failures_are_real(store, tmp_path, monkeypatch):
+    """A report's figures are rasterised in forked children (report.render); the files equal a serial report's
+    byte for byte, and a save that fails in a child is redone here, so the user sees the real error."""
+    from planbench.plot import _pyplot
+    from planbench.report import figures, render
+
+    forked = build_report(store, tmp_path / "forked")
+    monkeypatch.setenv(render.SERIAL_VAR, "1")
+    serial = build_report(store, tmp_path / "serial")
+    monkeypatch.delenv(render.SERIAL_VAR)
+    names = sorted(p.name for p in (serial / "figures").iterdir())
+    match, mismatch, errors = filecmp.cmpfiles(forked / "figures", serial / "figures", names, shallow=False)
+    assert len(names) == 4 and len(match) == 4 and not mismatch and not errors
+    assert (forked / "index.html").read_text() == (serial / "index.html").read_text()
+
+    plt = _pyplot()
+    opened = len(plt.get_fignums())
+    with pytest.raises(FileNotFoundError, match="no-such-folder"):
+        with render.parallel_figures(plt.close):
+            fig, ax = plt.subplots()
+            ax.plot([0, 1], [0, 1])
+            figures._save(fig, tmp_path / "no-such-folder" / "f", figures.FigureStyle())
+            fig2, ax2 = plt.subplots()
+            ax2.plot([1, 0])
+            (tmp_path / "ok").mkdir()
+            assert figures._save(fig2, tmp_path / "ok" / "g", figures.FigureStyle()) == [tmp_path / "ok" / "g.png"]
+    assert (tmp_path / "ok" / "g.png").read_bytes().startswith(b"\x89PNG")
+    assert len(plt.get_fignums()) == opened  # every figure closed, the failed one too

@@ -1,6 +1,7 @@
 """pandas views of a store: tidy runs, long-format histories, and the aggregate table per map and planner."""
 from __future__ import annotations
 
+import functools
 import json
 import sqlite3
 from pathlib import Path as FsPath
@@ -56,12 +57,24 @@ def run_history(history: str | None, history_time: str | None, time_s: float) ->
     records no clock per generation). Every reader of histories goes through here."""
     if not isinstance(history, str) or not history:
         return np.zeros(0), np.zeros(0)
+    if not isinstance(history_time, str) or not history_time:
+        history_time = None
+    total = float(time_s) if time_s is not None and np.isfinite(time_s) else 0.0
+    return _parsed_history(history, history_time, 0.0 if history_time else total)
+
+
+@functools.lru_cache(maxsize=4096)
+def _parsed_history(history: str, history_time: str | None, total: float) -> tuple[np.ndarray, np.ndarray]:
+    """run_history's parse, once per run: a report reads each history in several tables and figures, and an anytime
+    OMPL history holds an entry per iteration (3.5 million numbers in the head-to-head store, 1.5 s to parse).
+    The arrays are read-only, as they are shared."""
     h = np.array([np.nan if v is None else v for v in json.loads(history)], dtype=float)
-    if isinstance(history_time, str) and history_time:
+    if history_time is not None:
         t = np.asarray(json.loads(history_time), dtype=float)
     else:
-        total = float(time_s) if time_s is not None and np.isfinite(time_s) else 0.0
         t = total * np.arange(1, len(h) + 1) / max(len(h), 1)
+    h.setflags(write=False)
+    t.setflags(write=False)
     return h, t
 
 

@@ -20,7 +20,9 @@ from planbench.report.latex import latex_table
 from planbench.report import provenance, suite_stats
 from planbench.report.numbers import fmt_value
 from planbench.report.output import ReportFolder, ReportOptions, md_text
+from planbench.report.render import parallel_figures
 from planbench.metrics import TIE_RTOL
+from planbench.plot import _pyplot
 from planbench.report.stats import ALPHA
 from planbench.report.verdict import lead_sentences
 
@@ -113,15 +115,16 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
         style = figures.FigureStyle(options.formats, options.dpi, figures.make_palette(runs["label"]))
         records, _ = provenance.entry_records(sessions, runs)
         sections = [_overview(campaign, camp_doc, runs, intro)]
-        for ex in dict.fromkeys(runs["experiment"]):
-            sections += _experiment_sections(ex, meta.get(ex, {}), runs[runs["experiment"] == ex], hist[hist["experiment"] == ex],
-                                             agg[agg["experiment"] == ex], grids, _FigureSink(folder, style),
-                                             options.show, records)
-        readings = _readings(runs, sessions)
-        if readings is not None:
-            sections.append(readings)
-        sections.append(_failures(runs))
-        sections.append(_what_ran(runs, sessions, meta, camp_doc))
+        with parallel_figures(_pyplot().close):  # every figure is on disk before the HTML embeds it
+            for ex in dict.fromkeys(runs["experiment"]):
+                sections += _experiment_sections(ex, meta.get(ex, {}), runs[runs["experiment"] == ex],
+                                                 hist[hist["experiment"] == ex], agg[agg["experiment"] == ex], grids,
+                                                 _FigureSink(folder, style), options.show, records)
+            readings = _readings(runs, sessions)
+            if readings is not None:
+                sections.append(readings)
+            sections.append(_failures(runs))
+            sections.append(_what_ran(runs, sessions, meta, camp_doc))
         title = f"planbench report: {campaign}"
         _write_markdown(folder, title, sections)
         _write_html(folder, title, sections)

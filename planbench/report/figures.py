@@ -49,14 +49,17 @@ def _save(fig, out: FsPath, style: FigureStyle) -> list[FsPath]:
     """Write the figure once per format (``out`` without suffix); the legend may sit outside the axes."""
     import matplotlib
 
-    written = []
-    # SVG text stays text (searchable, editable for a paper); fixed ids keep the bytes reproducible.
-    with matplotlib.rc_context({"svg.hashsalt": "planbench", "svg.fonttype": "none"}):
-        for fmt in style.formats:
-            path = out.with_name(out.name + "." + fmt)
-            fig.savefig(path, dpi=style.dpi, metadata=METADATA[fmt], bbox_inches="tight", pad_inches=0.1)
-            written.append(path)
-    _pyplot().close(fig)
+    from planbench.report.render import save_figure
+
+    written = [out.with_name(out.name + "." + fmt) for fmt in style.formats]
+
+    def save() -> None:
+        # SVG text stays text (searchable, editable for a paper); fixed ids keep the bytes reproducible.
+        with matplotlib.rc_context({"svg.hashsalt": "planbench", "svg.fonttype": "none"}):
+            for fmt, path in zip(style.formats, written):
+                fig.savefig(path, dpi=style.dpi, metadata=METADATA[fmt], bbox_inches="tight", pad_inches=0.1)
+
+    save_figure(fig, save, _pyplot().close)  # in a forked child while a report is being built (report.render)
     return written
 
 
@@ -315,7 +318,7 @@ def entry_maps(runs: pd.DataFrame, grids: dict, title: str, out: FsPath, style: 
     problems = runs.drop_duplicates("problem")
     for ax, name in zip(axes.flat, names):
         grid = grids[name]
-        draw_map(ax, grid)
+        draw_map(ax, grid, cells=False)
         for p in problems[problems["grid"] == name].itertuples():
             ax.plot([p.start_x + 0.5, p.goal_x + 0.5], [p.start_y + 0.5, p.goal_y + 0.5], color="tab:blue", lw=0.8, alpha=0.7)
             ax.plot(p.start_x + 0.5, p.start_y + 0.5, "o", color="tab:green", ms=4)
@@ -323,7 +326,6 @@ def entry_maps(runs: pd.DataFrame, grids: dict, title: str, out: FsPath, style: 
         ax.set_title(f"{name} ({grid.obstacle_ratio:.0%})", fontsize=9)
         ax.set_xlabel("")
         ax.set_ylabel("")
-        ax.grid(False, which="minor")
     for ax in list(axes.flat)[len(names):]:
         ax.axis("off")
     fig.suptitle(title)
