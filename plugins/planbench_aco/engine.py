@@ -131,7 +131,7 @@ def _turn_index(prev: int, d: int) -> int:
 
 
 @numba.njit(cache=True)
-def _fill_row(i, w, mask, dist_goal, log_eta, log_eta_turn, log_static, S, beta_eff, eps, H, H2):
+def _fill_row(i, w, mask, dist_goal, log_eta, log_eta_turn, log_static, S, beta_eff, eps, H, H2, lw, lw2):
     """Cache H[i*8 + d] = eta^beta (times a variant's fixed factors) for the legal moves of cell i.
 
     The transition weight of a move is then tau^alpha * H (Eqs. 1-2, 5, 11, 13), so pheromone
@@ -146,8 +146,8 @@ def _fill_row(i, w, mask, dist_goal, log_eta, log_eta_turn, log_static, S, beta_
     turn_table = log_eta_turn.shape[0] > 0
     static = log_static.shape[0] > 0
     moves = mask[i]
-    lw = np.full(8, -np.inf)
-    lw2 = np.full(8, -np.inf)
+    lw[:] = -np.inf  # scratch rows of the caller's: an allocation per call was a fifth of a colony's time
+    lw2[:] = -np.inf
     top = -np.inf
     for d in range(8):
         if not (moves >> d) & 1:
@@ -266,6 +266,8 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, tau_ini
     h_ok = np.zeros(slots, dtype=np.int64)
     offs = DY * w + DX
     weights = np.empty(8)
+    row_lw = np.empty(8)
+    row_lw2 = np.empty(8)
     walk_id = 0
     total_steps = 0
     since_improve = 0
@@ -321,7 +323,8 @@ def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, tau_ini
             while cur != goal:
                 stamp = it if beta_varies else 0
                 if rule == RULE_ACO and row_iter[cur] != stamp:
-                    _fill_row(cur, w, mask, dist_goal, log_eta, log_eta_turn, log_static, S, beta_eff, eps, H, H2)
+                    _fill_row(cur, w, mask, dist_goal, log_eta, log_eta_turn, log_static, S, beta_eff, eps, H, H2,
+                              row_lw, row_lw2)
                     row_iter[cur] = stamp
                 a_k = 0.0 if is_ext else alpha  # extended ants ignore the trail
                 # Extended ants' own rule: eta^beta_ext alone (H is eta^beta_eff, normalised per cell).
