@@ -224,7 +224,7 @@ def centres_collide(occ, x0, y0, x1, y1, closed) -> bool:
     b = (y1 - y0) * sy
     if a == 0:
         for j in range(b + 1):
-            if occ[y0 + sy * j, x0]:
+            if occ[U(y0 + sy * j), U(x0)]:  # unsigned: cells are in the map, no wraparound test needed
                 return True
         return False
     # Column i's row range is a floor or ceiling of N / 2a where N grows by 2b per column: both are kept as a
@@ -259,9 +259,9 @@ def centres_collide(occ, x0, y0, x1, y1, closed) -> bool:
             if hi_r >= two_a:
                 hi_r -= two_a
                 hi_q += 1
-        x = x0 + i
+        x = U(x0 + i)
         for j in range(j_lo, j_hi + 1):
-            if occ[y0 + sy * j, x]:
+            if occ[U(y0 + sy * j), x]:
                 return True
     return False
 
@@ -364,37 +364,40 @@ def _thetastar_loop(occ, cut, mask, w, goal, gx, gy, g, parent, heap, r, n, expa
         u = int(heap[0, 2])
         gu = heap[0, 1]
         n = _pop(heap, n)
-        if gu > g[u]:
+        if gu > g[U(u)]:
             continue
         if f_min >= g[goal] - 1e-12:
             break
         expanded += 1
         ux = u % w
         uy = u // w
-        p = parent[u]
+        p = parent[U(u)]
         px = p % w
         py = p // w
-        moves = mask[u]
+        moves = mask[U(u)]
+        gp = g[U(p)]
         for d in range(8):
             if not (moves >> d) & 1:
                 continue
             vx = ux + DX[d]
             vy = uy + DY[d]
             v = vy * w + vx
+            vu = U(v)  # never negative: unsigned indices skip numba's wraparound test
+            gv = g[vu]
             cand = gu + COST[d]
             par = u
             if p != u:
-                via = g[p] + math.hypot(vx - px, vy - py)
+                via = gp + math.hypot(vx - px, vy - py)
                 # Line of sight only matters when the shortcut would improve v: skipping it otherwise
                 # changes nothing (cand >= via >= g[v] either way) and saves most of the checks.
-                if via < cand and via < g[v] - 1e-12 and (
+                if via < cand and via < gv - 1e-12 and (
                         disc_sight(occ, px, py, vx, vy, r) if r > 0.0
                         else not centres_collide(occ, px, py, vx, vy, closed_rule)):
                     cand = via
                     par = p
-            if cand < g[v] - 1e-12:
-                g[v] = cand
-                parent[v] = par
+            if cand < gv - 1e-12:
+                g[vu] = cand
+                parent[vu] = par
                 n = _push(heap, n, cand + math.hypot(gx - vx, gy - vy), cand, v)
     return n, expanded, True
 
