@@ -2,19 +2,20 @@
 and the harness overhead per run beyond the planner's own time.
 
 Targets: overhead <= 5 ms per run; 2 workers >= 1.7x one worker; `--dask local` with 2 workers at least as fast
-as the pool with 2 (whole campaign, start-up included). Worker start-up (a fresh interpreter
-that imports planbench and loads the compiled kernels) is measured separately and reported apart.
+as the pool with 2 (whole campaign, start-up included: each is one `planbench run` command, as a user runs it).
 """
 from __future__ import annotations
 
 import pathlib
+import subprocess
+import sys
 import tempfile
 import time
 
 import numpy as np
 
 from planbench import registry
-from planbench.harness import DaskExecutor, PoolExecutor, SerialExecutor, load_runs, load_spec, run_campaign
+from planbench.harness import SerialExecutor, load_runs, load_spec, run_campaign
 
 RUNS = 240
 SPEC = """
@@ -41,11 +42,18 @@ def make_map(folder: pathlib.Path) -> pathlib.Path:
 
 
 def timed(spec_file, store, executor):
-    """Elapsed seconds, steady-state runs/s (between the first and last stored run), median cycle, median planner time."""
-    reg = registry()
-    spec = load_spec(spec_file, reg)
+    """Elapsed seconds, steady-state runs/s (between the first and last stored run), median cycle, median planner time.
+
+    ``executor`` is an executor (run here) or the `planbench run` options of a campaign run as a user runs it: one
+    command, one process (a Dask cluster leaves a thread behind in its process, so a second cluster in the same
+    process could no longer fork its workers' sandboxes and would measure a start a user never sees)."""
     t0 = time.perf_counter()
-    run_campaign(spec, store, executor, reg, quiet=True)
+    if isinstance(executor, list):
+        subprocess.run([sys.executable, "-m", "planbench.cli", "run", str(spec_file), "--store", str(store), "--quiet",
+                        *executor], check=True, capture_output=True)
+    else:
+        reg = registry()
+        run_campaign(load_spec(spec_file, reg), store, executor, reg, quiet=True)
     elapsed = time.perf_counter() - t0
     df = load_runs(store)
     fin = np.sort(df["finished"].to_numpy())
@@ -65,7 +73,7 @@ def main() -> None:
         print(f"serial (in-process): {el:6.2f} s, {rate:6.1f} runs/s; per run {1e3 / rate:6.2f} ms of which planner "
               f"{plan * 1e3:6.2f} ms (median) -> harness overhead {(1 / rate - plan) * 1e3:5.2f} ms/run")
         elapsed = {}
-        for name, ex in (("pool", PoolExecutor), ("dask local", lambda n: DaskExecutor("local", n))):
+        for name, ex in (("pool", lambda n: ["--workers", str(n)]), ("dask local", lambda n: ["--dask", "local", "--workers", str(n)])):
             rates = {}
             for workers in (1, 2):
                 el, rate, cycle, plan, n = timed(big, d / f"{name}{workers}.sqlite", ex(workers))

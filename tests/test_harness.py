@@ -272,3 +272,49 @@ def test_annotated_example_spec_is_valid_and_expands_as_documented(tmp_path):
     assert by_planner["astar"] == {100}  # runs = 1 on the planner entry
     assert by_planner["nms-eaco"] == set(range(100, 105)) and by_planner["ompl-bitstar"] == set(range(100, 103))
     assert len(tasks) == 3 * (1 + 5 + 3)
+
+
+_FORKED_PROBE = """
+import sys
+from planbench import registry
+from planbench.harness import DaskExecutor, executors, load_spec, run_campaign
+from planbench.harness.sandbox import Sandbox
+
+started, original = [], Sandbox.start
+
+def start(self):
+    running = self.proc is not None and self.proc.poll() is None
+    original(self)
+    if not running:
+        started.append(bool(self.hello.get("forked")))
+
+Sandbox.start = start
+reg = registry()
+run_campaign(load_spec(sys.argv[1], reg), sys.argv[2], DaskExecutor("local", 2), reg, quiet=True)
+print(started, len(executors._spare), len(executors._opened))
+"""
+
+
+def test_dask_local_workers_use_sandboxes_forked_before_the_cluster(tmp_path):
+    """The local cluster's worker threads take sandboxes forked from the single-threaded campaign (as the pool's),
+    not fresh interpreters started once Dask's threads exist; the same runs as serial. In a process of its own, as
+    a user's `planbench run --dask local` (a cluster leaves a thread behind in the process that ran it)."""
+    spec_file = _campaign(tmp_path, runs=2)
+    r = subprocess.run([sys.executable, "-c", _FORKED_PROBE, str(spec_file), str(tmp_path / "dask.sqlite")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split("\n")[-2] == "[True, True] 0 0"
+    reg = registry()
+    from planbench.harness import load_spec, run_campaign
+
+    run_campaign(load_spec(spec_file, reg), tmp_path / "serial.sqlite", SerialExecutor(), reg, quiet=True)
+    assert _by_key(tmp_path / "dask.sqlite") == _by_key(tmp_path / "serial.sqlite")
+
+
+def test_dask_chunks_shrink_to_single_tasks_at_the_end():
+    from planbench.harness.executors import chunks
+
+    sizes = [len(c) for c in chunks(list(range(240)), 2)]
+    assert sum(sizes) == 240 and max(sizes) == 16 and sizes[-8:] == [1] * 8
+    assert sizes == sorted(sizes, reverse=True)
+    assert [len(c) for c in chunks(list(range(3)), 2)] == [1, 1, 1]

@@ -33,7 +33,9 @@ def test_ackermann_default_radius_is_one_and_a_half_cells(reg):
 CAPS = {"ompl-rrtstar": 5000, "ompl-informed-rrtstar": 5000, "ompl-bitstar": 10000}
 
 
-@pytest.mark.parametrize("planner", list(CAPS))
+# Informed RRT* is RRT* with informed sampling (20 s here): the default suite keeps RRT* and BIT*, `make test-all` all three.
+@pytest.mark.parametrize("planner", [pytest.param(p, marks=pytest.mark.slow) if p == "ompl-informed-rrtstar" else p
+                                     for p in CAPS])
 def test_reeds_shepp_success_on_map_base_30_no_cut(reg, planner):
     grid = read_map(shared_map("iqaco/map_base_30.txt"), reg.formats, "no-cut")
     problem = Problem(grid, (0, 0), (29, 29))

@@ -78,17 +78,7 @@ class PoolExecutor:
         Started here, from one thread, they are forks of this process and reuse what it imported."""
         from planbench.harness.sandbox import can_fork
 
-        expect = _expected_plugins()
-        while len(self._ready) < (self.workers if can_fork() else 1):
-            box = Sandbox(expect)
-            try:
-                box.start()
-            except BaseException:
-                box.close()
-                while self._ready:
-                    self._ready.pop().close()
-                raise
-            self._ready.append(box)
+        _start_sandboxes(self._ready, self.workers if can_fork() else 1)
 
     def map(self, tasks: Iterable[Task]) -> Iterator[tuple[Task, dict]]:
         todo: queue.Queue = queue.Queue()
@@ -146,24 +136,44 @@ class PoolExecutor:
                 th.join(timeout=10)
 
 
+def _start_sandboxes(boxes: list[Sandbox], n: int) -> None:
+    """Start sandboxes into ``boxes`` until it holds ``n``, checking their plugins; on any failure close them all.
+
+    Called while this process has one thread, so each is a fork of it (0.06 s, not a fresh interpreter's 4-6 s)."""
+    expect = _expected_plugins()
+    while len(boxes) < n:
+        box = Sandbox(expect)
+        try:
+            box.start()
+        except BaseException:
+            box.close()
+            while boxes:
+                boxes.pop().close()
+            raise
+        boxes.append(box)
+
+
 _local = threading.local()
 _opened: list[Sandbox] = []  # every sandbox a Dask worker thread of this process opened (closed with a local cluster)
+_spare: list[Sandbox] = []  # forked before a local cluster's threads existed, for its worker threads to take
 _opened_lock = threading.Lock()
 
 
 def _thread_sandbox() -> Sandbox:
     box = getattr(_local, "sandbox", None)
     if box is None:
-        box = _local.sandbox = Sandbox()
         with _opened_lock:
+            box = _spare.pop() if _spare else Sandbox()
             _opened.append(box)
+        _local.sandbox = box
     return box
 
 
 def _close_local_sandboxes() -> None:
-    """Close the sandboxes that in-process Dask workers opened here (their threads are gone with the cluster)."""
+    """Close the sandboxes that in-process Dask workers opened or did not take (their threads are gone with the
+    cluster)."""
     with _opened_lock:
-        boxes, _opened[:] = list(_opened), []
+        boxes, _opened[:], _spare[:] = list(_opened) + list(_spare), [], []
     for box in boxes:
         box.close()
 
@@ -199,9 +209,15 @@ def check_dask_address(address: str) -> str:
 
 
 def chunks(tasks: list[Task], workers: int, most: int = 16) -> list[list[Task]]:
-    """Group tasks so each Dask worker gets at least 4 chunks: fewer scheduler round trips per run."""
-    size = max(1, min(most, len(tasks) // (4 * workers)))
-    return [tasks[i : i + size] for i in range(0, len(tasks), size)]
+    """Group tasks for Dask workers: chunks of up to ``most`` (fewer scheduler round trips per run), shrinking
+    towards single tasks at the end (each a quarter of what is left per worker), so no worker sits idle while
+    another finishes a long last chunk."""
+    out, i = [], 0
+    while i < len(tasks):
+        size = max(1, min(most, (len(tasks) - i) // (4 * workers)))
+        out.append(tasks[i : i + size])
+        i += size
+    return out
 
 
 def probe_scheduler(address: str, timeout: float) -> None:
@@ -238,9 +254,17 @@ class DaskExecutor:
         self.workers = _check_workers(workers)
 
     def prepare(self) -> None:
-        """Before the store is touched: a remote address must answer like a Dask scheduler."""
+        """Before the store is touched: a remote address must answer like a Dask scheduler; for a local cluster,
+        its workers' sandboxes are started here, before the cluster's threads exist, so they are forks (the worker
+        threads take them), which made ``--dask local`` start as fast as the pool."""
         if self.address != "local":
             probe_scheduler(self.address, DASK_CONNECT_TIMEOUT)
+            return
+        from planbench.harness.sandbox import can_fork
+
+        if can_fork():
+            with _opened_lock:
+                _start_sandboxes(_spare, self.workers)
 
     def map(self, tasks: Iterable[Task]) -> Iterator[tuple[Task, dict]]:
         try:
@@ -249,6 +273,7 @@ class DaskExecutor:
             raise PlanbenchError(f"Dask is not installed ({exc}); pip install 'dask[distributed]'") from None
         tasks = list(tasks)
         if not tasks:
+            _close_local_sandboxes()  # the spares prepare() started for a local cluster, unused
             return
         import dask
 
@@ -267,8 +292,10 @@ class DaskExecutor:
                 with dask.config.set({"distributed.comm.timeouts.connect": limit}):
                     client = Client(self.address, timeout=DASK_CONNECT_TIMEOUT)
         except PlanbenchError:
+            _close_local_sandboxes()
             raise
         except Exception as exc:  # refused, timed out, or not a Dask scheduler at all
+            _close_local_sandboxes()
             why = "no answer" if isinstance(exc, (TimeoutError, OSError)) else type(exc).__name__
             raise PlanbenchError(f"cannot reach a Dask scheduler at {self.address!r} within {DASK_CONNECT_TIMEOUT:g} s ({why}); "
                                  "start one with `dask scheduler` or use --dask local") from None
