@@ -2,7 +2,7 @@
 
 Rasterising is about half of a report's time (a tight bounding box draws every figure twice) and needs
 nothing from the rest of the report, so inside ``parallel_figures()`` each figure is handed to a fork of
-this process that writes its files and exits, up to one per core at a time; the parent keeps the figure
+this process that writes its files and exits, up to one per core (at most 4) at a time; the parent keeps the figure
 open until its child is done. A child that fails is followed by the same save in the parent, so the
 error a user sees (a full disk, ``ulimit -f``) is the real one, raised where it would have been.
 Outside the context, or where forking is unsafe (another thread, no ``os.fork``), saves are inline.
@@ -16,6 +16,7 @@ import threading
 from collections.abc import Callable, Iterator
 
 SERIAL_VAR = "PLANBENCH_SERIAL_FIGURES"  # set to 1: write every figure in this process (debugging, profiling)
+MOST_CHILDREN = 4  # figures rasterised at once, at most one per core: each child is a fork of a report-sized process
 
 _writer: "_Writer | None" = None
 
@@ -78,7 +79,7 @@ def parallel_figures(close: Callable[[object], None]) -> Iterator[None]:
     if _writer is not None or not _can_fork():
         yield
         return
-    _writer = _Writer(max(1, os.cpu_count() or 1))
+    _writer = _Writer(max(1, min(MOST_CHILDREN, os.cpu_count() or 1)))
     try:
         yield
         _writer.finish(close)
