@@ -17,6 +17,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 from typing import Sequence
 
 SYS_PATH_VAR = "PLANBENCH_SYS_PATH"
@@ -54,6 +55,21 @@ def child_env(extra: dict[str, str] | None = None) -> dict[str, str]:
     env[PARENT_VAR] = str(os.getpid())
     env.update(extra or {})
     return env
+
+
+def can_fork_here() -> bool:
+    """Whether this process may fork a child that goes on running Python: POSIX, and no other thread (a fork
+    copies only the calling thread, so a lock another thread held would stay locked in the child)."""
+    return (hasattr(os, "fork") and threading.active_count() == 1
+            and threading.current_thread() is threading.main_thread())
+
+
+def flush_std() -> None:
+    """Flush stdout and stderr, ignoring a reader that went away: before a fork (nothing buffered may be written
+    twice) and before ``os._exit`` (nothing may be lost)."""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):
+            stream.flush()
 
 
 def die_with_parent() -> None:

@@ -53,11 +53,9 @@ def _leave(code: int) -> NoReturn:
     """Flush and end the process without tearing the interpreter down. Tearing down numba's compiler state costs
     about 0.3 s CPU, a tenth of a `plan`; the commands that opt in (``leave_at_once`` in their defaults) have closed
     their sandboxes and files before they return, and no thread of theirs is left."""
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            stream.flush()
-        except (OSError, ValueError):  # the reader went away: nothing more can be said to it
-            pass
+    from planbench.processes import flush_std
+
+    flush_std()
     os._exit(code)
 
 

@@ -13,7 +13,7 @@ from typing import Iterable, Iterator
 
 from planbench.errors import HarnessError, PlanbenchError
 from planbench.harness.execute import execute_task
-from planbench.harness.sandbox import Sandbox, compare_fingerprints, plugin_fingerprint
+from planbench.harness.sandbox import Sandbox, can_fork, compare_fingerprints, plugin_fingerprint
 from planbench.harness.tasks import Task
 
 DASK_CONNECT_TIMEOUT = 10.0
@@ -76,8 +76,6 @@ class PoolExecutor:
         """Before the store is touched: start the workers and check their plugins (each then serves one thread).
 
         Started here, from one thread, they are forks of this process and reuse what it imported."""
-        from planbench.harness.sandbox import can_fork
-
         _start_sandboxes(self._ready, self.workers if can_fork() else 1)
 
     def map(self, tasks: Iterable[Task]) -> Iterator[tuple[Task, dict]]:
@@ -256,12 +254,10 @@ class DaskExecutor:
     def prepare(self) -> None:
         """Before the store is touched: a remote address must answer like a Dask scheduler; for a local cluster,
         its workers' sandboxes are started here, before the cluster's threads exist, so they are forks (the worker
-        threads take them), which made ``--dask local`` start as fast as the pool."""
+        threads take them) instead of fresh interpreters started once Dask's threads exist (4-6 s each)."""
         if self.address != "local":
             probe_scheduler(self.address, DASK_CONNECT_TIMEOUT)
             return
-        from planbench.harness.sandbox import can_fork
-
         if can_fork():
             with _opened_lock:
                 _start_sandboxes(_spare, self.workers)

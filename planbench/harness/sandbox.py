@@ -34,15 +34,14 @@ import struct
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from typing import Any
 
 from planbench.errors import HarnessError
 from planbench.harness.execute import failure_record
 from planbench.harness.tasks import Task
-from planbench.processes import (MAX_TIME_LIMIT, PARENT_VAR, become_subreaper, child_command, child_env,
-                                  die_with_parent, kill_children, kill_group, signal_name)
+from planbench.processes import (MAX_TIME_LIMIT, PARENT_VAR, become_subreaper, can_fork_here, child_command, child_env,
+                                  die_with_parent, flush_std, kill_children, kill_group, signal_name)
 
 _HEADER = struct.Struct("!Q")
 WATCH_VAR = "PLANBENCH_WATCH_FD"
@@ -162,20 +161,15 @@ class _Forked:
 
 
 def can_fork() -> bool:
-    """Whether a sandbox may be forked from this process (one thread only, POSIX, not switched off)."""
-    return (hasattr(os, "fork") and threading.active_count() == 1 and os.environ.get(SPAWN_VAR) != "1"
-            and threading.current_thread() is threading.main_thread())
+    """Whether a sandbox may be forked from this process (processes.can_fork_here, and not switched off)."""
+    return can_fork_here() and os.environ.get(SPAWN_VAR) != "1"
 
 
 def _fork_keeper(errlog_fd: int, watch_r: int) -> _Forked:
     """Fork the sandbox's keeper from this (single-threaded) process; its worker inherits every imported module."""
     to_r, to_w = os.pipe()
     from_r, from_w = os.pipe()
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            stream.flush()  # nothing buffered here may be written twice by the child
-        except (OSError, ValueError):
-            pass
+    flush_std()
     parent = os.getpid()
     pid = os.fork()
     if pid == 0:  # the keeper: nothing of the parent's may run here (no atexit, no finally), only os._exit

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import contextlib
 import os
-import sys
-import threading
 from collections.abc import Callable, Iterator
+
+from planbench.processes import can_fork_here, flush_std
 
 SERIAL_VAR = "PLANBENCH_SERIAL_FIGURES"  # set to 1: write every figure in this process (debugging, profiling)
 MOST_CHILDREN = 4  # figures rasterised at once, at most one per core: each child is a fork of a report-sized process
@@ -29,9 +29,7 @@ class _Writer:
     def submit(self, fig, save: Callable[[], None], close: Callable[[object], None]) -> None:
         while len(self.pending) >= self.most:
             self._reap_oldest(close)
-        for stream in (sys.stdout, sys.stderr):
-            with contextlib.suppress(OSError, ValueError):
-                stream.flush()  # nothing buffered here may be written twice by the child
+        flush_std()
         pid = os.fork()
         if pid == 0:  # the child: save, then leave without running anything of the parent's
             code = 1
@@ -69,7 +67,7 @@ class _Writer:
 
 
 def _can_fork() -> bool:
-    return hasattr(os, "fork") and threading.active_count() == 1 and os.environ.get(SERIAL_VAR) != "1"
+    return can_fork_here() and os.environ.get(SERIAL_VAR) != "1"
 
 
 @contextlib.contextmanager

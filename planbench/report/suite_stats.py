@@ -119,23 +119,19 @@ def paired_differences(ref: pd.Series, other: pd.Series) -> np.ndarray:
     return d[np.isfinite(a) | np.isfinite(b)]
 
 
-def wilcoxon(d: np.ndarray) -> tuple[float, float]:
+def wilcoxon(d: np.ndarray, ranks: "SignedRanks | None" = None) -> tuple[float, float]:
     """scipy's two-sided Wilcoxon signed-rank test on paired differences (zeros dropped, scipy's default):
     (W, p); (0, 1) when every difference is zero (scipy's own answer, without its division warning).
 
     The test sees only the signed ranks of the non-zero differences and how many zeros it dropped, so each such
-    pattern is computed once: a suite repeats few patterns many times, and with ties on a dozen problems scipy takes
-    its exact permutation path, which is most of a suite report's statistics time otherwise."""
+    pattern is computed once: a suite repeats few patterns many times. ``ranks``: signed_ranks(d), when the caller
+    has it already."""
     if len(d) == 0:
         return (np.nan, np.nan)
-    d = np.asarray(d, dtype=float)
-    nz = d[d != 0]
-    if len(nz) == 0:
+    ranks = ranks if ranks is not None else signed_ranks(d)
+    if ranks.n == 0:
         return (0.0, 1.0)
-    from scipy.stats import rankdata
-
-    signed = np.sign(nz) * rankdata(np.abs(nz))
-    return _wilcoxon_of_pattern(tuple(sorted(signed.tolist())), len(d) - len(nz))
+    return _wilcoxon_of_pattern(ranks.pattern, len(d) - ranks.n)
 
 
 PERMUTATION_MAX_N = 13  # scipy's own rule: with ties or zeros and at most 13 differences its p is exact (all 2^n signs)
@@ -190,6 +186,7 @@ class SignedRanks:
     r_plus: float
     r_minus: float
     hodges_lehmann: float
+    pattern: tuple[float, ...] = ()  # the signed ranks, sorted: all the test itself reads (with the zeros' count)
 
     @property
     def direction(self) -> int:
@@ -207,7 +204,8 @@ def signed_ranks(d: np.ndarray) -> SignedRanks:
     ranks = stats.rankdata(np.abs(nz)) if len(nz) else np.zeros(0)
     i, j = np.triu_indices(len(d))
     hl = float(np.median((d[i] + d[j]) / 2.0)) if len(d) else np.nan
-    return SignedRanks(len(nz), float(ranks[nz > 0].sum()), float(ranks[nz < 0].sum()), hl)
+    pattern = tuple(sorted((np.sign(nz) * ranks).tolist()))
+    return SignedRanks(len(nz), float(ranks[nz > 0].sum()), float(ranks[nz < 0].sum()), hl, pattern)
 
 
 def min_two_sided_p(n: int) -> float:
@@ -260,8 +258,8 @@ def wilcoxon_table(runs: pd.DataFrame, ref: str) -> pd.DataFrame:
                 a, b = m[ref], m[label]
                 both = np.isfinite(a) & np.isfinite(b)
                 d = (b - a)[both].to_numpy(dtype=float) if question == "both solved" else paired_differences(a, b)
-                w, p = wilcoxon(d)
                 ranks = signed_ranks(d)
+                w, p = wilcoxon(d, ranks)
                 scale = 1e3 if metric == "time" else 1.0
                 part.append({"metric": metric, "question": question, "against": label, "problems": len(d),
                              "solved by both": int(both.sum()),
