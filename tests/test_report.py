@@ -355,31 +355,58 @@ def test_committed_reports_carry_their_manifest(name):
     assert files is not None and sorted(files) == present and "report.md" in files
 
 
-def test_figures_written_by_forked_children_are_the_inline_bytes_and_failures_are_real(store, tmp_path, monkeypatch):
+_FORKED_FIGURES = r"""
+import filecmp, os, sys
+from pathlib import Path
+from planbench.plot import _pyplot
+from planbench.report import build_report, figures, render
+
+store, tmp = Path(sys.argv[1]), Path(sys.argv[2])
+assert render._can_fork()  # a process of its own: nothing else's threads keep it from forking
+forks = []
+real_fork = os.fork
+def counted_fork():
+    pid = real_fork()
+    if pid:
+        forks.append(pid)
+    return pid
+os.fork = counted_fork
+forked = build_report(store, tmp / "forked")
+assert len(forks) == 4, forks  # every figure of the report was written by a child
+os.environ[render.SERIAL_VAR] = "1"
+serial = build_report(store, tmp / "serial")
+assert len(forks) == 4
+del os.environ[render.SERIAL_VAR]
+names = sorted(p.name for p in (serial / "figures").iterdir())
+match, mismatch, errors = filecmp.cmpfiles(forked / "figures", serial / "figures", names, shallow=False)
+assert len(names) == 4 and len(match) == 4 and not mismatch and not errors
+assert (forked / "index.html").read_text() == (serial / "index.html").read_text()
+
+plt = _pyplot()
+try:
+    with render.parallel_figures(plt.close):
+        fig, ax = plt.subplots()
+        ax.plot([0, 1], [0, 1])
+        figures._save(fig, tmp / "no-such-folder" / "f", figures.FigureStyle())
+        fig2, ax2 = plt.subplots()
+        ax2.plot([1, 0])
+        (tmp / "ok").mkdir()
+        assert figures._save(fig2, tmp / "ok" / "g", figures.FigureStyle()) == [tmp / "ok" / "g.png"]
+except FileNotFoundError as exc:
+    assert "no-such-folder" in str(exc)
+else:
+    raise AssertionError("the failed save was not raised")
+assert len(forks) == 6  # both saves went to children; the failed one was redone here and raised
+assert (tmp / "ok" / "g.png").read_bytes().startswith(b"\x89PNG")
+assert not plt.get_fignums()  # every figure closed, the failed one too
+print("ok")
+"""
+
+
+def test_figures_written_by_forked_children_are_the_inline_bytes_and_failures_are_real(store, tmp_path):
     """A report's figures are rasterised in forked children (report.render); the files equal a serial report's
-    byte for byte, and a save that fails in a child is redone here, so the user sees the real error."""
-    from planbench.plot import _pyplot
-    from planbench.report import figures, render
-
-    forked = build_report(store, tmp_path / "forked")
-    monkeypatch.setenv(render.SERIAL_VAR, "1")
-    serial = build_report(store, tmp_path / "serial")
-    monkeypatch.delenv(render.SERIAL_VAR)
-    names = sorted(p.name for p in (serial / "figures").iterdir())
-    match, mismatch, errors = filecmp.cmpfiles(forked / "figures", serial / "figures", names, shallow=False)
-    assert len(names) == 4 and len(match) == 4 and not mismatch and not errors
-    assert (forked / "index.html").read_text() == (serial / "index.html").read_text()
-
-    plt = _pyplot()
-    opened = len(plt.get_fignums())
-    with pytest.raises(FileNotFoundError, match="no-such-folder"):
-        with render.parallel_figures(plt.close):
-            fig, ax = plt.subplots()
-            ax.plot([0, 1], [0, 1])
-            figures._save(fig, tmp_path / "no-such-folder" / "f", figures.FigureStyle())
-            fig2, ax2 = plt.subplots()
-            ax2.plot([1, 0])
-            (tmp_path / "ok").mkdir()
-            assert figures._save(fig2, tmp_path / "ok" / "g", figures.FigureStyle()) == [tmp_path / "ok" / "g.png"]
-    assert (tmp_path / "ok" / "g.png").read_bytes().startswith(b"\x89PNG")
-    assert len(plt.get_fignums()) == opened  # every figure closed, the failed one too
+    byte for byte, and a save that fails in a child is redone here, so the user sees the real error. In a process
+    of its own, as a user's `planbench report` (threads other tests leave behind would make every save inline)."""
+    r = subprocess.run([sys.executable, "-c", _FORKED_FIGURES, str(store), str(tmp_path)], capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr[-3000:]
