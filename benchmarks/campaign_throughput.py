@@ -7,6 +7,7 @@ as the pool with 2 (whole campaign, start-up included: each is one `planbench ru
 from __future__ import annotations
 
 import pathlib
+import resource
 import subprocess
 import sys
 import tempfile
@@ -48,6 +49,7 @@ def timed(spec_file, store, executor):
     command, one process (a Dask cluster leaves a thread behind in its process, so a second cluster in the same
     process could no longer fork its workers' sandboxes and would measure a start a user never sees)."""
     t0 = time.perf_counter()
+    c0 = _tree_cpu()
     if isinstance(executor, list):
         subprocess.run([sys.executable, "-m", "planbench.cli", "run", str(spec_file), "--store", str(store), "--quiet",
                         *executor], check=True, capture_output=True)
@@ -55,11 +57,18 @@ def timed(spec_file, store, executor):
         reg = registry()
         run_campaign(load_spec(spec_file, reg), store, executor, reg, quiet=True)
     elapsed = time.perf_counter() - t0
+    cpu = _tree_cpu() - c0
     df = load_runs(store)
     fin = np.sort(df["finished"].to_numpy())
     steady = (len(fin) - 1) / (fin[-1] - fin[0])
     cycle = float(np.median(np.diff(fin)))
-    return elapsed, steady, cycle, float(df["time_s"].median()), len(df)
+    return elapsed, steady, cycle, float(df["time_s"].median()), len(df), cpu
+
+
+def _tree_cpu() -> float:
+    """CPU seconds of every finished child process tree (a `planbench run` and its sandboxes, reaped in turn)."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
 
 
 def main() -> None:
@@ -69,24 +78,26 @@ def main() -> None:
         big = d / "big.toml"
         big.write_text(SPEC.format(runs=RUNS, map=m))
         print(f"ACO campaign: {RUNS} runs of 'aco' (50 ants x 50 iterations) on a 40x40 map, this machine")
-        el, rate, cycle, plan, n = timed(big, d / "serial.sqlite", SerialExecutor())
+        el, rate, cycle, plan, n, _ = timed(big, d / "serial.sqlite", SerialExecutor())
         print(f"serial (in-process): {el:6.2f} s, {rate:6.1f} runs/s; per run {1e3 / rate:6.2f} ms of which planner "
               f"{plan * 1e3:6.2f} ms (median) -> harness overhead {(1 / rate - plan) * 1e3:5.2f} ms/run")
-        elapsed = {}
+        elapsed, steady, cpu = {}, {}, {}
         for name, ex in (("pool", lambda n: ["--workers", str(n)]), ("dask local", lambda n: ["--dask", "local", "--workers", str(n)])):
             rates = {}
             for workers in (1, 2):
-                el, rate, cycle, plan, n = timed(big, d / f"{name}{workers}.sqlite", ex(workers))
+                el, rate, cycle, plan, n, used = timed(big, d / f"{name}{workers}.sqlite", ex(workers))
                 rates[workers] = rate
-                elapsed[name, workers] = el
+                elapsed[name, workers], steady[name, workers], cpu[name, workers] = el, rate, used
                 over = (workers / rate - plan) * 1e3
                 extra = f", overhead {over:5.2f} ms/run beyond the planner's median {plan * 1e3:.2f} ms"
                 print(f"{name:<10} {workers} worker{'s' if workers > 1 else ' '}: {el:6.2f} s in all (start-up included), "
-                      f"steady {rate:6.1f} runs/s{extra}")
+                      f"steady {rate:6.1f} runs/s, CPU {used:6.2f} s{extra}")
             print(f"{name:<10} speed-up 2 vs 1 workers (steady state): {rates[2] / rates[1]:.2f}x")
         ratio = elapsed["pool", 2] / elapsed["dask local", 2]
         print(f"dask local 2 workers against pool 2 workers, whole campaign: {ratio:.2f}x as fast "
-              f"(target >= 1: {'met' if ratio >= 1 else 'MISSED'})")
+              f"(target >= 1: {'met' if ratio >= 1 else 'MISSED'}); steady state "
+              f"{steady['dask local', 2] / steady['pool', 2]:.2f}x; CPU of the whole process tree "
+              f"{cpu['dask local', 2] - cpu['pool', 2]:+.2f} s")
 
 
 if __name__ == "__main__":

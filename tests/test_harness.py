@@ -318,3 +318,24 @@ def test_dask_chunks_shrink_to_single_tasks_at_the_end():
     assert sum(sizes) == 240 and max(sizes) == 16 and sizes[-8:] == [1] * 8
     assert sizes == sorted(sizes, reverse=True)
     assert [len(c) for c in chunks(list(range(3)), 2)] == [1, 1, 1]
+
+
+def test_local_cluster_runs_no_dask_monitors_its_sandboxes_make_moot():
+    """The embedded cluster's workers only wait on their sandboxes: no statistical profiler, no memory monitor (it
+    would pause this very process for its size), a 1-s event-loop tick instead of 20 ms; a user's own Dask
+    configuration is left as it was."""
+    import dask
+    from dask.distributed import Client
+
+    from planbench.harness.executors import local_cluster
+
+    before = dask.config.get("distributed.admin.tick.interval")
+    with local_cluster(2) as cluster, Client(cluster) as client:
+        workers = list(cluster.workers.values())
+        assert len(workers) == len(client.scheduler_info()["workers"]) == 2
+        for w in workers:
+            assert "profile" not in w.periodic_callbacks and "memory_monitor" not in w.periodic_callbacks
+            assert w.periodic_callbacks["tick"].callback_time == 1000
+            assert w.memory_manager.memory_limit is None and w.periodic_callbacks["heartbeat"].callback_time == 5000
+        assert cluster.scheduler.periodic_callbacks["tick"].callback_time == 1000
+    assert dask.config.get("distributed.admin.tick.interval") == before

@@ -18,6 +18,16 @@ from planbench.harness.tasks import Task
 
 DASK_CONNECT_TIMEOUT = 10.0
 STARTUP_WAIT = 300.0
+# The embedded cluster's workers are threads of this process that only wait on their sandboxes: Dask's statistical
+# profiler (every 10 ms per worker), its 20-ms event-loop tick and its 500-ms system monitor would watch nothing
+# useful, yet cost about 0.1 s of this process's CPU per second of campaign (measured: 0.40-0.50 s CPU in 6 s of an
+# idle 2-worker cluster), CPU the sandboxes' runs lose on a machine they saturate. A remote cluster keeps its own.
+LOCAL_HEARTBEAT = "5s"
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+}
 
 
 def _expected_plugins() -> dict:
@@ -264,7 +274,7 @@ class DaskExecutor:
 
     def map(self, tasks: Iterable[Task]) -> Iterator[tuple[Task, dict]]:
         try:
-            from dask.distributed import Client, LocalCluster, as_completed
+            from dask.distributed import Client, as_completed
         except ImportError as exc:
             raise PlanbenchError(f"Dask is not installed ({exc}); pip install 'dask[distributed]'") from None
         tasks = list(tasks)
@@ -276,11 +286,7 @@ class DaskExecutor:
         cluster = None
         try:
             if self.address == "local":
-                # Workers in this process (threads), each feeding its own sandboxed child: the sandbox is what
-                # isolates a run, so worker processes of their own would only add start-up (an interpreter that
-                # imports dask and planbench, then starts the sandbox) and one more hop per batch.
-                cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=False,
-                                       dashboard_address=_dashboard_address(), silence_logs=40)
+                cluster = local_cluster(self.workers)
                 client = Client(cluster)
             else:
                 probe_scheduler(self.address, DASK_CONNECT_TIMEOUT)
@@ -313,8 +319,10 @@ class DaskExecutor:
                     raise HarnessError(f"Dask worker {w}: {diff}")
             n_workers = len(workers)
             print(describe_cluster(client, cluster is not None), file=sys.stderr, flush=True)
-            futures = {client.submit(dask_execute, c, key=f"planbench-runs-{c[0].key}-{len(c)}", pure=False, retries=0): c
-                       for c in chunks(tasks, n_workers)}
+            parts = chunks(tasks, n_workers)
+            # One graph for all chunks: a submit per chunk cost 1-5 ms of this process's CPU each (measured).
+            sent = client.map(dask_execute, parts, key=[f"planbench-runs-{c[0].key}-{len(c)}" for c in parts], pure=False, retries=0)
+            futures = dict(zip(sent, parts))
             for fut in as_completed(futures):
                 chunk = futures[fut]
                 try:
@@ -330,6 +338,23 @@ class DaskExecutor:
             if cluster is not None:
                 cluster.close()
                 _close_local_sandboxes()
+
+
+def local_cluster(workers: int):
+    """The embedded cluster of ``--dask local``: ``workers`` in-process workers of one thread each.
+
+    Workers in this process (threads), each feeding its own sandboxed child: the sandbox is what isolates a run, so
+    worker processes of their own would only add start-up (an interpreter that imports dask and planbench, then
+    starts the sandbox) and one more hop per batch. ``memory_limit=0``: no memory monitor, which would pause or kill
+    this very process for its size, while each run's memory limit is its sandbox's. A heartbeat every 5 s instead of
+    1 s: a worker in this process cannot be lost without it, and each beat gathers metrics (0.1-0.2 s of CPU per
+    240-run campaign, measured)."""
+    import dask
+    from dask.distributed import LocalCluster
+
+    with dask.config.set(LOCAL_CLUSTER_CONFIG):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=False, memory_limit=0,
+                            heartbeat_interval=LOCAL_HEARTBEAT, dashboard_address=_dashboard_address(), silence_logs=40)
 
 
 def _dashboard_address() -> str | None:
