@@ -188,3 +188,25 @@ def test_parameter_errors_name_planner_and_allowed(reg):
         reg.planner("aco").configure({"rho": "1.5"})
     with pytest.raises(ParameterError, match="one of euclidean|octile|geodesic"):
         reg.planner("aco").configure({"d_je": "manhattan"})
+
+
+def test_strict_turn_limit_failure_names_the_right_angle_reading():
+    """Eq. 12 read strictly (at most 45 degrees a step) traps every NMS-EACO ant on Map-2 without corner cutting;
+    the failure's reason says so and names the reading that frees them, which then solves all three seeds."""
+    from pathlib import Path as FsPath
+
+    from planbench import read_map, registry
+
+    reg = registry()
+    grid = read_map(FsPath(__file__).parent.parent / "maps" / "map2.txt", diagonal="no-cut")
+    problem = Problem(grid, (0, 0), (39, 39))
+    cls = reg.planner("nms-eaco")
+    strict = [cls.configure({}).plan(problem, seed=s) for s in range(3)]
+    assert [r.status for r in strict] == ["failed"] * 3
+    assert all(r.info["deadlock_rate"] == 1.0 and "max_turn = \"right-angle\"" in r.info["reason"]
+               and "without corner cutting" in r.info["reason"] for r in strict)
+    square = [cls.configure({"max_turn": "right-angle"}).plan(problem, seed=s) for s in range(3)]
+    assert [r.status for r in square] == ["solved"] * 3
+    assert all(check_path(r.path, problem).valid for r in square)
+    loose = reg.planner("aco").configure({}).plan(problem, seed=0)  # no turn limit: a failure would not name it
+    assert "max_turn" not in loose.info.get("reason", "")

@@ -6,6 +6,7 @@ import math
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from tests.conftest import ROOT, shared_map
@@ -162,3 +163,50 @@ def test_plan_text_output_is_rounded():
     numbers = re.findall(r"\d+\.\d+", r.stdout)
     assert numbers and all(len(n.split(".")[1]) <= 4 for n in numbers), r.stdout
     assert "length " in r.stdout and "smoothed by bspline" in r.stdout
+
+
+def test_plan_and_check_map_take_the_campaigns_robot():
+    """`plan --robot-radius` plans for the same disc robot a campaign's robot_radius describes: A*'s length is the
+    oracle's optimum on the inflated map and the refereed clearance keeps the radius; a robot that cannot fit is one
+    line and exit 2, which check-map reports as unreachable for it."""
+    from planbench import registry
+    from planbench.core.model import Problem
+    from planbench.formats import read_map
+    from planbench.oracle import optimum
+
+    m = ROOT / "maps" / "map2.txt"
+    grid = read_map(m, registry().formats, diagonal="cut")
+    want = optimum(Problem(grid, (0, 0), (39, 39), robot_radius=0.4))
+    assert want > optimum(Problem(grid, (0, 0), (39, 39)))  # the disc cannot cut corners: a longer optimum
+    r = run_cli("plan", m, "--start", "0,0", "--goal", "39,39", "--planner", "astar", "--corner", "cut", "--robot-radius", "0.4", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["valid"] and out["length"] == pytest.approx(want, abs=1e-9)
+    assert out["metrics"]["min_clearance"] >= 0.4
+    text = run_cli("plan", m, "--start", "0,0", "--goal", "39,39", "--planner", "astar", "--corner", "cut", "--robot-radius", "0.4")
+    assert "(cut, robot radius 0.4)" in text.stdout.splitlines()[0]
+    big = run_cli("plan", m, "--start", "0,0", "--goal", "39,39", "--planner", "astar", "--robot-radius", "0.6")
+    assert big.returncode == 2 and len(big.stderr.strip().splitlines()) == 1 and "radius 0.6" in big.stderr
+    for bad in ("-1", "nan", "wide"):
+        r = run_cli("plan", m, "--start", "0,0", "--goal", "39,39", "--planner", "astar", "--robot-radius", bad)
+        assert r.returncode == 2 and "Traceback" not in r.stderr and "--robot-radius" in r.stderr
+    chk = run_cli("check-map", m, "--start", "0,0", "--goal", "39,39", "--robot-radius", "0.6")
+    assert chk.returncode == 0, chk.stderr
+    assert [ln.split(": ")[-1] for ln in chk.stdout.splitlines()[1:]] == ["UNREACHABLE", "UNREACHABLE"]
+    chk = run_cli("check-map", m, "--start", "0,0", "--goal", "39,39", "--robot-radius", "0.4")
+    assert f"reachable, optimum {want:.6f}" in chk.stdout.splitlines()[1]
+
+
+def test_plan_start_heading_is_the_kinematic_start_pose():
+    """`plan --start-heading` fixes the start yaw (radians, y down) a kinematic planner leaves from; the referee
+    checks the path starts at it."""
+    paths = {}
+    for h in ("0", str(math.pi / 2)):
+        r = run_cli("plan", ROOT / "maps" / "map2.txt", "--start", "0,0", "--goal", "39,39", "--planner", "hybrid-astar",
+                    "--start-heading", h, "--json")
+        assert r.returncode == 0, r.stderr
+        out = json.loads(r.stdout)
+        assert out["valid"]
+        paths[h] = np.asarray(out["path"][:2])
+    east, down = (p[1] - p[0] for p in paths.values())
+    assert abs(east[1]) < 0.01 < east[0] and abs(down[0]) < 0.01 < down[1]

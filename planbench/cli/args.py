@@ -76,6 +76,28 @@ def positive_seconds(text: str) -> float:
     return v
 
 
+def robot_radius_cells(text: str) -> float:
+    """argparse type: a disc robot's radius in cells, a finite number >= 0 (0 = a point)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a radius in cells") from None
+    if not math.isfinite(v) or v < 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number of cells >= 0, got {text!r}")
+    return v
+
+
+def heading_radians(text: str) -> float:
+    """argparse type: a yaw in radians (screen axes, y down), any finite number."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an angle in radians") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"must be a finite angle in radians, got {text!r}")
+    return v
+
+
 def time_limit_seconds(text: str) -> float:
     """argparse type: a time limit, 0 < seconds <= MAX_TIME_LIMIT (what the operating system's timers hold)."""
     from planbench.processes import MAX_TIME_LIMIT

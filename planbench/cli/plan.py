@@ -5,17 +5,18 @@ import math
 import sys
 from pathlib import Path as FsPath
 
-from planbench.cli.args import (mebibytes, one_line, parse_cell, parse_params, positive_seconds, run_seed, strict_json,
-                                time_limit_seconds)
+from planbench.cli.args import (heading_radians, mebibytes, one_line, parse_cell, parse_params, positive_seconds,
+                                robot_radius_cells, run_seed, strict_json, time_limit_seconds)
 from planbench.errors import PlanbenchError, ProblemError
 
 DEFAULT_TIME_LIMIT = 300.0
 CHECK_TIME_LIMIT = 60.0
 
 
-def load_problem(map_file: str, start: str | None, goal: str | None, corner: str | None, read_limit: float | None = None):
-    """Read a map (within ``read_limit`` seconds) and build a Problem; a .scen file without --start/--goal uses its
-    first line."""
+def load_problem(map_file: str, start: str | None, goal: str | None, corner: str | None, read_limit: float | None = None,
+                 robot_radius: float = 0.0, start_heading: float | None = None, goal_heading: float | None = None):
+    """Read a map (within ``read_limit`` seconds) and build a Problem for a disc robot of ``robot_radius`` cells
+    (0 = a point, as in a campaign); a .scen file without --start/--goal uses its first line."""
     from planbench.core.model import Problem
     from planbench.formats import format_for, read_map
     from planbench.registry import registry
@@ -29,8 +30,11 @@ def load_problem(map_file: str, start: str | None, goal: str | None, corner: str
         if not scen:
             raise ProblemError("--start X,Y and --goal X,Y are required for this map")
         s = scen[0]
-        return Problem(grid, s.start, s.goal, optimum=s.optimum)
-    return Problem(grid, parse_cell(start, "start"), parse_cell(goal, "goal"))
+        # the scenario's optimum is a point robot's: a disc robot's is computed on the inflated map
+        return Problem(grid, s.start, s.goal, start_heading, goal_heading,
+                       optimum=s.optimum if robot_radius == 0 else None, robot_radius=robot_radius)
+    return Problem(grid, parse_cell(start, "start"), parse_cell(goal, "goal"), start_heading, goal_heading,
+                   robot_radius=robot_radius)
 
 
 def _plan_in_sandbox(args, reg, problem, smoother_name):
@@ -47,7 +51,7 @@ def _plan_in_sandbox(args, reg, problem, smoother_name):
         label=args.planner, params=parse_params(args.param), smoother=smoother_name,
         smoother_params=parse_params(args.smoother_param), seed=args.seed, budget=args.budget, time_limit=args.time_limit,
         optimum=problem.optimum if problem.optimum is not None else math.nan, start_heading=problem.start_heading,
-        goal_heading=problem.goal_heading, memory_limit=args.memory_limit,
+        goal_heading=problem.goal_heading, memory_limit=args.memory_limit, robot_radius=problem.robot_radius,
     )
     from planbench.harness.campaign import close_metric_sandbox
 
@@ -84,7 +88,8 @@ def _cmd_plan(args) -> int:
             smoother_name = None
         if smoother_name:
             reg.smoother(smoother_name).configure(parse_params(args.smoother_param))
-    problem = load_problem(args.map, args.start, args.goal, args.corner, read_limit=args.time_limit)
+    problem = load_problem(args.map, args.start, args.goal, args.corner, read_limit=args.time_limit,
+                           robot_radius=args.robot_radius, start_heading=args.start_heading, goal_heading=args.goal_heading)
     require_reachable(problem)
     if args.plot:
         check_plot_target(args.plot)
@@ -104,7 +109,8 @@ def _cmd_plan(args) -> int:
     if args.json:
         print(strict_json(out.as_json()))
     else:
-        print(f"planner {args.planner} on {problem.label} ({problem.map.diagonal}), seed {args.seed}")
+        robot = f", robot radius {problem.robot_radius:g}" if problem.robot_radius > 0 else ""
+        print(f"planner {args.planner} on {problem.label} ({problem.map.diagonal}{robot}), seed {args.seed}")
         print(f"  status {out.status}, valid {out.valid}" + (f" ({out.reason})" if out.reason else ""))
         if out.valid:
             m = out.metrics
@@ -159,10 +165,14 @@ def _cmd_check_map(args) -> int:
     if args.start is None:
         return 0
     start, goal = parse_cell(args.start, "start"), parse_cell(args.goal, "goal")
+    robot = f" (robot radius {args.robot_radius:g})" if args.robot_radius > 0 else ""
     for rule in ("cut", "no-cut"):
-        best = optimum(Problem(grid.with_diagonal(rule), start, goal))
+        try:
+            best = optimum(Problem(grid.with_diagonal(rule), start, goal, robot_radius=args.robot_radius))
+        except ProblemError:  # the robot does not fit at the start or goal: unreachable for it, a finding here
+            best = math.inf
         state = f"reachable, optimum {best:.6f}" if math.isfinite(best) else "UNREACHABLE"
-        print(f"  {rule:<7} {start} -> {goal}: {state}")
+        print(f"  {rule:<7} {start} -> {goal}{robot}: {state}")
     return 0
 
 
@@ -184,6 +194,11 @@ def add_commands(sub) -> None:
     s.add_argument("--corner", choices=("cut", "no-cut"), default=None, help="corner-cutting rule (default: the map's)")
     s.add_argument("--smoother", help="smoother to apply ('none' to skip a planner's default, e.g. NMS-EACO's bezier)")
     s.add_argument("--smoother-param", action="append", metavar="K=V")
+    s.add_argument("--robot-radius", type=robot_radius_cells, default=0.0, metavar="CELLS",
+                   help="a disc robot of this radius: the path must keep this clearance, as a campaign's robot_radius (default 0, a point)")
+    s.add_argument("--start-heading", type=heading_radians, default=None, metavar="RAD",
+                   help="start yaw in radians (screen axes, y down), for kinematic planners")
+    s.add_argument("--goal-heading", type=heading_radians, default=None, metavar="RAD", help="goal yaw in radians")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.add_argument("--plot", metavar="FILE.png")
     s.set_defaults(func=_cmd_plan, leave_at_once=True)
@@ -194,4 +209,6 @@ def add_commands(sub) -> None:
                    help=f"seconds the map's format plugin may take to read it (default {CHECK_TIME_LIMIT:g})")
     s.add_argument("--start")
     s.add_argument("--goal")
+    s.add_argument("--robot-radius", type=robot_radius_cells, default=0.0, metavar="CELLS",
+                   help="reachability and optimum for a disc robot of this radius (default 0, a point)")
     s.set_defaults(func=_cmd_check_map, leave_at_once=True)

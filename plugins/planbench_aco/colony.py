@@ -147,6 +147,10 @@ def run(problem: Problem, setup: EngineSetup, seed: int, budget: float | None = 
     }
     if not math.isfinite(best):
         info["reason"] = f"no ant reached the goal in {iterations} iterations ({int(h_dead.sum())} deadlocks)"
+        if setup.turn_factor[2] == 0.0:  # Eq. 12 read strictly: an ant turns at most 45 degrees per step
+            where = " on a map without corner cutting" if m.diagonal == "no-cut" else ""
+            info["reason"] += (f"; ants that turn at most 45 degrees a step and never step back are easily trapped{where}: "
+                               "max_turn = \"right-angle\" lets them turn square")
         return PlanResult(None, "failed", h_best, iterations, elapsed, info)
     xy = np.column_stack([cells % m.width, cells // m.width])
     return PlanResult(Path.from_cells(xy), "solved", h_best, iterations, elapsed, info)
