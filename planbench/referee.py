@@ -79,13 +79,31 @@ def check_path(path: Path | None, problem: Problem) -> Verdict:
     return Verdict(True)
 
 
+def fits(points, problem: Problem) -> bool:
+    """The problem's robot can follow this polyline: no segment meets an obstacle or the map edge (corner rule
+    included) and, for a disc robot, the clearance on the referee's own samples is at least its radius.
+
+    What a smoother checks a piece of curve with, so what it keeps is what the referee accepts."""
+    pts = np.asarray(points, dtype=np.float64)
+    if problem.map.first_collision(pts) >= 0:
+        return False
+    return problem.robot_radius <= 0 or _clearance_ok(pts, problem)
+
+
+def _clearance_ok(points: np.ndarray, problem: Problem, sampled: np.ndarray | None = None) -> bool:
+    from planbench.metrics import CLEARANCE_STEP, sample_polyline  # metrics imports this module
+
+    pts = sample_polyline(points, CLEARANCE_STEP) if sampled is None else sampled
+    return problem.map.min_clearance(pts) >= problem.robot_radius - CLEARANCE_TOL
+
+
 def _check_clearance(path: Path, problem: Problem) -> Verdict:
     """A disc robot fits along the path: the clearance the report measures (the same samples) is at least its radius."""
     from planbench.metrics import CLEARANCE_STEP, sample_polyline  # metrics imports this module
 
     pts = sample_polyline(path.points, CLEARANCE_STEP)
     r = problem.robot_radius
-    if problem.map.min_clearance(pts) >= r - CLEARANCE_TOL:
+    if _clearance_ok(path.points, problem, pts):
         return Verdict(True)
     clear = problem.map.clearance(pts)  # only for a refused path: where it comes too close
     i = int(np.argmin(clear))

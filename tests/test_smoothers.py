@@ -60,3 +60,42 @@ def test_bspline_is_gentler_than_the_papers_bezier(reg):
         a, b = bez.smooth(path, problem), bsp.smooth(path, problem)
         assert check_path(a, problem).valid and check_path(b, problem).valid
         assert max_curvature(b) < max_curvature(a) / 1.3  # Eq. 15's pieces meet at kinks; the B-spline has none
+
+
+@pytest.mark.parametrize("map_name", ["map1.txt", "map2.txt", "map3.txt"])
+def test_every_smoother_keeps_a_disc_robots_radius(map_name):
+    """The head-to-head's disc robot (radius 0.1): every smoother's output of A* and Theta* paths keeps the radius.
+    The smoothers used to check their curves for a point only, so 9 of these 18 smoothed paths were rejected
+    (Theta* + B-spline on Map-1 and Map-3 scored 0 % success)."""
+    from planbench import fits, registry
+
+    reg = registry()
+    grid = read_map(MAPS / map_name)
+    problem = Problem(grid, (0, 0), (grid.width - 1, grid.height - 1), robot_radius=0.1)
+    for planner in ("astar", "thetastar"):
+        path = reg.planner(planner).configure({}).plan(problem).path
+        assert check_path(path, problem)
+        for smoother in ("bspline", "bezier", "shortcut"):
+            out = reg.smoother(smoother).configure({}).smooth(path, problem)
+            verdict = check_path(out, problem)
+            assert verdict, f"{planner} + {smoother}: {verdict.reason}"
+            assert fits(out.points, problem)
+            assert out.length <= path.length + 1e-9  # smoothing shortens (or keeps) the path
+
+
+def test_fits_is_the_referees_clearance_rule():
+    """`fits` judges a polyline as the referee judges a path: a segment passing 0.05 cells from an obstacle suits a
+    point and a robot of radius 0.04, not one of radius 0.1; a segment through an obstacle suits none."""
+    from planbench import fits
+
+    grid = GridMap(np.array([[0, 0, 0], [0, 1, 0], [0, 0, 0]], bool))
+    near = np.array([[0.5, 0.95], [2.5, 0.95]])  # along the obstacle's top edge (y = 1), 0.05 above it
+    through = np.array([[0.5, 0.5], [2.5, 2.5]])
+    for r, want in ((0.0, True), (0.04, True), (0.1, False)):
+        problem = Problem(grid, (0, 0), (2, 2), robot_radius=r)
+        assert fits(near, problem) is want
+        assert not fits(through, problem)
+    # the same answer as the referee on a whole path along the segment
+    problem = Problem(grid, (0, 0), (2, 0), robot_radius=0.1)
+    path = Path(np.vstack([[0.5, 0.5], near, [2.5, 0.5]]))
+    assert fits(path.points, problem) == bool(check_path(path, problem)) == False

@@ -4,7 +4,7 @@ The path is cut into consecutive groups of ``points_per_curve`` waypoints that s
 points (0-3, 3-6, ...), so every curve starts and ends on the original path and the pieces join
 continuously; the waypoints of a group are the Bezier control points (Eq. 15 for four of them). The
 paper neither says how groups join nor checks the curves, so each piece is sampled and checked
-exactly against the map; a piece that collides falls back to shorter groups (3 points, then 2,
+exactly against the map (for a disc robot, its radius too); a piece that collides falls back to shorter groups (3 points, then 2,
 i.e. the original segment), so the result is always collision-free.
 """
 from __future__ import annotations
@@ -15,6 +15,7 @@ from math import comb
 import numpy as np
 
 from planbench.core.interfaces import Smoother
+from planbench import fits
 from planbench.core.model import Path, Problem
 
 
@@ -44,11 +45,11 @@ class BezierSmoother(Smoother):
     """Piecewise Bezier over every group of 4 waypoints (Eq. 15), with collision fallback per piece."""
 
     name = "bezier"
+    version = "2"  # 2: keeps a disc robot's radius (1 checked its curves for a point only)
     Params = BezierParams
 
     def smooth(self, path: Path, problem: Problem) -> Path:
         pts = path.points
-        m = problem.map
         t = np.linspace(0.0, 1.0, self.params.samples)
         out = [pts[:1]]
         fallbacks = 0
@@ -59,7 +60,7 @@ class BezierSmoother(Smoother):
                 ctrl = pts[a : a + k]
                 piece = bezier_curve(ctrl, t) if k > 2 else ctrl.copy()
                 piece[0], piece[-1] = ctrl[0], ctrl[-1]  # exact joins
-                if k == 2 or m.first_collision(piece) < 0:
+                if k == 2 or fits(piece, problem):  # the robot's own terms: a disc keeps its radius
                     break
                 k -= 1
                 fallbacks += 1

@@ -5,7 +5,8 @@ junction is a kink and the smoothed path's curvature is unbounded there. A cubic
 control points are the path's waypoints is C2 everywhere, starts and ends exactly at the path's
 ends, and near a corner of legs L and turning angle theta its curvature is about
 2 sin(theta/2) / (L cos^2(theta/2)): long legs (line-of-sight pruning first) give gentle curves.
-The curve cuts corners, so every span is sampled and checked exactly; where a span collides, the
+The curve cuts corners, so every span is sampled and checked exactly (for a disc robot, its radius too, on the
+referee's samples); where a span collides, the
 control legs it rests on are halved (midpoints inserted), which pulls the curve towards the
 collision-free control polygon with still bounded curvature. Legs shorter than MIN_LEG end the
 refinement and the polyline itself is returned, so the result is always collision-free.
@@ -18,6 +19,7 @@ import numpy as np
 
 from planbench.core.interfaces import Smoother
 from planbench.core.model import Path, Problem
+from planbench import fits
 from planbench_smooth.shortcut import line_of_sight
 
 DEGREE = 3
@@ -75,16 +77,16 @@ class BsplineSmoother(Smoother):
     """Clamped cubic B-spline over the pruned path: C2, curvature bounded by the legs; collision-safe."""
 
     name = "bspline"
+    version = "2"  # 2: keeps a disc robot's radius (1 checked its curves for a point only)
     Params = BsplineParams
 
     def smooth(self, path: Path, problem: Problem) -> Path:
-        m = problem.map
-        ctrl = line_of_sight(path.points, m, self.params.clearance) if self.params.prune else path.points.copy()
+        ctrl = line_of_sight(path.points, problem, self.params.clearance) if self.params.prune else path.points.copy()
         if len(ctrl) < 3:
             return Path(ctrl.copy())
         while True:
             pts, span, heads = clamped_bspline(ctrl, self.params.samples, with_headings=True)
-            bad = self._colliding_spans(pts, span, m)
+            bad = self._colliding_spans(pts, span, problem)
             if not bad:
                 return curve_path(pts, heads)
             k = min(DEGREE, len(ctrl) - 1)
@@ -97,8 +99,9 @@ class BsplineSmoother(Smoother):
             ctrl = np.insert(ctrl, np.array(legs) + 1, mids, axis=0)
 
     @staticmethod
-    def _colliding_spans(pts: np.ndarray, span: np.ndarray, grid) -> list[int]:
-        """Spans whose sampled polyline (with the chord from the previous sample) meets an obstacle."""
+    def _colliding_spans(pts: np.ndarray, span: np.ndarray, problem: Problem) -> list[int]:
+        """Spans whose sampled polyline (with the chord from the previous sample) the problem's robot cannot follow:
+        it meets an obstacle or, for a disc robot, comes closer than the radius."""
         starts = np.flatnonzero(np.r_[True, span[1:] != span[:-1]])  # samples come span by span
         ends = np.r_[starts[1:], len(span)]
-        return [int(span[a]) for a, b in zip(starts, ends) if grid.first_collision(pts[max(a - 1, 0) : b]) >= 0]
+        return [int(span[a]) for a, b in zip(starts, ends) if not fits(pts[max(a - 1, 0) : b], problem)]

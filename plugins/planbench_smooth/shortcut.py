@@ -3,20 +3,25 @@ from __future__ import annotations
 
 import numpy as np
 
-from planbench.core.gridmap import GridMap
 from planbench.core.interfaces import NoParams, Smoother
 from planbench.core.model import Path, Problem
 from planbench.metrics import CLEARANCE_STEP, sample_polyline
+from planbench import fits
 
 
-def line_of_sight(points: np.ndarray, grid: GridMap, clearance: float = 0.0) -> np.ndarray:
-    """Greedy pruning: from each kept waypoint jump to the farthest later one in exact line of sight
-    (and, with ``clearance`` > 0, whose segment keeps that distance from obstacles, sampled every 0.05)."""
+def line_of_sight(points: np.ndarray, problem: Problem, clearance: float = 0.0) -> np.ndarray:
+    """Greedy pruning: from each kept waypoint jump to the farthest later one the problem's robot can reach in a
+    straight line (exactly collision-free; a disc robot keeps its radius), preferring, with ``clearance`` > 0,
+    segments that keep that distance from obstacles (sampled every 0.05). The next waypoint is always accepted:
+    the path's own legs stay as they are."""
+    grid = problem.map
+    keep_off = max(clearance, problem.robot_radius)
 
     def ok(p, q) -> bool:
         if not grid.segment_free(p, q):
             return False
-        return clearance <= 0 or grid.min_clearance(sample_polyline(np.array([p, q]), CLEARANCE_STEP)) >= clearance
+        seg = np.array([p, q])
+        return (keep_off <= 0 or grid.min_clearance(sample_polyline(seg, CLEARANCE_STEP)) >= keep_off) and fits(seg, problem)
 
     keep = [0]
     i = 0
@@ -33,7 +38,8 @@ class ShortcutSmoother(Smoother):
     """Greedy line-of-sight pruning: from each kept waypoint jump to the farthest one in sight."""
 
     name = "shortcut"
+    version = "2"  # 2: keeps a disc robot's radius (1 checked its curves for a point only)
     Params = NoParams
 
     def smooth(self, path: Path, problem: Problem) -> Path:
-        return Path(line_of_sight(path.points, problem.map))
+        return Path(line_of_sight(path.points, problem))
