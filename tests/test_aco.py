@@ -208,5 +208,12 @@ def test_strict_turn_limit_failure_names_the_right_angle_reading():
     square = [cls.configure({"max_turn": "right-angle"}).plan(problem, seed=s) for s in range(3)]
     assert [r.status for r in square] == ["solved"] * 3
     assert all(check_path(r.path, problem).valid for r in square)
-    loose = reg.planner("aco").configure({}).plan(problem, seed=0)  # no turn limit: a failure would not name it
-    assert "max_turn" not in loose.info.get("reason", "")
+    # Behind a wall every ant fails: only a configuration with the strict turn limit names it.
+    occ = np.zeros((5, 5), bool)
+    occ[:, 2] = True
+    walled = Problem(GridMap(occ, diagonal="cut"), (0, 0), (4, 4))
+    loose = reg.planner("aco").configure({"iterations": 5}).plan(walled, seed=0)
+    tight = cls.configure({"iterations": 5}).plan(walled, seed=0)
+    assert loose.status == tight.status == "failed"
+    assert "no ant reached the goal" in loose.info["reason"] and "max_turn" not in loose.info["reason"]
+    assert "max_turn" in tight.info["reason"] and "without corner cutting" not in tight.info["reason"]

@@ -210,3 +210,16 @@ def test_plan_start_heading_is_the_kinematic_start_pose():
         paths[h] = np.asarray(out["path"][:2])
     east, down = (p[1] - p[0] for p in paths.values())
     assert abs(east[1]) < 0.01 < east[0] and abs(down[0]) < 0.01 < down[1]
+
+
+def test_robot_radius_errors_are_one_line():
+    """check-map keeps refusing a start outside the map (exit 2) with a robot radius; a radius no point of the map
+    can keep is one line, not an internal error."""
+    m = ROOT / "maps" / "map2.txt"
+    r = run_cli("check-map", m, "--start", "0,0", "--goal", "99,99", "--robot-radius", "0.4")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "99" in r.stderr
+    for radius in ("21", "1e300"):
+        for cmd in (("plan", m, "--planner", "astar"), ("check-map", m)):
+            r = run_cli(*cmd, "--start", "0,0", "--goal", "39,39", "--robot-radius", radius)
+            assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+            assert "cannot fit on the 40x40 map" in r.stderr and "Traceback" not in r.stderr

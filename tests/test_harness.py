@@ -336,6 +336,6 @@ def test_local_cluster_runs_no_dask_monitors_its_sandboxes_make_moot():
         for w in workers:
             assert "profile" not in w.periodic_callbacks and "memory_monitor" not in w.periodic_callbacks
             assert w.periodic_callbacks["tick"].callback_time == 1000
-            assert w.memory_manager.memory_limit is None and w.periodic_callbacks["heartbeat"].callback_time == 5000
+            assert w.memory_manager.memory_limit is None
         assert cluster.scheduler.periodic_callbacks["tick"].callback_time == 1000
     assert dask.config.get("distributed.admin.tick.interval") == before

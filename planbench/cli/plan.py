@@ -167,10 +167,7 @@ def _cmd_check_map(args) -> int:
     start, goal = parse_cell(args.start, "start"), parse_cell(args.goal, "goal")
     robot = f" (robot radius {args.robot_radius:g})" if args.robot_radius > 0 else ""
     for rule in ("cut", "no-cut"):
-        try:
-            best = optimum(Problem(grid.with_diagonal(rule), start, goal, robot_radius=args.robot_radius))
-        except ProblemError:  # the robot does not fit at the start or goal: unreachable for it, a finding here
-            best = math.inf
+        best = optimum(Problem(grid.with_diagonal(rule), start, goal, robot_radius=args.robot_radius))  # inf: cannot fit
         state = f"reachable, optimum {best:.6f}" if math.isfinite(best) else "UNREACHABLE"
         print(f"  {rule:<7} {start} -> {goal}{robot}: {state}")
     return 0

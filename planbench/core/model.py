@@ -34,6 +34,10 @@ class Problem:
         self.map.require_free(self.goal, "goal")
         if not (math.isfinite(self.robot_radius) and self.robot_radius >= 0):
             raise ProblemError(f"robot_radius must be a finite number >= 0, got {self.robot_radius!r}")
+        widest = min(self.map.width, self.map.height) / 2  # no point of the map is farther from its edge
+        if self.robot_radius > widest:
+            raise ProblemError(f"a robot of radius {self.robot_radius:g} cannot fit on the {self.map.width}x{self.map.height} "
+                               f"map {self.map.name!r}: no point is more than {widest:g} cells from its edge")
 
     @property
     def start_point(self) -> np.ndarray:

@@ -9,6 +9,7 @@ import os
 import queue
 import sys
 import threading
+import uuid
 from typing import Iterable, Iterator
 
 from planbench.errors import HarnessError, PlanbenchError
@@ -22,7 +23,6 @@ STARTUP_WAIT = 300.0
 # profiler (every 10 ms per worker), its 20-ms event-loop tick and its 500-ms system monitor would watch nothing
 # useful, yet cost about 0.1 s of this process's CPU per second of campaign (measured: 0.40-0.50 s CPU in 6 s of an
 # idle 2-worker cluster), CPU the sandboxes' runs lose on a machine they saturate. A remote cluster keeps its own.
-LOCAL_HEARTBEAT = "5s"
 LOCAL_CLUSTER_CONFIG = {
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "1s",
@@ -306,7 +306,8 @@ class DaskExecutor:
             if not workers:
                 raise HarnessError(f"the Dask scheduler at {self.address!r} has no workers; start some with `dask worker ADDRESS`")
             expect = _expected_plugins()
-            hello = {w: client.submit(dask_plugins, key=f"planbench-plugins-{i}", pure=False, workers=[w], allow_other_workers=False)
+            token = uuid.uuid4().hex  # this campaign's keys: a scheduler may serve other clients' planbench tasks
+            hello = {w: client.submit(dask_plugins, key=f"planbench-plugins-{token}-{i}", pure=False, workers=[w], allow_other_workers=False)
                      for i, w in enumerate(workers)}
             for w, fut in hello.items():
                 try:
@@ -320,8 +321,10 @@ class DaskExecutor:
             n_workers = len(workers)
             print(describe_cluster(client, cluster is not None), file=sys.stderr, flush=True)
             parts = chunks(tasks, n_workers)
-            # One graph for all chunks: a submit per chunk cost 1-5 ms of this process's CPU each (measured).
-            sent = client.map(dask_execute, parts, key=[f"planbench-runs-{c[0].key}-{len(c)}" for c in parts], pure=False, retries=0)
+            # One graph for all chunks: a submit per chunk cost 1-5 ms of this process's CPU each (measured). Keys
+            # unique to this call and chunk: two experiments may share run keys, and a scheduler may serve others.
+            sent = client.map(dask_execute, parts, key=[f"planbench-runs-{token}-{i}" for i in range(len(parts))],
+                              pure=False, retries=0)
             futures = dict(zip(sent, parts))
             for fut in as_completed(futures):
                 chunk = futures[fut]
@@ -346,15 +349,13 @@ def local_cluster(workers: int):
     Workers in this process (threads), each feeding its own sandboxed child: the sandbox is what isolates a run, so
     worker processes of their own would only add start-up (an interpreter that imports dask and planbench, then
     starts the sandbox) and one more hop per batch. ``memory_limit=0``: no memory monitor, which would pause or kill
-    this very process for its size, while each run's memory limit is its sandbox's. A heartbeat every 5 s instead of
-    1 s: a worker in this process cannot be lost without it, and each beat gathers metrics (0.1-0.2 s of CPU per
-    240-run campaign, measured)."""
+    this very process for its size, while each run's memory limit is its sandbox's."""
     import dask
     from dask.distributed import LocalCluster
 
     with dask.config.set(LOCAL_CLUSTER_CONFIG):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=False, memory_limit=0,
-                            heartbeat_interval=LOCAL_HEARTBEAT, dashboard_address=_dashboard_address(), silence_logs=40)
+                            dashboard_address=_dashboard_address(), silence_logs=40)
 
 
 def _dashboard_address() -> str | None:

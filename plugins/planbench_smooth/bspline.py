@@ -9,7 +9,7 @@ The curve cuts corners, so every span is sampled and checked exactly (for a disc
 referee's samples); where a span collides, the
 control legs it rests on are halved (midpoints inserted), which pulls the curve towards the
 collision-free control polygon with still bounded curvature. Legs shorter than MIN_LEG end the
-refinement and the polyline itself is returned, so the result is always collision-free.
+refinement and the pruned polyline itself is returned, so the result is always collision-free.
 """
 from __future__ import annotations
 
@@ -81,9 +81,10 @@ class BsplineSmoother(Smoother):
     Params = BsplineParams
 
     def smooth(self, path: Path, problem: Problem) -> Path:
-        ctrl = line_of_sight(path.points, problem, self.params.clearance) if self.params.prune else path.points.copy()
-        if len(ctrl) < 3:
-            return Path(ctrl.copy())
+        pruned = line_of_sight(path.points, problem, self.params.clearance) if self.params.prune else path.points.copy()
+        if len(pruned) < 3:
+            return Path(pruned.copy())
+        ctrl = pruned
         while True:
             pts, span, heads = clamped_bspline(ctrl, self.params.samples, with_headings=True)
             bad = self._colliding_spans(pts, span, problem)
@@ -94,7 +95,9 @@ class BsplineSmoother(Smoother):
             lengths = np.hypot(*(ctrl[np.array(legs) + 1] - ctrl[np.array(legs)]).T)
             legs = [i for i, L in zip(legs, lengths) if L > MIN_LEG]
             if not legs:
-                return Path(ctrl)  # the control polygon lies on the (pruned) path: collision-free
+                # The pruned polyline itself, which the refined control polygon only subdivides: returned as it is,
+                # so the referee samples exactly the legs that were checked (midpoints would move its samples).
+                return Path(pruned)
             mids = (ctrl[np.array(legs)] + ctrl[np.array(legs) + 1]) / 2
             ctrl = np.insert(ctrl, np.array(legs) + 1, mids, axis=0)
 

@@ -15,13 +15,12 @@ def line_of_sight(points: np.ndarray, problem: Problem, clearance: float = 0.0) 
     segments that keep that distance from obstacles (sampled every 0.05). The next waypoint is always accepted:
     the path's own legs stay as they are."""
     grid = problem.map
-    keep_off = max(clearance, problem.robot_radius)
 
     def ok(p, q) -> bool:
-        if not grid.segment_free(p, q):
-            return False
         seg = np.array([p, q])
-        return (keep_off <= 0 or grid.min_clearance(sample_polyline(seg, CLEARANCE_STEP)) >= keep_off) and fits(seg, problem)
+        if not fits(seg, problem):  # exactly collision-free, and a disc robot keeps its radius
+            return False
+        return clearance <= problem.robot_radius or grid.min_clearance(sample_polyline(seg, CLEARANCE_STEP)) >= clearance
 
     keep = [0]
     i = 0
