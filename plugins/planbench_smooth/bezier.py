@@ -4,8 +4,9 @@ The path is cut into consecutive groups of ``points_per_curve`` waypoints that s
 points (0-3, 3-6, ...), so every curve starts and ends on the original path and the pieces join
 continuously; the waypoints of a group are the Bezier control points (Eq. 15 for four of them). The
 paper neither says how groups join nor checks the curves, so each piece is sampled and checked
-exactly against the map (for a disc robot, its radius too); a piece that collides falls back to shorter groups (3 points, then 2,
-i.e. the original segment), so the result is always collision-free.
+exactly against the map (for a disc robot, its radius too, as the referee checks it); a piece that
+collides falls back to shorter groups (3 points, then 2, i.e. the original segment), so the result
+is always collision-free.
 """
 from __future__ import annotations
 
@@ -14,8 +15,8 @@ from math import comb
 
 import numpy as np
 
-from planbench.core.interfaces import Smoother
 from planbench import fits
+from planbench.core.interfaces import Smoother
 from planbench.core.model import Path, Problem
 
 

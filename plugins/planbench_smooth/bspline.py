@@ -5,10 +5,10 @@ junction is a kink and the smoothed path's curvature is unbounded there. A cubic
 control points are the path's waypoints is C2 everywhere, starts and ends exactly at the path's
 ends, and near a corner of legs L and turning angle theta its curvature is about
 2 sin(theta/2) / (L cos^2(theta/2)): long legs (line-of-sight pruning first) give gentle curves.
-The curve cuts corners, so every span is sampled and checked exactly (for a disc robot, its radius too, on the
-referee's samples); where a span collides, the
-control legs it rests on are halved (midpoints inserted), which pulls the curve towards the
-collision-free control polygon with still bounded curvature. Legs shorter than MIN_LEG end the
+The curve cuts corners, so every span is sampled and checked exactly (for a disc robot, its radius
+too, on the referee's samples); where a span collides, the control legs it rests on are halved
+(midpoints inserted), which pulls the curve towards the collision-free control polygon with still
+bounded curvature. Legs shorter than MIN_LEG end the
 refinement and the pruned polyline itself is returned, so the result is always collision-free.
 """
 from __future__ import annotations
@@ -17,9 +17,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from planbench import fits
 from planbench.core.interfaces import Smoother
 from planbench.core.model import Path, Problem
-from planbench import fits
 from planbench_smooth.shortcut import line_of_sight
 
 DEGREE = 3
