@@ -153,17 +153,21 @@ def drivable(min_radius: float | None, turning_radius: float) -> bool:
     return min_radius * DRIVABLE_SLACK >= turning_radius
 
 
-def sample_polyline(points: np.ndarray, step: float) -> np.ndarray:
-    """Points along the polyline no farther apart than ``step``, vertices included (vectorised)."""
+def sample_polyline(points: np.ndarray, step: float, with_segments: bool = False):
+    """Points along the polyline no farther apart than ``step``, vertices included (vectorised).
+
+    With ``with_segments`` also the segment each sample lies on (the first vertex counts as segment 0's; every
+    other vertex as the segment it ends)."""
     points = np.asarray(points, dtype=np.float64)
     if len(points) < 2:
-        return points.copy()
+        return (points.copy(), np.zeros(len(points), dtype=np.int64)) if with_segments else points.copy()
     seg = np.diff(points, axis=0)
     n = np.maximum(1, np.ceil(np.hypot(seg[:, 0], seg[:, 1]) / step).astype(np.int64))
     which = np.repeat(np.arange(len(seg)), n)
     first = np.cumsum(n) - n
     t = (np.arange(n.sum()) - first[which] + 1) / n[which]
-    return np.vstack([points[:1], points[which] + t[:, None] * seg[which]])
+    samples = np.vstack([points[:1], points[which] + t[:, None] * seg[which]])
+    return (samples, np.r_[0, which]) if with_segments else samples
 
 
 def min_clearance(path: Path, problem: Problem) -> float:

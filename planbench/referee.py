@@ -90,6 +90,26 @@ def fits(points, problem: Problem) -> bool:
     return problem.robot_radius <= 0 or _clearance_ok(pts, problem)
 
 
+def clear_segments(points, problem: Problem) -> np.ndarray:
+    """Per segment of a polyline, whether the problem's robot keeps its radius along it: its smallest clearance on
+    the referee's samples of it (both ends included) is at least the radius. All True for a point robot.
+
+    One pass over the whole polyline: a stretch whose segments are all clear is one ``fits`` accepts (the same
+    samples and values; ``fits`` itself measures only the samples that can hold the minimum)."""
+    from planbench.metrics import CLEARANCE_STEP, sample_polyline  # metrics imports this module
+
+    pts = np.asarray(points, dtype=np.float64)
+    if problem.robot_radius <= 0 or len(pts) < 2:
+        return np.ones(max(len(pts) - 1, 0), dtype=bool)
+    samples, owner = sample_polyline(pts, CLEARANCE_STEP, with_segments=True)
+    clear = problem.map.clearance(samples)
+    starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])  # samples come segment by segment
+    own = np.minimum.reduceat(clear, starts)  # each segment's samples (segment 0's include the first vertex)
+    ends = np.r_[starts[1:] - 1, len(clear) - 1]  # each segment's last sample: its end vertex
+    own[1:] = np.minimum(own[1:], clear[ends[:-1]])  # a segment starts where the previous one ends
+    return own >= problem.robot_radius - CLEARANCE_TOL
+
+
 def _clearance_ok(points: np.ndarray, problem: Problem, sampled: np.ndarray | None = None) -> bool:
     from planbench.metrics import CLEARANCE_STEP, sample_polyline  # metrics imports this module
 

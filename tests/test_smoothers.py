@@ -99,3 +99,37 @@ def test_fits_is_the_referees_clearance_rule():
     problem = Problem(grid, (0, 0), (2, 0), robot_radius=0.1)
     path = Path(np.vstack([[0.5, 0.5], near, [2.5, 0.5]]))
     assert fits(path.points, problem) == bool(check_path(path, problem)) == False
+
+
+def test_clear_segments_is_fits_per_stretch_in_one_pass():
+    """Per-segment clearance in one pass gives, for every stretch of consecutive segments, exactly the referee's
+    answer for that stretch alone (same samples, same tolerance): 300 random stretches of random polylines on Map-2
+    for radii 0.05-0.45, near misses included; the B-spline's colliding spans are what `fits` says span by span."""
+    from planbench import clear_segments, fits
+    from planbench.referee import _clearance_ok
+    from planbench_smooth.bspline import BsplineSmoother
+
+    grid = read_map(MAPS / "map2.txt", diagonal="cut")
+    rng = np.random.default_rng(3)
+    free = np.argwhere(~grid.occupied)[:, ::-1] + 0.5
+    agree = 0
+    for r in (0.05, 0.2, 0.45):
+        problem = Problem(grid, (0, 0), (39, 39), robot_radius=r)
+        for _ in range(100):
+            poly = free[rng.choice(len(free), 6)] + rng.uniform(-0.5, 0.5, (6, 2))
+            ok = clear_segments(poly, problem)
+            assert ok.shape == (5,)
+            i, j = sorted(rng.choice(6, 2, replace=False))
+            assert bool(ok[i:j].all()) == _clearance_ok(poly[i : j + 1], problem)
+            agree += bool(ok[i:j].all())
+        # the spline's spans, both ways
+        path = __import__("planbench").registry().planner("thetastar").configure({}).plan(problem).path
+        if path is None:
+            continue
+        pts, span = clamped_bspline(path.points, 24)
+        one_pass = BsplineSmoother._colliding_spans(pts, span, problem)
+        starts = np.flatnonzero(np.r_[True, span[1:] != span[:-1]])
+        ends = np.r_[starts[1:], len(span)]
+        by_span = [int(span[a]) for a, b in zip(starts, ends) if not fits(pts[max(a - 1, 0) : b], problem)]
+        assert one_pass == by_span
+    assert 0 < agree < 300  # both answers occur

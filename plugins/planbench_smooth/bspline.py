@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planbench import fits
+from planbench import clear_segments
 from planbench.core.interfaces import Smoother
 from planbench.core.model import Path, Problem
 from planbench_smooth.shortcut import line_of_sight
@@ -104,7 +104,12 @@ class BsplineSmoother(Smoother):
     @staticmethod
     def _colliding_spans(pts: np.ndarray, span: np.ndarray, problem: Problem) -> list[int]:
         """Spans whose sampled polyline (with the chord from the previous sample) the problem's robot cannot follow:
-        it meets an obstacle or, for a disc robot, comes closer than the radius."""
+        it meets an obstacle or, for a disc robot, comes closer than the radius (what ``fits`` says of each span,
+        with the whole curve's clearance measured in one pass: segment i, from sample i to i + 1, is span[i + 1]'s)."""
         starts = np.flatnonzero(np.r_[True, span[1:] != span[:-1]])  # samples come span by span
         ends = np.r_[starts[1:], len(span)]
-        return [int(span[a]) for a, b in zip(starts, ends) if not fits(pts[max(a - 1, 0) : b], problem)]
+        grid = problem.map
+        bad = {int(span[a]) for a, b in zip(starts, ends) if grid.first_collision(pts[max(a - 1, 0) : b]) >= 0}
+        if problem.robot_radius > 0 and len(pts) > 1:
+            bad.update(int(s) for s in np.unique(span[1:][~clear_segments(pts, problem)]))
+        return sorted(bad)

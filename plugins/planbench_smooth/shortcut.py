@@ -18,9 +18,9 @@ def line_of_sight(points: np.ndarray, problem: Problem, clearance: float = 0.0) 
 
     def ok(p, q) -> bool:
         seg = np.array([p, q])
-        if not fits(seg, problem):  # exactly collision-free, and a disc robot keeps its radius
-            return False
-        return clearance <= problem.robot_radius or grid.min_clearance(sample_polyline(seg, CLEARANCE_STEP)) >= clearance
+        if clearance > problem.robot_radius:  # the preferred clearance, on the same samples, implies the robot's
+            return grid.segment_free(p, q) and grid.min_clearance(sample_polyline(seg, CLEARANCE_STEP)) >= clearance
+        return fits(seg, problem)  # exactly collision-free, and a disc robot keeps its radius
 
     keep = [0]
     i = 0
