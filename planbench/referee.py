@@ -87,7 +87,7 @@ def fits(points, problem: Problem) -> bool:
     pts = np.asarray(points, dtype=np.float64)
     if problem.map.first_collision(pts) >= 0:
         return False
-    return problem.robot_radius <= 0 or _clearance_ok(pts, problem)
+    return problem.robot_radius <= 0 or _keeps_radius(_samples(pts), problem)
 
 
 def clear_segments(points, problem: Problem) -> np.ndarray:
@@ -110,20 +110,22 @@ def clear_segments(points, problem: Problem) -> np.ndarray:
     return own >= problem.robot_radius - CLEARANCE_TOL
 
 
-def _clearance_ok(points: np.ndarray, problem: Problem, sampled: np.ndarray | None = None) -> bool:
+def _samples(points) -> np.ndarray:
+    """The points the referee measures a polyline's clearance at (the report's `min clearance` uses the same)."""
     from planbench.metrics import CLEARANCE_STEP, sample_polyline  # metrics imports this module
 
-    pts = sample_polyline(points, CLEARANCE_STEP) if sampled is None else sampled
-    return problem.map.min_clearance(pts) >= problem.robot_radius - CLEARANCE_TOL
+    return sample_polyline(points, CLEARANCE_STEP)
+
+
+def _keeps_radius(samples: np.ndarray, problem: Problem) -> bool:
+    return problem.map.min_clearance(samples) >= problem.robot_radius - CLEARANCE_TOL
 
 
 def _check_clearance(path: Path, problem: Problem) -> Verdict:
     """A disc robot fits along the path: the clearance the report measures (the same samples) is at least its radius."""
-    from planbench.metrics import CLEARANCE_STEP, sample_polyline  # metrics imports this module
-
-    pts = sample_polyline(path.points, CLEARANCE_STEP)
+    pts = _samples(path.points)
     r = problem.robot_radius
-    if _clearance_ok(path.points, problem, pts):
+    if _keeps_radius(pts, problem):
         return Verdict(True)
     clear = problem.map.clearance(pts)  # only for a refused path: where it comes too close
     i = int(np.argmin(clear))

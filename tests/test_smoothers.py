@@ -106,7 +106,7 @@ def test_clear_segments_is_fits_per_stretch_in_one_pass():
     answer for that stretch alone (same samples, same tolerance): 300 random stretches of random polylines on Map-2
     for radii 0.05-0.45, near misses included; the B-spline's colliding spans are what `fits` says span by span."""
     from planbench import clear_segments, fits
-    from planbench.referee import _clearance_ok
+    from planbench.referee import _keeps_radius, _samples
     from planbench_smooth.bspline import BsplineSmoother
 
     grid = read_map(MAPS / "map2.txt", diagonal="cut")
@@ -120,7 +120,7 @@ def test_clear_segments_is_fits_per_stretch_in_one_pass():
             ok = clear_segments(poly, problem)
             assert ok.shape == (5,)
             i, j = sorted(rng.choice(6, 2, replace=False))
-            assert bool(ok[i:j].all()) == _clearance_ok(poly[i : j + 1], problem)
+            assert bool(ok[i:j].all()) == _keeps_radius(_samples(poly[i : j + 1]), problem)
             agree += bool(ok[i:j].all())
         # the spline's spans, both ways
         path = __import__("planbench").registry().planner("thetastar").configure({}).plan(problem).path

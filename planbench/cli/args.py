@@ -65,37 +65,33 @@ def strict_json(obj: Any) -> str:
     return json.dumps(clean(obj), allow_nan=False)
 
 
-def positive_seconds(text: str) -> float:
-    """argparse type: a finite number of seconds > 0."""
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text!r}")
-    return v
+def real_number(unit: str, *, above: float | None = None, at_least: float | None = None, at_most: float | None = None):
+    """An argparse type for a finite number of ``unit`` within the bounds given: the real-number twin of
+    whole_number, so every measured argument (seconds, cells, radians, MiB) refuses bad input in the same words."""
+    low = f"({above:g}" if above is not None else f"[{at_least:g}" if at_least is not None else None
+    if low is not None and at_most is not None:
+        shown = f" in {low}, {at_most:g}]"
+    elif low is not None:
+        shown = f" {'>' if above is not None else '>='} {low[1:]}"
+    else:
+        shown = f" <= {at_most:g}" if at_most is not None else ""
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number of {unit}") from None
+        if not (math.isfinite(v) and (above is None or v > above) and (at_least is None or v >= at_least)
+                and (at_most is None or v <= at_most)):
+            raise argparse.ArgumentTypeError(f"must be a finite number of {unit}{shown}, got {text!r}")
+        return v
+
+    return parse
 
 
-def robot_radius_cells(text: str) -> float:
-    """argparse type: a disc robot's radius in cells, a finite number >= 0 (0 = a point)."""
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a radius in cells") from None
-    if not math.isfinite(v) or v < 0:
-        raise argparse.ArgumentTypeError(f"must be a finite number of cells >= 0, got {text!r}")
-    return v
-
-
-def heading_radians(text: str) -> float:
-    """argparse type: a yaw in radians (screen axes, y down), any finite number."""
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an angle in radians") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"must be a finite angle in radians, got {text!r}")
-    return v
+positive_seconds = real_number("seconds", above=0)
+robot_radius_cells = real_number("cells", at_least=0)  # a disc robot's radius (0 = a point)
+heading_radians = real_number("radians")  # a yaw, screen axes (y down)
 
 
 def time_limit_seconds(text: str) -> float:
@@ -113,13 +109,7 @@ def mebibytes(text: str) -> float:
     """argparse type: a memory limit in MiB, 0 < MiB <= MAX_MEMORY_LIMIT."""
     from planbench.processes import MAX_MEMORY_LIMIT
 
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of MiB") from None
-    if not math.isfinite(v) or not 0 < v <= MAX_MEMORY_LIMIT:
-        raise argparse.ArgumentTypeError(f"must be a number of MiB in (0, {MAX_MEMORY_LIMIT:g}], got {text!r}")
-    return v
+    return real_number("MiB", above=0, at_most=MAX_MEMORY_LIMIT)(text)
 
 
 def whole_number(low: int, high: int | None = None, shown: str | None = None):

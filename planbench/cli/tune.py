@@ -6,7 +6,7 @@ import math
 import sys
 from pathlib import Path as FsPath
 
-from planbench.cli.args import one_line, whole_number, workers
+from planbench.cli.args import one_line, real_number, whole_number, workers
 
 MAX_TRIALS = 100_000
 MAX_SEED = 2**32 - 1 - MAX_TRIALS  # trial n samples with seed + n, and TPE's numpy generator takes 32-bit seeds
@@ -16,15 +16,7 @@ _seed = whole_number(0, MAX_SEED, str(MAX_SEED))  # the TPE seed
 _trials = whole_number(1, MAX_TRIALS)  # trials per planner entry
 
 
-def _penalty(text: str) -> float:
-    """argparse type: the gap % an unsolved run counts, a finite number >= 0 (a negative one would reward failing)."""
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(v) and v >= 0):
-        raise argparse.ArgumentTypeError(f"must be a finite number >= 0 (a gap %%), got {text}")
-    return v
+_penalty = real_number("percent", at_least=0)  # the gap % an unsolved run counts (a negative one would reward failing)
 
 
 
