@@ -21,7 +21,7 @@ import platform
 import re
 import tempfile
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path as FsPath
 
@@ -141,23 +141,34 @@ class Limits:
     time_limit: float
     memory_mb: float
     created: float | None
+    robots: dict[str, float] = field(default_factory=dict)  # experiment -> robot radius (cells; 0 = a point)
+    machines: tuple[str, ...] = ()  # processor, cores and OS of each session that ran the campaign
 
 
 def campaign_limits(store: str | FsPath, campaign: str) -> Limits:
     """The spec's ``time_limit`` and ``memory_limit`` as stored with the campaign (defaults where it sets none)."""
+    from planbench.harness.provenance import sessions
+
     st = Store(store, create=False)
     try:
         text = st.spec_of(campaign) or ""
         row = st.db.execute("SELECT created FROM campaigns WHERE name = ?", (campaign,)).fetchone()
+        envs = [s.environment for s in sessions(st.db, campaign)]
     finally:
         st.close()
     try:
-        camp = tomllib.loads(text).get("campaign", {})
+        doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError:
-        camp = {}
+        doc = {}
+    camp = doc.get("campaign", {}) if isinstance(doc.get("campaign"), dict) else {}
+    robot = float(camp.get("robot_radius", 0) or 0)
+    robots = {str(t.get("name")): float(t.get("robot_radius", robot) or 0) for t in doc.get("experiments", [])
+              if isinstance(t, dict)} or {str(camp.get("name", campaign)): robot}
+    machines = tuple(dict.fromkeys(f"{e.get('processor', 'unknown processor')}, {e.get('cores', '?')} cores, "
+                                   f"{e.get('os', 'unknown OS')}" for e in envs))
     memory = camp.get("memory_limit")
     return Limits(float(camp.get("time_limit", DEFAULT_TIME_LIMIT)), float(memory) if memory else 0.0,
-                  float(row[0]) if row and row[0] is not None else None)
+                  float(row[0]) if row and row[0] is not None else None, robots, machines)
 
 
 def _started(runs: pd.DataFrame, limits: Limits) -> str:
@@ -179,20 +190,26 @@ def _log_lines(campaign: str, m: str, pname: str, pr: pd.DataFrame, limits: Limi
     blocks = list(pr.groupby(["experiment", "label"], sort=False))
     multi_exp = pr["experiment"].nunique() > 1
     first = pr.iloc[0]
+    robot = limits.robots.get(str(first.experiment), limits.robots.get(experiment, 0.0))
+    counts = pr.groupby(["experiment", "label"], sort=False).size()
     setup = [
         f"planbench campaign {campaign}, map {m} ({', '.join(dict.fromkeys(pr['corner']))} corner rule), problem {pname}",
         f"start ({first.start_x},{first.start_y}) goal ({first.goal_x},{first.goal_y}) optimum {first.optimum}",
+        f"robot: {f'disc of radius {robot:g} cells' if robot > 0 else 'point'}",
+        "runs per planner: " + ", ".join(f"{(f'{e}/{lb}' if multi_exp else lb)} {n}" for (e, lb), n in counts.items()),
     ]
+    cpuinfo = list(limits.machines) or [f"{platform.processor() or platform.machine()} (not recorded with the runs)"]
     lines = [
         "planbench version 0.1.0",
         f"Experiment {_safe(experiment)}",
         f"Running on {_hosts(pr)}",
         f"Starting at {_started(pr, limits)}",
         "<<<|", *setup, "|>>>",
+        "<<<|", *cpuinfo, "|>>>",
         f"{int(first.seed) if _finite(first.seed) else 0} is the random seed",
         f"{limits.time_limit!r} seconds per run",
         f"{limits.memory_mb!r} MB per run",
-        f"{int(pr.groupby(['experiment', 'label']).size().max())} runs per planner",
+        f"{int(counts.max())} runs per planner",  # OMPL's header holds one count: the most; the setup lists each
         f"{float(pr['wall_s'].fillna(pr['time_s']).fillna(0).sum())} seconds spent to collect the data",
         "2 enum types",
         "status|" + "|".join(STATUSES),
@@ -216,9 +233,11 @@ def write_ompl_logs(store: str | FsPath, output: str | FsPath, campaign: str | N
     """Write one OMPL benchmark log (one Planner Arena experiment) per problem of the campaign; returns what was written.
     A file in the way that an earlier export did not write is refused unless ``force``, before any log is written; each
     log is written whole."""
+    out = FsPath(output)
+    if out.exists() and not out.is_file() and not out.is_dir():
+        raise ReportError(f"{out}: is not a regular file (a device or a pipe); give a log file name, e.g. -o run.log")
     runs = load_runs(store, campaign)
     runs = runs.assign(_pid=problem_ids(runs))
-    out = FsPath(output)
     logs = list(runs.groupby(["campaign", "map", "_pid"], sort=False))
     per_map: dict[tuple, int] = {}
     for (c, m, _), _pr in logs:
@@ -260,6 +279,12 @@ def _may_replace(path: FsPath, force: bool) -> None:
         raise ReportError(f"{path}: exists and is not an OMPL log planbench wrote; choose another -o name or pass --force")
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def _write_whole(path: FsPath, text: str) -> None:
     """Write ``text`` to ``path`` through a temporary file beside it, so a full disk never leaves half a log."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -267,6 +292,7 @@ def _write_whole(path: FsPath, text: str) -> None:
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp's 0600 would hide the log from the rest of a shared group
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -19,3 +19,23 @@ def plain(value: Any) -> str:
         items = list(value)
         return "(" + ", ".join(plain(v) for v in items) + ")"
     return str(value)
+
+
+SHOWN_MOST = 80  # characters of a value a message echoes
+
+
+def shown(value: Any, most: int = SHOWN_MOST) -> str:
+    """``repr(value)`` for a one-line message, cut to about ``most`` characters with the full length said, so a
+    10,000-character label is named, not printed back."""
+    text = repr(value)
+    if len(text) <= most:
+        return text
+    size = f"{len(value)} characters" if isinstance(value, str) else f"{len(text)} characters as text"
+    return f"{text[:most]}... ({size})"
+
+
+def clipped(text: str, most: int = 300) -> str:
+    """``text`` on one line for a terminal summary, cut to ``most`` characters with its full length said (the
+    store keeps the whole reason)."""
+    one = " ".join(str(text).split())
+    return one if len(one) <= most else f"{one[:most]}... ({len(one)} characters in all)"

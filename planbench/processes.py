@@ -135,6 +135,9 @@ def signal_name(code: int) -> str:
 MAX_TIME_LIMIT = 1_000_000.0
 # The largest memory limit (MiB): RLIMIT_AS holds bytes in 64 bits; 2**30 MiB is 1 PiB, beyond any machine.
 MAX_MEMORY_LIMIT = float(2**30)
+# The smallest: a memory limit is the MiB one run may allocate beyond its worker's baseline, and below this a
+# planner's own arrays (numpy temporaries, a search's heap) fail at random, which no one means by a limit.
+MIN_MEMORY_LIMIT = 16.0
 
 
 def check_limits(time_limit: float | None, memory_limit: float | None, where: str = "") -> None:
@@ -145,9 +148,10 @@ def check_limits(time_limit: float | None, memory_limit: float | None, where: st
     if time_limit is not None and not (0 < time_limit <= MAX_TIME_LIMIT):
         raise SpecError(f"{pre}time_limit = {time_limit:g} s is out of range: give 0 < time_limit <= {MAX_TIME_LIMIT:g} s "
                         f"(about {MAX_TIME_LIMIT / 86400:.1f} days)")
-    if memory_limit is not None and not (0 < memory_limit <= MAX_MEMORY_LIMIT):
-        raise SpecError(f"{pre}memory_limit = {memory_limit:g} MiB is out of range: give 0 < memory_limit <= "
-                        f"{MAX_MEMORY_LIMIT:g} MiB (1 PiB), or leave it out for no limit")
+    if memory_limit is not None and not (MIN_MEMORY_LIMIT <= memory_limit <= MAX_MEMORY_LIMIT):
+        raise SpecError(f"{pre}memory_limit = {memory_limit:g} MiB is out of range: give {MIN_MEMORY_LIMIT:g} <= "
+                        f"memory_limit <= {MAX_MEMORY_LIMIT:g} MiB (1 PiB), the MiB one run may allocate beyond its "
+                        "worker's baseline, or leave it out for no limit")
 
 
 def become_subreaper() -> bool:

@@ -63,6 +63,9 @@ def require_writable_dir(target: str | FsPath, option: str) -> FsPath:
             raise _refuse(option, target, "it exists and is not a folder")
         q = p
         while not q.exists():
+            if q.is_symlink():  # mkdir would say "File exists" of a link whose target is missing
+                raise _refuse(option, target, f"{str(q)[:80]!r} is a symbolic link to {os.readlink(q)[:80]!r}, which "
+                              "does not exist; remove the link or give another folder")
             made.append(q)
             q = q.parent
         for d in reversed(made):

@@ -91,7 +91,18 @@ def real_number(unit: str, *, above: float | None = None, at_least: float | None
 
 positive_seconds = real_number("seconds", above=0)
 robot_radius_cells = real_number("cells", at_least=0)  # a disc robot's radius (0 = a point)
-heading_radians = real_number("radians")  # a yaw, screen axes (y down)
+
+
+def heading_radians(text: str) -> float:
+    """argparse type: a yaw in radians (screen axes, y down), bounded and wrapped as a spec's headings are
+    (``usable_heading``), so the planner and the referee see the same angle."""
+    from planbench.core.model import usable_heading
+
+    v = real_number("radians")(text)
+    try:
+        return usable_heading(v, "the heading")
+    except ProblemError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def time_limit_seconds(text: str) -> float:
@@ -106,10 +117,10 @@ def time_limit_seconds(text: str) -> float:
 
 
 def mebibytes(text: str) -> float:
-    """argparse type: a memory limit in MiB, 0 < MiB <= MAX_MEMORY_LIMIT."""
-    from planbench.processes import MAX_MEMORY_LIMIT
+    """argparse type: a memory limit in MiB, MIN_MEMORY_LIMIT <= MiB <= MAX_MEMORY_LIMIT."""
+    from planbench.processes import MAX_MEMORY_LIMIT, MIN_MEMORY_LIMIT
 
-    return real_number("MiB", above=0, at_most=MAX_MEMORY_LIMIT)(text)
+    return real_number("MiB", at_least=MIN_MEMORY_LIMIT, at_most=MAX_MEMORY_LIMIT)(text)
 
 
 def whole_number(low: int, high: int | None = None, shown: str | None = None):

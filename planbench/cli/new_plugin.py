@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path as FsPath
 
 
 def cmd_new_plugin(args: argparse.Namespace) -> int:
@@ -14,7 +15,8 @@ def cmd_new_plugin(args: argparse.Namespace) -> int:
     out = args.output or names.distribution
     require_writable_dir(out, "-o")
     files = write_plugin(args.name, out, set(registry().planners))
-    print(f"wrote {names.distribution} to {out}/: " + ", ".join(str(f.relative_to(out)) for f in files))
+    shown = str(FsPath(out))  # 'x/' and 'x' alike: no 'x//' in what we print
+    print(f"wrote {names.distribution} to {shown}/: " + ", ".join(str(f.relative_to(out)) for f in files))
     print(f"next: pip install -e {out} && planbench plugins {args.name} && pytest {out}")
     return 0
 

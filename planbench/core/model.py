@@ -12,6 +12,17 @@ from planbench.errors import ProblemError
 
 Status = Literal["solved", "failed", "timeout", "error"]
 STATUSES: tuple[str, ...] = ("solved", "failed", "timeout", "error")
+MAX_HEADING = 1e4  # radians; a larger heading has lost its angle to rounding (1e16 rad is 2 rad from its neighbours)
+
+
+def usable_heading(value: float, what: str = "heading") -> float:
+    """A heading within +-MAX_HEADING radians, wrapped to [-pi, pi] (kept as given within one turn), so the planner
+    and the referee see the same angle; anything else is a ProblemError."""
+    v = float(value)
+    if not (math.isfinite(v) and abs(v) <= MAX_HEADING):
+        raise ProblemError(f"{what} = {value!r} is not a usable angle; headings are radians within +-{MAX_HEADING:g} "
+                           "(e.g. between -3.1416 and 3.1416)")
+    return math.remainder(v, 2 * math.pi) if abs(v) > math.pi else v
 
 
 @dataclass(frozen=True, eq=False)
@@ -32,6 +43,9 @@ class Problem:
         object.__setattr__(self, "goal", (int(self.goal[0]), int(self.goal[1])))
         self.map.require_free(self.start, "start")
         self.map.require_free(self.goal, "goal")
+        for key in ("start_heading", "goal_heading"):
+            if getattr(self, key) is not None:
+                object.__setattr__(self, key, usable_heading(getattr(self, key), key))
         if not (math.isfinite(self.robot_radius) and self.robot_radius >= 0):
             raise ProblemError(f"robot_radius must be a finite number >= 0, got {self.robot_radius!r}")
         widest = min(self.map.width, self.map.height) / 2  # no point of the map is farther from its edge

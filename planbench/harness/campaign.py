@@ -11,15 +11,16 @@ import numpy as np
 
 from planbench.core.model import Path
 from planbench.evaluate import smoothed_values
-from planbench.harness import provenance
+from planbench.harness import provenance, writers
 from planbench.metrics import convergence_generation, path_metrics
-from planbench.plaintext import plain
+from planbench.plaintext import clipped, plain
 from planbench.seeds import INT64_MAX
 
 from planbench.harness.progress import Progress
 from planbench.harness.spec import CampaignSpec
 from planbench.harness.store import RUN_STATUSES, Store, store_lock
 from planbench.harness.tasks import Task, expand
+from planbench.harness.writers import writer_claim
 from planbench.referee import check_path
 
 
@@ -38,6 +39,7 @@ class CampaignSummary:
     retried: int = 0
     failures: dict[tuple[str, str], list] = field(default_factory=dict)  # (status, reason shape) -> [count, example]
     stored_failures: int = 0  # failed runs of the campaign left in the store after this call
+    stored_invalid: dict[str, int] = field(default_factory=dict)  # status -> current runs stored without a valid path
     metric_failures: dict[str, list] = field(default_factory=dict)  # plugin metric -> [runs it failed on, example]
 
     def lines(self, name: str, spec_file: str | None = None) -> list[str]:
@@ -46,6 +48,10 @@ class CampaignSummary:
                + (f" ({self.retried} retried)" if self.retried else "") + f", {self.failed} failed or invalid"]
         for (status, _), (count, example) in sorted(self.failures.items(), key=lambda kv: -kv[1][0]):
             out.append(f"  {count} {status}: {example}")
+        held = sum(self.stored_invalid.values())
+        if held and held != self.failed:  # a rerun computes nothing, yet the store may hold failures: say so
+            out.append(f"  the store holds {held} failed or invalid runs of it ("
+                       + ", ".join(f"{n} {st}" for st, n in sorted(self.stored_invalid.items(), key=lambda kv: -kv[1])) + ")")
         for name, (count, example) in sorted(self.metric_failures.items()):
             out.append(f"  metric {name!r} failed on {count} runs (stored as null, the runs kept): {example}")
         if self.stored_failures:
@@ -271,7 +277,8 @@ def run_campaign(spec: CampaignSpec, store_path: str | FsPath, executor, registr
         if hasattr(executor, "prepare"):
             executor.prepare()  # a worker that cannot load the plugins, or no scheduler: refused before the store is touched
         try:
-            return _run(spec, tasks, store_path, executor, registry, quiet, retry_failed)
+            with writer_claim(store_path):  # the store's own record of its writer: the lock file may be deleted
+                return _run(spec, tasks, store_path, executor, registry, quiet, retry_failed)
         finally:
             close_metric_sandbox()
 
@@ -311,10 +318,12 @@ def _run(spec: CampaignSpec, tasks: list[Task], store_path, executor, registry, 
                     status, reason = _status_reason(record)
                     entry = summary.failures.setdefault((status, _reason_shape(reason)), [0, ""])
                     entry[0] += 1
-                    entry[1] = entry[1] or f"{task.label} on {task.problem_name}, seed {task.seed}: {reason}"
+                    entry[1] = entry[1] or clipped(f"{task.label} on {task.problem_name}, seed {task.seed}: {reason}")
                 store.add(task, record, replace=(task.experiment, task.key) in retry)
+                writers.beat(store.db)
                 progress.update(bad)
         finally:
             progress.close()
         summary.stored_failures = len(store.failed(spec.name, RETRY_STATUSES))
+        summary.stored_invalid = store.invalid_counts(spec.name)
     return summary

@@ -16,6 +16,7 @@ from planbench.errors import HarnessError, PlanbenchError
 from planbench.harness.execute import execute_task
 from planbench.harness.sandbox import Sandbox, can_fork, compare_fingerprints, plugin_fingerprint
 from planbench.harness.tasks import Task
+from planbench.plaintext import clipped
 
 DASK_CONNECT_TIMEOUT = 10.0
 STARTUP_WAIT = 300.0
@@ -284,6 +285,7 @@ class DaskExecutor:
         import dask
 
         cluster = None
+        quiet = _quiet_dask_logs()  # a lost scheduler is our one line, not distributed's tracebacks
         try:
             if self.address == "local":
                 cluster = local_cluster(self.workers)
@@ -295,9 +297,11 @@ class DaskExecutor:
                     client = Client(self.address, timeout=DASK_CONNECT_TIMEOUT)
         except PlanbenchError:
             _close_local_sandboxes()
+            quiet.close()
             raise
         except Exception as exc:  # refused, timed out, or not a Dask scheduler at all
             _close_local_sandboxes()
+            quiet.close()
             why = "no answer" if isinstance(exc, (TimeoutError, OSError)) else type(exc).__name__
             raise PlanbenchError(f"cannot reach a Dask scheduler at {self.address!r} within {DASK_CONNECT_TIMEOUT:g} s ({why}); "
                                  "start one with `dask scheduler` or use --dask local") from None
@@ -315,12 +319,15 @@ class DaskExecutor:
                 except HarnessError:
                     raise
                 except Exception as exc:
-                    raise HarnessError(f"Dask worker {w} could not start a planbench worker: {type(exc).__name__}: {exc}") from None
+                    raise HarnessError(f"Dask worker {w} could not start a planbench worker: "
+                                       f"{type(exc).__name__}: {clipped(str(exc))}") from None
                 if diff:
                     raise HarnessError(f"Dask worker {w}: {diff}")
             n_workers = len(workers)
             print(describe_cluster(client, cluster is not None), file=sys.stderr, flush=True)
-            parts = chunks(tasks, n_workers)
+            # A local cluster lives and dies with this process, so its chunks lose nothing a pool would not; a remote
+            # scheduler may die alone, so there each run is its own task and comes back (is stored) as it finishes.
+            parts = chunks(tasks, n_workers) if cluster is not None else [[t] for t in tasks]
             # One graph for all chunks: a submit per chunk cost 1-5 ms of this process's CPU each (measured). Keys
             # unique to this call and chunk: two experiments may share run keys, and a scheduler may serve others.
             sent = client.map(dask_execute, parts, key=[f"planbench-runs-{token}-{i}" for i in range(len(parts))],
@@ -333,14 +340,35 @@ class DaskExecutor:
                 except HarnessError:
                     raise
                 except Exception as exc:  # a Dask worker died or the chunk could not be shipped: not the runs' fault
-                    raise HarnessError(f"a Dask task failed ({type(exc).__name__}: {exc}); finished runs are stored, "
-                                       "rerun to compute the rest") from None
+                    raise HarnessError(f"a Dask task failed ({type(exc).__name__}: {clipped(str(exc))}); finished runs "
+                                       "are stored, rerun to compute the rest") from None
                 yield from zip(chunk, recs)
         finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
-                _close_local_sandboxes()
+            try:
+                client.close()
+                if cluster is not None:
+                    cluster.close()
+                    _close_local_sandboxes()
+            finally:
+                quiet.close()
+
+
+class _quiet_dask_logs:
+    """While a campaign runs on Dask, distributed's own loggers say only what is fatal to them; what a campaign needs
+    to know (a lost scheduler, a dead worker) reaches the user as planbench's one line. Restored by ``close``."""
+
+    def __init__(self) -> None:
+        import logging
+
+        self._loggers = [logging.getLogger(n) for n in ("distributed", "distributed.client", "distributed.core",
+                                                         "distributed.comm", "distributed.batched", "tornado")]
+        self._levels = [lg.level for lg in self._loggers]
+        for lg in self._loggers:
+            lg.setLevel(logging.CRITICAL + 1)
+
+    def close(self) -> None:
+        for lg, level in zip(self._loggers, self._levels):
+            lg.setLevel(level)
 
 
 def local_cluster(workers: int):
@@ -372,12 +400,26 @@ def describe_cluster(client, local: bool) -> str:
     threads = sum(w.get("nthreads", 1) for w in info.get("workers", {}).values())
     served = "dashboard" in info.get("services", {}) and (not local or _dashboard_address() is not None)
     link = client.dashboard_link if served else None
-    dash = f"dashboard {link}" if link else "no dashboard (it needs bokeh)"
+    if link and not local and not _answers(link):  # `dask scheduler --no-dashboard` keeps an HTTP service that says 404
+        link = None
+    dash = f"dashboard {link}" if link else "no dashboard (it needs bokeh)" if local else "no dashboard"
     if local:
         return (f"dask: local cluster, scheduler {info.get('address', '?')}, {len(addresses)} in-process workers x 1 thread, "
                 f"each run in a sandboxed child process; {dash}")
     shown = ", ".join(addresses[:4]) + (f", ... ({len(addresses)} in all)" if len(addresses) > 4 else "")
     return f"dask: scheduler {info.get('address', '?')}, {len(addresses)} workers ({threads} threads): {shown}; {dash}"
+
+
+def _answers(url: str, timeout: float = 2.0) -> bool:
+    """Whether a dashboard page answers 200 at ``url`` (the scheduler's HTTP service serves one only with bokeh)."""
+    import urllib.error
+    import urllib.request
+
+    try:
+        with urllib.request.urlopen(url, timeout=timeout) as r:
+            return r.status == 200
+    except (urllib.error.URLError, OSError, ValueError):
+        return False
 
 
 def make_executor(workers: int | None, dask: str | None, serial: bool = False):

@@ -13,9 +13,11 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from planbench.core.gridmap import CORNER_RULES
-from planbench.errors import PlanbenchError, SpecError
+from planbench.core.model import usable_heading
+from planbench.errors import PlanbenchError, ProblemError, SpecError
 from planbench.generate.family import DEFAULT_PROBLEMS, KINDS, Family
-from planbench.processes import MAX_MEMORY_LIMIT
+from planbench.processes import MAX_MEMORY_LIMIT, MIN_MEMORY_LIMIT
+from planbench.plaintext import shown
 from planbench.seeds import INT64_MAX
 
 CAMPAIGN_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "time_limit": (int, float), "description": str,
@@ -36,7 +38,6 @@ EXPERIMENT_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float)
 DEFAULT_TIME_LIMIT = 300.0
 MAX_RUNS = 1_000_000
 PAPER_TABLES = ("3", "6-8")  # the NMS-EACO paper's tables a report can print beside ours
-MAX_HEADING = 1e4  # radians; a larger heading has lost its angle to rounding (1e16 rad is 2 rad from its neighbours)
 
 
 @dataclass(frozen=True)
@@ -158,11 +159,10 @@ def _heading(file: FsPath, where: str, t: dict, key: str) -> float | None:
     """A heading in radians, wrapped to [-pi, pi) here so the planner and the referee see the same angle."""
     if key not in t:
         return None
-    v = float(t[key])
-    if abs(v) > MAX_HEADING:
-        raise SpecError(f"{file}: {where}: {key} = {t[key]!r} is not a usable angle; headings are radians, "
-                        f"within +-{MAX_HEADING:g} (e.g. between -3.1416 and 3.1416)")
-    return math.remainder(v, 2 * math.pi) if abs(v) > math.pi else v
+    try:
+        return usable_heading(t[key], key)
+    except ProblemError as exc:
+        raise SpecError(f"{file}: {where}: {exc}") from None
 
 
 def _family_entry(file: FsPath, where: str, t: dict) -> MapEntry:
@@ -294,7 +294,7 @@ def _check_name(file: FsPath, where: str, key: str, value: str, why: str) -> Non
     if not value.strip() or value != value.strip() or bad is not None:
         what = "is empty" if not value.strip() else (f"holds the control character {bad!r}" if bad is not None
                                                       else "starts or ends with blanks")
-        raise SpecError(f"{file}: {where}: {key} {value!r} {what}; give a visible one-line name ({why})")
+        raise SpecError(f"{file}: {where}: {key} {shown(value)} {what}; give a visible one-line name ({why})")
 
 
 def _number(file: FsPath, where: str, table: dict, key: str, default, low: float, strict: bool = False):
@@ -415,6 +415,8 @@ def parse_spec(text: str, file: FsPath, registry, tuned: str | FsPath | None = N
     name = camp.get("name", file.stem)
     _check_name(file, "[campaign]", "name", name, "it keys the campaign's runs in the store")
     defaults = {k: camp[k] for k in ("runs", "seed", "budget", "tuned", "robot_radius", "start_heading") if k in camp}
+    if "start_heading" in camp:  # checked (and wrapped) here, so an error names [campaign], not the first experiment
+        defaults["start_heading"] = _heading(file, "[campaign]", camp, "start_heading")
     if tuned is not None:
         defaults["tuned_override"] = FsPath(tuned).resolve()
     _number(file, "[campaign]", camp, "runs", 1, 1)
@@ -431,6 +433,7 @@ def parse_spec(text: str, file: FsPath, registry, tuned: str | FsPath | None = N
             _check_keys(file, where, t, EXPERIMENT_KEYS)
             if "name" not in t:
                 raise SpecError(f"{file}: {where}: missing key 'name' (it names the experiment's part of the report)")
+            _check_name(file, where, "name", t["name"], "it names the experiment's part of the report")
             experiments.append(_experiment(file, where, t, registry, t["name"], defaults))
         names = [e.name for e in experiments]
         if len(set(names)) != len(names):
@@ -450,6 +453,9 @@ def parse_spec(text: str, file: FsPath, registry, tuned: str | FsPath | None = N
     if memory is not None and memory > MAX_MEMORY_LIMIT:
         raise SpecError(f"{file}: [campaign]: memory_limit = {memory:g} MiB is beyond what a machine holds (at most "
                         f"{MAX_MEMORY_LIMIT:g}, 1 PiB); give the MiB one run may allocate, or leave the key out for no limit")
+    if memory is not None and memory < MIN_MEMORY_LIMIT:
+        raise SpecError(f"{file}: [campaign]: memory_limit = {memory:g} MiB is below the {MIN_MEMORY_LIMIT:g} MiB a run "
+                        "needs for its own arrays; it is the MiB one run may allocate beyond its worker's baseline")
     return CampaignSpec(
         name=name,
         experiments=tuple(experiments),

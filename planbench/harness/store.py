@@ -218,6 +218,12 @@ class Store:
              f"AND c.key = r.key WHERE r.campaign = ? AND r.status IN ({', '.join('?' * len(st))})")
         return {(e, k) for e, k in self.db.execute(q, (campaign, *st))}
 
+    def invalid_counts(self, campaign: str) -> dict[str, int]:
+        """Per status, how many current runs of a campaign are stored without a valid path."""
+        q = ("SELECT r.status, COUNT(*) FROM runs r JOIN current c ON c.campaign = r.campaign AND c.experiment = r.experiment "
+             "AND c.key = r.key WHERE r.campaign = ? AND NOT COALESCE(r.valid, 0) GROUP BY r.status")
+        return {str(st): int(n) for st, n in self.db.execute(q, (campaign,))}
+
     def add(self, task: Task, record: dict[str, Any], replace: bool = False) -> bool:
         """Insert one finished run in its own transaction; False when the key was already there.
 
@@ -350,6 +356,9 @@ def store_lock(path: str | FsPath):
         f.close()
         raise StoreError(f"{path}: the store is busy: another planbench run or tune is writing it"
                          + (f" ({who})" if who else "") + "; wait for it to finish, or give another --store") from None
+    if not _same_file(f, lock):  # its holder removed it between our open and our lock: that lock guards nothing
+        f.close()
+        raise StoreError(f"{path}: another planbench run or tune has just finished with the store; run again")
     f.seek(0)
     f.truncate()
     f.write(f"pid {os.getpid()}")
@@ -359,4 +368,18 @@ def store_lock(path: str | FsPath):
         yield
     finally:
         del _held[key]
+        with contextlib.suppress(OSError):  # no lock file left beside the store once its writer is done
+            if _same_file(f, lock):
+                lock.unlink()
         f.close()
+
+
+def _same_file(f, path: FsPath) -> bool:
+    """Whether the open lock file ``f`` is still the file at ``path`` (not removed or replaced)."""
+    import os
+
+    try:
+        a, b = os.fstat(f.fileno()), os.stat(path)
+    except OSError:
+        return False
+    return (a.st_dev, a.st_ino) == (b.st_dev, b.st_ino)

@@ -177,8 +177,9 @@ def tune_spec(spec: CampaignSpec, store_path: str | FsPath, executor, registry, 
     store_path.parent.mkdir(parents=True, exist_ok=True)
     targets = _targets(spec, registry, seed, penalty)
     from planbench.harness.store import store_lock
+    from planbench.harness.writers import writer_claim
 
-    with store_lock(store_path):  # one writer per store: a second tune or run of it is told it is busy
+    with store_lock(store_path), writer_claim(store_path):  # one writer per store: a second is told it is busy
         return _tune(spec, store_path, executor, registry, targets, trials, seed, penalty, log, t0)
 
 
@@ -188,9 +189,8 @@ def _tune(spec, store_path, executor, registry, targets, trials, seed, penalty, 
 
     from planbench.harness.campaign import run_campaign
     from planbench.harness.results import load_runs
-    from planbench.harness.store import Store
 
-    Store(store_path).close()  # our tables first: the file is then a planbench store that also holds the studies
+    # Our tables are there already (writer_claim opened the store): the file is a planbench store that also holds the studies.
     url = f"sqlite:///{store_path}"
     try:
         storage = optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 60}})

@@ -86,6 +86,9 @@ def scenario_map(scen: FsPath, lineno: int, name: str) -> FsPath:
     return target
 
 
+SCEN_VERSIONS = ("1", "1.0")  # the versions the benchmark's own files carry; others may lay their fields out otherwise
+
+
 class MovingAIScen(MapFormat):
     """Moving AI ``.scen``: ``version 1`` then tab-separated lines bucket, map, w, h, sx, sy, gx, gy, optimum."""
 
@@ -97,6 +100,9 @@ class MovingAIScen(MapFormat):
         first = lines[0][1].split()
         if first[:1] != ["version"]:
             raise MapFormatError(f"{path}:1: a .scen file starts with 'version 1'; is this a Moving AI scenario file?")
+        if len(first) != 2 or first[1] not in SCEN_VERSIONS:
+            raise MapFormatError(f"{path}:1: {' '.join(first)[:40]!r}: planbench reads Moving AI scenario files of "
+                                 "'version 1' (9 fields a line); write the file in that version")
         out = []
         for lineno, ln in lines[1:]:
             parts = ln.strip().split("\t")
