@@ -27,6 +27,7 @@ from pathlib import Path as FsPath
 
 import pandas as pd
 
+from planbench import __version__
 from planbench.errors import ReportError
 from planbench.harness.results import load_runs, problem_ids, run_history
 from planbench.harness.spec import DEFAULT_TIME_LIMIT
@@ -200,7 +201,7 @@ def _log_lines(campaign: str, m: str, pname: str, pr: pd.DataFrame, limits: Limi
     ]
     cpuinfo = list(limits.machines) or [f"{platform.processor() or platform.machine()} (not recorded with the runs)"]
     lines = [
-        "planbench version 0.1.0",
+        f"{HEADER} {__version__}",
         f"Experiment {_safe(experiment)}",
         f"Running on {_hosts(pr)}",
         f"Starting at {_started(pr, limits)}",
