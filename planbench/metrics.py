@@ -228,6 +228,16 @@ def aggregate(lengths, turn_counts, convergence, runs: int, optimum: float | Non
     )
 
 
+def gap_pct(length, reference):
+    """A gap in percent, 100 * (length / reference - 1): NaN when either is missing, non-finite or the reference is not
+    positive (works on scalars and arrays alike)."""
+    L = np.asarray(length, dtype=float)
+    R = np.asarray(reference, dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.where(np.isfinite(L) & np.isfinite(R) & (R > 0), 100.0 * (L / np.where(R > 0, R, 1.0) - 1.0), np.nan)
+    return float(out) if out.ndim == 0 else out
+
+
 def tied(a: float, b: float, rtol: float = TIE_RTOL) -> bool:
     """Whether two measurements are equal within the stated relative tolerance (both NaN: not a tie)."""
     return bool(np.isfinite(a) and np.isfinite(b) and abs(a - b) <= rtol * max(abs(a), abs(b), 1.0))

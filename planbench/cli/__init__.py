@@ -19,7 +19,7 @@ __all__ = ["EXIT_USAGE", "build_parser", "main", "program", "parse_cell", "parse
 
 def build_parser() -> Parser:
     """The full ``planbench`` parser, commands in the order `--help` lists them."""
-    from planbench.cli import campaign, explore, generate, new_plugin, plan, plugins, tune
+    from planbench.cli import campaign, compare, explore, generate, new_plugin, plan, plugins, tune
 
     p = Parser(prog="planbench", description="Compare path planners on grid maps, reproducibly.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=Parser)
@@ -29,6 +29,7 @@ def build_parser() -> Parser:
     campaign.add_commands(sub)
     generate.add_command(sub)
     tune.add_commands(sub)
+    compare.add_command(sub)
     explore.add_command(sub)
     return p
 

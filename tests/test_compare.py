@@ -1,0 +1,246 @@
+"""`planbench compare`: a constructed plugin's versions run into two stores and compared per problem.
+
+Version 2 of the `detour` planner walks one cell out and back at the start (+2 on every problem): compare must name it
+significantly longer with a shift of +2 (its interval holding 2) and exit 1 with --fail-on-regression; a store
+against itself is no change (exit 0); shorter on half the problems and longer on the other half by the same amounts is
+no change; failing on 5 more problems regresses on success."""
+from __future__ import annotations
+
+import csv
+import io
+import sqlite3
+import types
+from pathlib import Path
+
+import pytest
+
+from planbench.cli import main
+
+PLUGIN = '''
+from dataclasses import dataclass
+import planbench as pb
+
+TRIPS = {trips}  # problem index j (NAME-i#j) -> round trips at the start
+FAIL = {fail!r}  # problem names this version fails on
+
+
+class Detour(pb.Planner):
+    """A* that walks out and back from the start a few times first (a constructed change of path length)."""
+
+    name = "detour"
+    version = "{version}"
+
+    def plan(self, problem, *, seed=0, budget=None):
+        if problem.name in FAIL:
+            return pb.PlanResult(None, "failed", info={{"why": "constructed failure"}})
+        res = pb.registry().planner("astar")().plan(problem, seed=seed, budget=budget)
+        cells = [tuple(map(int, c)) for c in res.path.cells]
+        trips = TRIPS(int(problem.name.rsplit("#", 1)[1]))
+        x, y = cells[0]
+        out = next(c for c in [(x + 1, y), (x - 1, y), (x, y + 1), (x, y - 1)]
+                   if c in {{tuple(n) for n in problem.map.neighbours(x, y)}})
+        cells = [cells[0]] + [out, cells[0]] * trips + cells[1:]
+        return pb.PlanResult(pb.Path.from_cells(cells), "solved", history=[pb.Path.from_cells(cells).length], iterations=1)
+
+
+@pb.hookimpl
+def register_planners(register):
+    register(Detour)
+'''
+
+SPEC = """
+[campaign]
+name = "ci"
+seed = 0
+time_limit = 60
+
+[[experiments]]
+name = "random"
+runs = 1
+  [[experiments.maps]]
+  generate = "random"
+  name = "rnd"
+  size = [16, 16]
+  density = 0.2
+  count = 4
+  problems = 10
+  seed = 3
+  [[experiments.planners]]
+  name = "detour"
+  label = "Detour"
+"""
+
+
+def _plugin(version: str, trips: str, fail: tuple[str, ...] = ()):
+    """The detour plugin at one version, as a module the registry loads like an installed distribution's."""
+    module = types.ModuleType(f"detour_plugin_v{version}")
+    exec(PLUGIN.format(trips=trips, fail=fail, version=version), module.__dict__)
+    return module
+
+
+def _run(root: Path, plugin, name: str) -> Path:
+    """The one spec run with this version of the plugin into its own store (as CI runs base and branch)."""
+    from planbench.harness import SerialExecutor, load_spec, run_campaign
+    from planbench.registry import build_registry
+
+    spec = root / "spec.toml"
+    spec.write_text(SPEC)
+    store = root / f"{name}.sqlite"
+    reg = build_registry((plugin,))
+    run_campaign(load_spec(spec, reg), store, SerialExecutor(), reg, quiet=True)
+    return store
+
+
+@pytest.fixture(scope="module")
+def stores(tmp_path_factory):
+    root = tmp_path_factory.mktemp("compare")
+    failing = tuple(f"rnd-{i}#{j}" for i, j in [(0, 1), (1, 3), (2, 5), (3, 7), (3, 8)])
+    return {
+        "v1": _run(root, _plugin("1", "lambda j: 1"), "v1"),  # one round trip: +2 over A*
+        "v2": _run(root, _plugin("2", "lambda j: 2"), "v2"),  # two: +2 over v1 everywhere
+        "half": _run(root, _plugin("3", "lambda j: 0 if j % 2 else 2"), "half"),  # -2 on half, +2 on half vs v1
+        "fails": _run(root, _plugin("4", "lambda j: 1", failing), "fails"),  # v1, failing on 5 problems
+    }
+
+
+def _compare(capsys, *argv) -> tuple[int, str]:
+    code = main(["compare", *map(str, argv)])
+    return code, capsys.readouterr().out
+
+
+def _rows(text: str) -> dict[str, dict]:
+    return {r["metric"]: r for r in csv.DictReader(io.StringIO(text))}
+
+
+def test_stores_hold_40_problems_each(stores):
+    with sqlite3.connect(stores["v1"]) as db:
+        assert db.execute("SELECT COUNT(DISTINCT problem), COUNT(*), MIN(valid) FROM runs").fetchone() == (40, 40, 1)
+    with sqlite3.connect(stores["v2"]) as db:
+        assert db.execute("SELECT planner_version FROM runs LIMIT 1").fetchone() == ("2",)
+
+
+def test_version_2_is_significantly_longer_by_two(stores, capsys):
+    code, out = _compare(capsys, stores["v1"], stores["v2"], "--csv")
+    assert code == 0
+    rows = _rows(out)
+    r = rows["final_length"]
+    assert r["verdict"] == "regressed" and int(r["problems"]) == 40
+    assert float(r["shift"]) == pytest.approx(2.0, abs=1e-9)
+    assert float(r["ci_low"]) <= 2.0 <= float(r["ci_high"])
+    assert float(r["r_plus"]) == 820 and float(r["r_minus"]) == 0  # every problem longer: 1 + ... + 40
+    assert float(r["p_holm"]) < 1e-6
+    assert rows["gap"]["verdict"] == "regressed" and rows["success"]["verdict"] == "no significant change"
+    assert int(rows["success"]["up"]) == int(rows["success"]["down"]) == 0
+    assert len(r["worse"].split("; ")) == 5 and r["better"] == ""  # five largest each way: none got shorter
+    code, out = _compare(capsys, stores["v1"], stores["v2"], "--fail-on-regression")
+    assert code == 1
+    assert out.splitlines()[0].startswith("planbench compare: REGRESSED: Detour final length (+2 [2, 2])")
+    assert "planner version 1 -> 2" in out
+
+
+def test_a_store_against_itself_has_no_change(stores, capsys):
+    code, out = _compare(capsys, stores["v1"], stores["v1"], "--fail-on-regression", "--csv")
+    assert code == 0
+    rows = _rows(out)
+    assert {r["verdict"] for r in rows.values()} == {"no significant change"}
+    assert float(rows["final_length"]["shift"]) == 0 and float(rows["final_length"]["p_holm"]) == 1
+    assert float(rows["cpu_time"]["p"]) == 1  # the same runs: every difference is zero
+
+
+def test_shorter_on_half_longer_on_half_is_no_change(stores, capsys):
+    code, out = _compare(capsys, stores["v1"], stores["half"], "--fail-on-regression", "--csv", "--metric", "final_length,success")
+    assert code == 0
+    r = _rows(out)["final_length"]
+    assert r["verdict"] == "no significant change"
+    assert float(r["r_plus"]) == float(r["r_minus"]) == 410 and float(r["p"]) == 1.0 and float(r["shift"]) == 0
+    assert len(r["worse"].split("; ")) == len(r["better"].split("; ")) == 5
+
+
+def test_failing_on_five_more_problems_regresses_on_success(stores, capsys):
+    code, out = _compare(capsys, stores["v1"], stores["fails"], "--fail-on-regression", "--csv")
+    assert code == 1
+    rows = _rows(out)
+    s = rows["success"]
+    assert (int(s["up"]), int(s["down"]), int(s["problems"])) == (0, 5, 40)
+    assert float(s["p"]) == pytest.approx(1 / 32)  # McNemar mid-p: 2 (P(X <= 0) - P(X = 0) / 2), X ~ Bin(5, 1/2)
+    assert s["verdict"] == "regressed" and float(s["shift"]) == pytest.approx(-5 / 40)
+    assert {pid.split(" [")[0] for pid in (x.split(": -")[0] for x in s["worse"].split("; "))} == {
+        "rnd-0#1", "rnd-1#3", "rnd-2#5", "rnd-3#7", "rnd-3#8"}
+    assert rows["final_length"]["verdict"] == "no significant change" and int(rows["final_length"]["problems"]) == 35
+
+
+def test_markdown_is_one_table_with_the_verdict_first(stores, capsys):
+    code, out = _compare(capsys, stores["v1"], stores["v2"], "--markdown", "--metric", "final_length,success")
+    assert code == 0
+    lines = out.strip().splitlines()
+    assert lines[0].startswith("**planbench compare: REGRESSED: Detour final length")
+    table = [l for l in lines if l.startswith("|")]
+    assert len(table) == 2 + 2 and sum(1 for l in lines if l.startswith("|---")) == 1
+
+
+def test_two_entries_of_one_store(stores, tmp_path, capsys):
+    """--a/--b compares entries of one store: A* against itself under another label is no change."""
+    spec = tmp_path / "two.toml"
+    spec.write_text(SPEC.replace('name = "detour"\n  label = "Detour"',
+                                 'name = "astar"\n  label = "A"\n  [[experiments.planners]]\n  name = "dijkstra"\n  label = "D"'))
+    store = tmp_path / "two.sqlite"
+    assert main(["run", str(spec), "--store", str(store), "--workers", "1", "--quiet"]) == 0
+    capsys.readouterr()
+    code, out = _compare(capsys, store, "--a", "A", "--b", "D", "--csv", "--metric", "final_length,success")
+    assert code == 0
+    r = _rows(out)["final_length"]
+    assert int(r["problems"]) == 40 and float(r["shift"]) == 0 and r["verdict"] == "no significant change"
+
+
+def test_what_is_on_one_side_only_is_listed(stores, tmp_path, capsys):
+    """A problem whose map changed is not matched, and a problem or entry on one side only is named."""
+    changed = tmp_path / "changed.sqlite"
+    changed.write_bytes(stores["v2"].read_bytes())
+    with sqlite3.connect(changed) as db:
+        row = db.execute("SELECT occupied FROM maps WHERE name = 'rnd-0'").fetchone()
+        db.execute("UPDATE maps SET occupied = ? WHERE name = 'rnd-0'", (bytes(len(row[0])),))  # rnd-0 emptied
+        db.execute("DELETE FROM runs WHERE problem = 'rnd-1#0'")
+        db.execute("DELETE FROM current WHERE key NOT IN (SELECT key FROM runs)")
+        db.execute("UPDATE runs SET label = 'Renamed', planner = 'other' WHERE problem = 'rnd-3#9'")
+    code, out = _compare(capsys, stores["v1"], changed)
+    assert code == 0
+    assert "not matched: random Detour: 10 problem(s) share a name but not the map" in out
+    assert "rnd-0#0" in out and "1 problem(s) only in base: rnd-1#0" in out
+    assert "entry 'Renamed' only in new" in out
+    r = next(l for l in out.splitlines() if l.startswith("random") and "final_length" in l)
+    assert r.split()[3] == "28"  # 40 - 10 changed - 1 deleted - 1 renamed
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["A.sqlite"], "one store with both --a LABEL and --b LABEL"),
+    (["A.sqlite", "B.sqlite", "--a", "x"], "give two stores"),
+    (["V1", "V2", "--metric", "colour"], "--metric 'colour' is not one of"),
+    (["V1", "V2", "--metric", "memory"], "--metric 'memory': the stores do not record it"),
+    (["V1", "V2", "--experiment", "nope"], "--experiment 'nope': the base store has no such experiment"),
+    (["V1", "V2", "--planner", "nope"], "--planner 'nope'"),
+    (["V1", "missing.sqlite"], "no such result store"),
+    (["V1", "V2", "--alpha", "2"], "--alpha"),
+])
+def test_bad_input_is_one_line_and_exit_2(stores, tmp_path, capsys, argv, words):
+    argv = [str(stores["v1"]) if a == "V1" else str(stores["v2"]) if a == "V2" else
+            str(tmp_path / a) if a.endswith(".sqlite") else a for a in argv]
+    try:
+        code = main(["compare", *argv])
+    except SystemExit as e:  # argparse's own errors (a bad --alpha) exit 2 too
+        code = e.code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and words in err[0], err
+
+
+def test_machine_caveat_names_both_stores_sessions(stores, tmp_path, capsys):
+    other = tmp_path / "other.sqlite"
+    other.write_bytes(stores["v2"].read_bytes())
+    with sqlite3.connect(other) as db:
+        db.execute("UPDATE provenance SET environment = json_set(environment, '$.processor', 'Another CPU 9000')")
+    code, out = _compare(capsys, stores["v1"], other, "--metric", "cpu_time")
+    assert code in (0, 1)
+    lines = out.splitlines()
+    assert any(l.startswith("base v1.sqlite [ci]") for l in lines) and any("Another CPU 9000" in l for l in lines)
+    assert any(l.startswith("WARNING: the stores were measured on different machines") for l in lines)
+    code, out = _compare(capsys, stores["v1"], stores["v2"], "--metric", "cpu_time")
+    assert "WARNING" not in out and "base v1.sqlite [ci]" in out
