@@ -6,10 +6,12 @@ against itself is no change (exit 0); shorter on half the problems and longer on
 no change; failing on 5 more problems regresses on success."""
 from __future__ import annotations
 
+import contextlib
 import csv
+import importlib
 import io
 import sqlite3
-import types
+import sys
 from pathlib import Path
 
 import pytest
@@ -71,23 +73,45 @@ runs = 1
 """
 
 
-def _plugin(version: str, trips: str, fail: tuple[str, ...] = ()):
-    """The detour plugin at one version, as a module the registry loads like an installed distribution's."""
-    module = types.ModuleType(f"detour_plugin_v{version}")
-    exec(PLUGIN.format(trips=trips, fail=fail, version=version), module.__dict__)
-    return module
+def _site(root: Path, version: str, trips: str, fail: tuple[str, ...] = ()) -> Path:
+    """A distribution holding the detour plugin at one version, installed in a folder of its own (dist-info and all)."""
+    site = root / f"site-{version}"
+    (site / "detour_plugin").mkdir(parents=True)
+    (site / "detour_plugin" / "__init__.py").write_text(PLUGIN.format(trips=trips, fail=fail, version=version))
+    dist = site / "detour_plugin-0.1.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: detour-plugin\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text("[planbench]\ndetour = detour_plugin\n")
+    return site
 
 
-def _run(root: Path, plugin, name: str) -> Path:
+@contextlib.contextmanager
+def _installed(site: Path):
+    """The process's registry with ``site`` on the import path (found through its entry point), then without it."""
+    registry = importlib.import_module("planbench.registry").registry
+    planners = importlib.import_module("planbench.harness.execute")._planners  # a worker's planners, kept per name
+    sys.path.insert(0, str(site))
+    importlib.invalidate_caches()
+    registry.cache_clear()
+    planners.clear()
+    try:
+        yield registry()
+    finally:
+        sys.path.remove(str(site))
+        sys.modules.pop("detour_plugin", None)
+        registry.cache_clear()
+        planners.clear()
+
+
+def _run(root: Path, site: Path, name: str) -> Path:
     """The one spec run with this version of the plugin into its own store (as CI runs base and branch)."""
     from planbench.harness import SerialExecutor, load_spec, run_campaign
-    from planbench.registry import build_registry
 
     spec = root / "spec.toml"
     spec.write_text(SPEC)
     store = root / f"{name}.sqlite"
-    reg = build_registry((plugin,))
-    run_campaign(load_spec(spec, reg), store, SerialExecutor(), reg, quiet=True)
+    with _installed(site) as reg:
+        run_campaign(load_spec(spec, reg), store, SerialExecutor(), reg, quiet=True)
     return store
 
 
@@ -96,10 +120,10 @@ def stores(tmp_path_factory):
     root = tmp_path_factory.mktemp("compare")
     failing = tuple(f"rnd-{i}#{j}" for i, j in [(0, 1), (1, 3), (2, 5), (3, 7), (3, 8)])
     return {
-        "v1": _run(root, _plugin("1", "lambda j: 1"), "v1"),  # one round trip: +2 over A*
-        "v2": _run(root, _plugin("2", "lambda j: 2"), "v2"),  # two: +2 over v1 everywhere
-        "half": _run(root, _plugin("3", "lambda j: 0 if j % 2 else 2"), "half"),  # -2 on half, +2 on half vs v1
-        "fails": _run(root, _plugin("4", "lambda j: 1", failing), "fails"),  # v1, failing on 5 problems
+        "v1": _run(root, _site(root, "1", "lambda j: 1"), "v1"),  # one round trip: +2 over A*
+        "v2": _run(root, _site(root, "2", "lambda j: 2"), "v2"),  # two: +2 over v1 everywhere
+        "half": _run(root, _site(root, "3", "lambda j: 0 if j % 2 else 2"), "half"),  # -2 on half, +2 on half vs v1
+        "fails": _run(root, _site(root, "4", "lambda j: 1", failing), "fails"),  # v1, failing on 5 problems
     }
 
 
@@ -205,7 +229,8 @@ def test_what_is_on_one_side_only_is_listed(stores, tmp_path, capsys):
     code, out = _compare(capsys, stores["v1"], changed)
     assert code == 0
     assert "not matched: random Detour: 10 problem(s) share a name but not the map" in out
-    assert "rnd-0#0" in out and "1 problem(s) only in base: rnd-1#0" in out
+    assert "are not matched: rnd-0#0, rnd-0#1, rnd-0#2, rnd-0#3, rnd-0#4 and 5 more" in out
+    assert "2 problem(s) only in base: rnd-1#0, rnd-3#9" in out  # deleted, and renamed to an entry of its own
     assert "entry 'Renamed' only in new" in out
     r = next(l for l in out.splitlines() if l.startswith("random") and "final_length" in l)
     assert r.split()[3] == "28"  # 40 - 10 changed - 1 deleted - 1 renamed

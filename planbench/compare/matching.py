@@ -180,12 +180,14 @@ def pair_entries(experiment: str, b: pd.DataFrame, n: pd.DataFrame, metrics: lis
     ib, inew = set(b["identity"]), set(n["identity"])
     by_name_b = b.drop_duplicates("identity").set_index("identity")["problem"]
     by_name_n = n.drop_duplicates("identity").set_index("identity")["problem"]
-    changed = sorted(set(by_name_b[list(ib - inew)]) & set(by_name_n[list(inew - ib)]))
+    names_b = [p for i, p in by_name_b.items() if i not in inew]  # in store order
+    names_n = [p for i, p in by_name_n.items() if i not in ib]
+    changed = [p for p in names_b if p in set(names_n)]
     if changed:
         notes.append(f"{len(changed)} problem(s) share a name but not the map, corner rule, start, goal or robot, so "
                      f"are not matched: {_names(changed)}")
-    only_b = [p for p in by_name_b[list(ib - inew)] if p not in changed]
-    only_n = [p for p in by_name_n[list(inew - ib)] if p not in changed]
+    only_b = [p for p in names_b if p not in changed]
+    only_n = [p for p in names_n if p not in changed]
     if only_b:
         notes.append(f"{len(only_b)} problem(s) only in base: {_names(only_b)}")
     if only_n:

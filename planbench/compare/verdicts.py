@@ -60,9 +60,8 @@ def _problem_ids(probs: pd.DataFrame) -> list[str]:
 
 def _moved(ids: list[str], d: np.ndarray, lower_is_better: bool) -> tuple[list, list]:
     """The MOVED largest changes each way: (worse, better), each as (problem id, new - base)."""
-    order = np.argsort(-d, kind="stable")
-    up = [(ids[i], float(d[i])) for i in order if d[i] > 0][:MOVED]
-    down = [(ids[i], float(d[i])) for i in order[::-1] if d[i] < 0][:MOVED]
+    up = [(ids[i], float(d[i])) for i in np.argsort(-d, kind="stable") if d[i] > 0][:MOVED]  # ties in problem order
+    down = [(ids[i], float(d[i])) for i in np.argsort(d, kind="stable") if d[i] < 0][:MOVED]
     return (up, down) if lower_is_better else (down, up)
 
 
