@@ -86,7 +86,7 @@ def _cmd_report(args) -> int:
 
     options = report_options(args)
     require_writable_dir(args.output, "-o")
-    out = build_report(args.store, args.output, args.campaign, options=options)
+    out = build_report(args.store, args.output, args.campaign, options=options, base=args.base)
     print(f"report written to {out}/ (report.md, index.html, figures/, tables/)")
     return 0
 
@@ -168,6 +168,8 @@ def add_commands(sub) -> None:
     s.add_argument("store")
     s.add_argument("--campaign")
     s.add_argument("-o", "--output", required=True, help="output folder")
+    s.add_argument("--base", metavar="BASE.sqlite", help="add a 'Since base' section: this store compared with BASE "
+                                                         "per problem (as `planbench compare BASE STORE`)")
     add_report_options(s)
     s.set_defaults(func=_cmd_report)
 

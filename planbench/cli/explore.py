@@ -22,6 +22,7 @@ def add_command(sub) -> None:
                                            "campaign overview, each problem's paths, each experiment's statistics, the "
                                            "failures. The URL holds the view, so a link opens the same view.")
     p.add_argument("store", help="the .sqlite result store a campaign wrote")
+    p.add_argument("new", nargs="?", metavar="NEW", help="a second store: compare STORE (the base) with NEW per problem")
     p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
     p.add_argument("--port", type=_port, default=8050, help="port (default 8050; 0 picks a free one)")
     p.add_argument("--export", metavar="DIR", help="write the views as offline pages into DIR instead of serving")
@@ -34,6 +35,8 @@ def cmd_explore(args) -> int:
     from planbench.explore.data import open_store
 
     t0 = time.perf_counter()
+    if args.new:
+        return _compare(args)
     data = open_store(args.store)
     if args.export:
         from planbench.explore.export import export_site
@@ -48,3 +51,16 @@ def cmd_explore(args) -> int:
     print(f"planbench explore: {args.store}: {len(data.runs)} runs, {sum(map(len, data.problems.values()))} problems, "
           f"opened in {time.perf_counter() - t0:.2f} s", flush=True)
     return serve(app, args.host, args.port)
+
+
+def _compare(args) -> int:
+    """`planbench explore BASE NEW`: the compare view (planbench.explore.compare); served only."""
+    from planbench.errors import PlanbenchError
+    from planbench.explore.compare import build_compare_app, open_compare
+    from planbench.explore.server import serve
+
+    if args.export:
+        raise PlanbenchError("explore BASE NEW: --export writes one store's pages; serve the compare view instead")
+    data = open_compare(args.store, args.new)
+    print(f"planbench explore: {args.store} vs {args.new}: {len(data.matching.pairs)} matched entries", flush=True)
+    return serve(build_compare_app(data), args.host, args.port)

@@ -84,11 +84,12 @@ def _experiments_meta(spec_text: str | None) -> dict[str, dict]:
 
 
 def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str | None = None,
-                 intro: str = "", options: ReportOptions | None = None) -> FsPath:
+                 intro: str = "", options: ReportOptions | None = None, base: str | FsPath | None = None) -> FsPath:
     """Write the report of one campaign (the store's only one when ``campaign`` is None).
 
     Only files the report owns are written or replaced (see planbench.report.output): a non-empty
-    folder without an earlier report's manifest is refused unless ``options.force``.
+    folder without an earlier report's manifest is refused unless ``options.force``. ``base``: a store to compare
+    with, in a "Since base" section.
     """
     options = options or ReportOptions()
     with Store(store_path, create=False) as store:
@@ -115,6 +116,10 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
         style = figures.FigureStyle(options.formats, options.dpi, figures.make_palette(runs["label"]))
         records, _ = provenance.entry_records(sessions, runs)
         sections = [_overview(campaign, camp_doc, runs, intro)]
+        if base is not None:  # `planbench report NEW --base BASE` (planbench.compare.report)
+            from planbench.compare.report import since_base
+
+            sections.append(since_base(base, store_path, campaign))
         with parallel_figures(_pyplot().close):  # every figure is on disk before the HTML embeds it
             for ex in dict.fromkeys(runs["experiment"]):
                 sections += _experiment_sections(ex, meta.get(ex, {}), runs[runs["experiment"] == ex],
