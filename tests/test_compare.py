@@ -269,3 +269,24 @@ def test_machine_caveat_names_both_stores_sessions(stores, tmp_path, capsys):
     assert any(l.startswith("WARNING: the stores were measured on different machines") for l in lines)
     code, out = _compare(capsys, stores["v1"], stores["v2"], "--metric", "cpu_time")
     assert "WARNING" not in out and "base v1.sqlite [ci]" in out
+
+
+def test_report_with_a_base_has_a_since_base_section(stores, tmp_path, capsys):
+    out = tmp_path / "report"
+    assert main(["report", str(stores["v2"]), "--base", str(stores["v1"]), "-o", str(out)]) == 0
+    md = (out / "report.md").read_text()
+    section = md.split("## Since base", 1)[1].split("\n## ", 1)[0]
+    assert "planbench compare: REGRESSED: Detour final length (+2 [2, 2])" in section
+    table = list(csv.DictReader((out / "tables" / "since-base.csv").open()))
+    length = next(r for r in table if r["metric"] == "final_length")
+    assert length["verdict"] == "regressed" and length["shift [CI]"] == "+2 [2, 2]" and length["problems"] == "40"
+    assert "Since base" in (out / "index.html").read_text()
+    assert md.index("## Since base") < md.index("## What ran")
+
+
+def test_compare_help_imports_no_heavy_library():
+    from tests.test_lazy import HEAVY, _tops, loaded_after
+
+    mods, r = loaded_after(["compare", "--help"])
+    assert r.returncode == 0 and "--fail-on-regression" in r.stdout
+    assert _tops(mods) & set(HEAVY) == set()
