@@ -290,3 +290,48 @@ def test_compare_help_imports_no_heavy_library():
     mods, r = loaded_after(["compare", "--help"])
     assert r.returncode == 0 and "--fail-on-regression" in r.stdout
     assert _tops(mods) & set(HEAVY) == set()
+
+
+def _with_columns(src: Path, dst: Path, cpu: float, rss: float, expanded: int) -> Path:
+    """A copy of a store with the columns newer stores record (CPU seconds, peak memory, expansions, continuous optimum)."""
+    dst.write_bytes(src.read_bytes())
+    with sqlite3.connect(dst) as db:
+        for col in ("cpu_s REAL", "smooth_cpu_s REAL", "peak_rss_mb REAL", "expanded INTEGER", "continuous_optimum REAL"):
+            db.execute(f"ALTER TABLE runs ADD COLUMN {col}")
+        db.execute("UPDATE runs SET cpu_s = ?, smooth_cpu_s = 5.0, peak_rss_mb = ? + start_x, expanded = ? + goal_x, "
+                   "continuous_optimum = optimum * 0.9", (cpu, rss, expanded))
+    return dst
+
+
+def test_newer_columns_are_used_when_both_stores_have_them(stores, tmp_path, capsys):
+    base = _with_columns(stores["v1"], tmp_path / "b.sqlite", 0.010, 100.0, 50)
+    new = _with_columns(stores["v2"], tmp_path / "n.sqlite", 0.013, 100.0, 57)
+    code, out = _compare(capsys, base, new, "--csv")
+    rows = _rows(out)
+    assert set(rows) == {"final_length", "gap", "success", "turns", "expanded", "cpu_time", "memory"}
+    # CPU of the final path: cpu_s (+ smooth_cpu_s only where a smoother ran: none here), in ms
+    assert float(rows["cpu_time"]["shift"]) == pytest.approx(3.0) and float(rows["cpu_time"]["base_median"]) == 10
+    assert float(rows["expanded"]["shift"]) == 7 and rows["expanded"]["verdict"] == "regressed"
+    assert float(rows["memory"]["shift"]) == 0 and rows["memory"]["verdict"] == "no significant change"
+    code, out = _compare(capsys, base, new)
+    assert "gap to the continuous optimum" in out and "the final path's CPU time in ms" in out
+    # one side without them: they are left out, and the gap falls back to the grid optimum
+    code, out = _compare(capsys, base, stores["v2"], "--csv")
+    assert set(_rows(out)) == {"final_length", "gap", "success", "turns", "cpu_time"}
+
+
+def test_final_path_is_the_smoothed_one_where_accepted():
+    import pandas as pd
+
+    from planbench.compare.matching import final_view
+
+    runs = pd.DataFrame({"valid": [1, 1, 1, 0], "smoother": ["bspline", "bspline", None, "bspline"],
+                         "smoothed_valid": [1, 0, None, 1], "length": [10.0, 10.0, 10.0, None],
+                         "smoothed_length": [9.0, 8.0, None, 7.0], "turns": [4, 4, 4, None],
+                         "smoothed_turns": [2, 1, None, 1], "optimum": [8.0] * 4, "time_s": [0.1] * 4,
+                         "smoothed_time_s": [0.02, 0.02, None, 0.02]})
+    v, reference, clock = final_view(runs)
+    assert list(v["final_length"].fillna(-1)) == [9.0, 10.0, 10.0, -1]  # a rejected smoothing keeps the planner's
+    assert list(v["turns"].fillna(-1)) == [2, 4, 4, -1] and list(v["success"]) == [1, 1, 1, 0]
+    assert list(v["cpu_time"].round(9).fillna(-1)) == [120.0, 120.0, 100.0, -1]  # planner + smoother, in ms
+    assert v["gap"].iloc[0] == pytest.approx(12.5) and reference == "grid optimum" and clock.startswith("time as")
