@@ -335,3 +335,18 @@ def test_final_path_is_the_smoothed_one_where_accepted():
     assert list(v["turns"].fillna(-1)) == [2, 4, 4, -1] and list(v["success"]) == [1, 1, 1, 0]
     assert list(v["cpu_time"].round(9).fillna(-1)) == [120.0, 120.0, 100.0, -1]  # planner + smoother, in ms
     assert v["gap"].iloc[0] == pytest.approx(12.5) and reference == "grid optimum" and clock.startswith("time as")
+
+
+def test_sessions_show_their_load_and_cpu_per_wall(tmp_path):
+    from types import SimpleNamespace
+
+    from planbench.compare.matching import Side
+    from planbench.compare.output import provenance_lines
+
+    env = {"processor": "AMD EPYC", "cores": 2, "os": "Linux", "executor": "pool (2 workers)", "planbench": "0.1"}
+    busy = SimpleNamespace(recorded=0.0, environment=env, load={"load_start": 3.5, "load_end": 7.25, "cpu_per_wall": 0.41})
+    calm = SimpleNamespace(recorded=0.0, environment={**env, "processor": "Intel Xeon"}, load={})
+    lines = provenance_lines(Side(tmp_path / "b.sqlite", None, [("c", busy)]), Side(tmp_path / "n.sqlite", None, [("c", calm)]))
+    assert lines[0].endswith("; load 3.5 -> 7.25; CPU/wall 0.41") and "AMD EPYC, 2, Linux; pool (2 workers)" in lines[0]
+    assert "load" not in lines[1].split("planbench")[-1] and "Intel Xeon" in lines[1]
+    assert lines[2].startswith("WARNING: the stores were measured on different machines")

@@ -79,10 +79,21 @@ def _machine(env: dict) -> str:
     return ", ".join(f"{env.get(k)}" for k in MACHINE_KEYS if env.get(k) is not None) or "unknown machine"
 
 
-def _load(env: dict) -> str:
-    """Whatever the session recorded about its load and CPU/wall ratio (keys naming load or cpu)."""
-    keys = [k for k in sorted(env) if ("load" in k.lower() or "cpu" in k.lower()) and k not in MACHINE_KEYS]
-    return "; ".join(f"{k} {env[k]}" for k in keys)
+def _num(v) -> float | None:
+    return float(v) if isinstance(v, (int, float)) and math.isfinite(float(v)) else None
+
+
+def _load(session) -> str:
+    """How busy the machine was, where the session recorded it: the load average at its start and end, and its
+    runs' CPU / wall ratio (below 1: the runs waited for a core)."""
+    load = getattr(session, "load", None) or {}
+    parts = []
+    start, end, ratio = _num(load.get("load_start")), _num(load.get("load_end")), _num(load.get("cpu_per_wall"))
+    if start is not None or end is not None:
+        parts.append(f"load {_f(start) if start is not None else '?'} -> {_f(end) if end is not None else '?'}")
+    if ratio is not None:
+        parts.append(f"CPU/wall {ratio:.2f}")
+    return "; ".join(parts)
 
 
 def provenance_lines(base: Side, new: Side) -> list[str]:
@@ -94,7 +105,7 @@ def provenance_lines(base: Side, new: Side) -> list[str]:
             lines.append(f"{tag} {side.path}: no sessions recorded (a store from before provenance)")
         for camp, s in side.sessions:
             when = datetime.fromtimestamp(s.recorded, timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-            load = _load(s.environment)
+            load = _load(s)
             lines.append(f"{tag} {side.path.name} [{camp}] {when}: {_machine(s.environment)}; "
                          f"{s.environment.get('executor', '?')}; planbench {s.environment.get('planbench', '?')} "
                          f"{s.environment.get('git commit') or ''}".rstrip() + (f"; {load}" if load else ""))
