@@ -350,3 +350,14 @@ def test_sessions_show_their_load_and_cpu_per_wall(tmp_path):
     assert lines[0].endswith("; load 3.5 -> 7.25; CPU/wall 0.41") and "AMD EPYC, 2, Linux; pool (2 workers)" in lines[0]
     assert "load" not in lines[1].split("planbench")[-1] and "Intel Xeon" in lines[1]
     assert lines[2].startswith("WARNING: the stores were measured on different machines")
+
+
+def test_per_problem_csv_holds_every_paired_value(stores, capsys):
+    code, out = _compare(capsys, stores["v1"], stores["v2"], "--per-problem", "--metric", "final_length,success",
+                         "--fail-on-regression")
+    assert code == 1
+    rows = list(csv.DictReader(io.StringIO(out)))
+    length = [r for r in rows if r["metric"] == "final_length"]
+    assert len(length) == 40 and len({r["problem"] for r in length}) == 40
+    assert all(float(r["change"]) == pytest.approx(2.0) and float(r["new"]) > float(r["base"]) for r in length)
+    assert all(r["change"] == "0" for r in rows if r["metric"] == "success")

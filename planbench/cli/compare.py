@@ -32,6 +32,8 @@ def add_command(sub) -> None:
     fmt = p.add_mutually_exclusive_group()
     fmt.add_argument("--csv", action="store_true", help="CSV on stdout, one row per entry and metric")
     fmt.add_argument("--markdown", action="store_true", help="Markdown for a pull-request comment (verdict line first)")
+    fmt.add_argument("--per-problem", action="store_true",
+                     help="CSV of the paired values themselves: one row per entry, problem and metric (base, new, change)")
     p.set_defaults(func=cmd_compare)
 
 
@@ -56,7 +58,7 @@ def _metrics(args, available: list[str]) -> list[str]:
 @one_line
 def cmd_compare(args: argparse.Namespace) -> int:
     from planbench.compare.matching import available_metrics, load_side, match, match_entries
-    from planbench.compare.output import markdown, terminal, to_csv
+    from planbench.compare.output import markdown, per_problem_csv, terminal, to_csv
     from planbench.compare.verdicts import compare_matching, regressions
     from planbench.errors import PlanbenchError
 
@@ -76,7 +78,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
         raise PlanbenchError("compare: the stores have no entry in common (entries match by label, else planner name)"
                              + (f"; {matching.notes[0]}" if matching.notes else ""))
     results = compare_matching(matching, metrics, args.alpha)
-    if args.csv:
+    if args.per_problem:
+        sys.stdout.write(per_problem_csv(matching, metrics))
+    elif args.csv:
         sys.stdout.write(to_csv(results))
     else:
         print(markdown(results, matching, base, new) if args.markdown else terminal(results, matching, base, new))

@@ -178,3 +178,19 @@ def to_csv(results: list[MetricResult]) -> str:
                     t.up if s else "", t.down if s else "", f"{r.p:.6g}", f"{r.p_holm:.6g}", r.verdict,
                     moved(r.worse), moved(r.better)])
     return buf.getvalue()
+
+
+def per_problem_csv(matching: Matching, metrics: list[str]) -> str:
+    """Every matched problem's paired values: one row per entry, problem and metric (base, new, new - base)."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["experiment", "entry", "problem", "corner", "start", "goal", "runs", "metric", "base", "new", "change"])
+    for pair in matching.pairs:
+        label = pair.base_label if pair.base_label == pair.new_label else f"{pair.base_label} -> {pair.new_label}"
+        for r in pair.problems.itertuples():
+            for m in metrics:
+                b, a = getattr(r, f"base_{m}"), getattr(r, f"new_{m}")
+                d = a - b if math.isfinite(a) and math.isfinite(b) else math.nan
+                w.writerow([pair.experiment, label, r.problem, r.corner, f"{r.start_x},{r.start_y}", f"{r.goal_x},{r.goal_y}",
+                            r.runs, m, f"{b:.9g}", f"{a:.9g}", f"{d:.9g}"])
+    return buf.getvalue()
