@@ -244,9 +244,16 @@ def test_what_is_on_one_side_only_is_listed(stores, tmp_path, capsys):
     (["V1", "V2", "--experiment", "nope"], "--experiment 'nope': the base store has no such experiment"),
     (["V1", "V2", "--planner", "nope"], "--planner 'nope'"),
     (["V1", "missing.sqlite"], "no such result store"),
+    (["V1", "MOVED"], "no problem is in both stores"),
     (["V1", "V2", "--alpha", "2"], "--alpha"),
 ])
 def test_bad_input_is_one_line_and_exit_2(stores, tmp_path, capsys, argv, words):
+    if "MOVED" in argv:  # every map changed: nothing can be paired
+        moved = tmp_path / "moved.sqlite"
+        moved.write_bytes(stores["v2"].read_bytes())
+        with sqlite3.connect(moved) as db:
+            db.execute("UPDATE maps SET occupied = zeroblob(length(occupied))")
+        argv = [str(stores["v1"]), str(moved)]
     argv = [str(stores["v1"]) if a == "V1" else str(stores["v2"]) if a == "V2" else
             str(tmp_path / a) if a.endswith(".sqlite") else a for a in argv]
     try:

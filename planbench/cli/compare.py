@@ -78,6 +78,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
         raise PlanbenchError("compare: the stores have no entry in common (entries match by label, else planner name)"
                              + (f"; {matching.notes[0]}" if matching.notes else ""))
     results = compare_matching(matching, metrics, args.alpha)
+    if not results:  # nothing paired: a CI gate must not pass on it
+        notes = matching.notes + [n for p in matching.pairs for n in p.notes]
+        raise PlanbenchError("compare: no problem is in both stores with a result on both sides"
+                             + (f" ({notes[0]})" if notes else ""))
     if args.per_problem:
         sys.stdout.write(per_problem_csv(matching, metrics))
     elif args.csv:
