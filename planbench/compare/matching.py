@@ -8,7 +8,6 @@ falling back where an older store lacks them.
 from __future__ import annotations
 
 import hashlib
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
@@ -274,11 +273,3 @@ def available_metrics(base: Side, new: Side) -> list[str]:
     return [m for m in METRICS if m == "success" or (base.runs[VALUE + m].notna().any()
                                                      and new.runs[VALUE + m].notna().any())]
 
-
-def problem_id(row) -> str:
-    """How a user finds a problem again: its name, map, start and goal (``planbench plan`` takes the cells)."""
-    return f"{row.problem} ({row.corner}, start {row.start_x},{row.start_y}, goal {row.goal_x},{row.goal_y})"
-
-
-def is_number(v) -> bool:
-    return isinstance(v, (int, float, np.floating, np.integer)) and math.isfinite(float(v))

@@ -177,7 +177,7 @@ def results_table(data: CompareData) -> pd.DataFrame:
 
 def build_compare_app(data: CompareData):
     """The Dash app of the compare view (scripts served from the installed package, never a CDN)."""
-    from dash import Dash, Input, Output, State, dash_table, dcc, html, no_update
+    from dash import Dash, Input, Output, State, dash_table, dcc, html
     from dash.exceptions import PreventUpdate
 
     app = Dash(__name__, title=f"planbench explore: {data.base.path.name} vs {data.new.path.name}",
