@@ -368,3 +368,13 @@ def test_per_problem_csv_holds_every_paired_value(stores, capsys):
     assert len(length) == 40 and len({r["problem"] for r in length}) == 40
     assert all(float(r["change"]) == pytest.approx(2.0) and float(r["new"]) > float(r["base"]) for r in length)
     assert all(r["change"] == "0" for r in rows if r["metric"] == "success")
+
+
+def test_entries_match_by_planner_name_when_labels_differ(stores, tmp_path, capsys):
+    relabelled = tmp_path / "relabelled.sqlite"
+    relabelled.write_bytes(stores["v2"].read_bytes())
+    with sqlite3.connect(relabelled) as db:
+        db.execute("UPDATE runs SET label = 'Detour v2'")
+    code, out = _compare(capsys, stores["v1"], relabelled, "--csv", "--planner", "detour", "--metric", "final_length")
+    r = _rows(out)["final_length"]
+    assert r["entry"] == "Detour -> Detour v2" and int(r["problems"]) == 40 and r["verdict"] == "regressed"
