@@ -132,8 +132,8 @@ def terminal(results: list[MetricResult], matching: Matching, base: Side, new: S
         if not (r.worse or r.better) or not (r.significant or r.metric == "final_length"):
             continue
         out.append(f"\n{r.label} {METRICS[r.metric].title}: moved most (new - base)")
-        out += [f"  worse  {_signed(v)}  {pid}" for pid, v in r.worse]
-        out += [f"  better {_signed(v)}  {pid}" for pid, v in r.better]
+        out += [f"  worse  {_signed(v):>8}  {pid}" for pid, v in r.worse]
+        out += [f"  better {_signed(v):>8}  {pid}" for pid, v in r.better]
     notes = matching.notes + [f"{p.experiment} {p.base_label}: {n}" for p in matching.pairs for n in p.notes]
     versions = [f"{p.experiment} {p.base_label}: planner version {p.base_version} -> {p.new_version}"
                 for p in matching.pairs if p.base_version != p.new_version]
