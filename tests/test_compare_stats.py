@@ -140,3 +140,28 @@ def test_holm_counts_only_tests_that_can_reject_within_each_family():
     # two planners' success tests in one family: Holm doubles the smaller p
     res = compare_matching(Matching([pair, pair], []), ["success"], 0.05)
     assert [r.p_holm for r in res] == [pytest.approx(2 / 32)] * 2 and {r.verdict for r in res} == {"no significant change"}
+
+
+def test_too_few_changed_problems_are_said_to_be_too_few():
+    """4 problems all longer: the exact test's smallest p is 2 / 16 > 0.05, so no verdict is possible, and it is said."""
+    from planbench.compare.matching import Matching
+    from planbench.compare.verdicts import compare_matching
+
+    pair = _pair({"final_length": np.arange(4.0)}, {"final_length": np.arange(4.0) + 1}, 4)
+    (r,) = compare_matching(Matching([pair], []), ["final_length"], 0.05)
+    assert r.p == pytest.approx(0.125) and r.verdict == "no significant change" and r.underpowered
+    pair = _pair({"final_length": np.arange(8.0)}, {"final_length": np.arange(8.0) + 1}, 8)
+    (r,) = compare_matching(Matching([pair], []), ["final_length"], 0.05)
+    assert r.verdict == "regressed" and not r.underpowered
+
+
+def test_terminal_names_the_tests_that_could_not_decide(tmp_path):
+    from planbench.compare.matching import Matching, Side
+    from planbench.compare.output import terminal
+    from planbench.compare.verdicts import compare_matching
+
+    pair = _pair({"final_length": np.arange(4.0)}, {"final_length": np.arange(4.0) + 1}, 4)
+    m = Matching([pair], [])
+    side = Side(tmp_path / "s.sqlite", None, [])
+    text = terminal(compare_matching(m, ["final_length"], 0.05), m, side, side)
+    assert "too few changed problems for a verdict (no test of them could reach alpha after Holm): P final_length" in text

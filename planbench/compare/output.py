@@ -134,6 +134,10 @@ def terminal(results: list[MetricResult], matching: Matching, base: Side, new: S
         out.append(f"\n{r.label} {METRICS[r.metric].title}: moved most (new - base)")
         out += [f"  worse  {_signed(v):>8}  {pid}" for pid, v in r.worse]
         out += [f"  better {_signed(v):>8}  {pid}" for pid, v in r.better]
+    weak = [f"{r.label} {r.metric}" for r in results if r.underpowered]
+    if weak:
+        out.append(f"\ntoo few changed problems for a verdict (no test of them could reach alpha after Holm): "
+                   + ", ".join(weak))
     notes = matching.notes + [f"{p.experiment} {p.base_label}: {n}" for p in matching.pairs for n in p.notes]
     versions = [f"{p.experiment} {p.base_label}: planner version {p.base_version} -> {p.new_version}"
                 for p in matching.pairs if p.base_version != p.new_version]

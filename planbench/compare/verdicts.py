@@ -35,6 +35,7 @@ class MetricResult:
     informative: int
     p_holm: float = math.nan
     verdict: str = "no significant change"
+    underpowered: bool = False  # even all problems moving one way could not reach alpha after Holm
     worse: list[tuple[str, float]] = field(default_factory=list)  # (problem id, change), largest first
     better: list[tuple[str, float]] = field(default_factory=list)
 
@@ -87,6 +88,14 @@ def metric_result(pair: Pair, metric: str, confidence: float) -> MetricResult | 
                         float(np.median(a[keep])), test, informative, worse=worse, better=better)
 
 
+def smallest_p(r: MetricResult) -> float:
+    """The smallest p its test could give with its informative problems all moving one way."""
+    from planbench.compare.stats import mcnemar_midp
+    from planbench.report.suite_stats import min_two_sided_p
+
+    return mcnemar_midp(r.informative, 0) if r.metric == "success" else min_two_sided_p(r.informative)
+
+
 def holm_within(results: list[MetricResult], alpha: float) -> None:
     """Holm's step-down correction over the informative tests of each family; sets p_holm and the verdicts."""
     from planbench.report.stats import holm
@@ -94,8 +103,10 @@ def holm_within(results: list[MetricResult], alpha: float) -> None:
     for family in {METRICS[r.metric].family for r in results}:
         part = [r for r in results if METRICS[r.metric].family == family]
         adj = holm([r.p if r.informative else math.nan for r in part])
+        m = sum(1 for r in part if r.informative)
         for r, q in zip(part, adj):
             r.p_holm = float(q) if r.informative else 1.0
+            r.underpowered = bool(r.informative) and m * smallest_p(r) >= alpha
             direction = r.test.direction
             if r.p_holm < alpha and direction != 0:
                 higher_better = not METRICS[r.metric].lower_is_better
