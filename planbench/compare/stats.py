@@ -5,6 +5,8 @@ The test itself is scipy's (through planbench.report.suite_stats.wilcoxon, which
 the median of the Walsh averages (d_i + d_j) / 2, i <= j, and its interval the Walsh averages the signed-rank test
 does not reject (Hollander & Wolfe, Nonparametric Statistical Methods, sec. 3.2): exact order statistics of the
 signed-rank null distribution for n <= 50 (scipy's own limit for its exact test), the normal approximation above.
+The interval's order statistics assume untied differences; with ties (a constant shift) it is the same Walsh
+averages, which then collapse onto the tied value.
 """
 from __future__ import annotations
 
