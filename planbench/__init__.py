@@ -18,7 +18,7 @@ __version__ = "0.1.0"
 # metrics, the hooks and errors. Anything else (harness, report, cli, ...) is internal.
 PUBLIC_MODULES = (
     "planbench", "planbench.core", "planbench.core.gridmap", "planbench.core.interfaces", "planbench.core.model",
-    "planbench.errors", "planbench.formats", "planbench.hookspecs", "planbench.metrics", "planbench.seeds",
+    "planbench.deadline", "planbench.errors", "planbench.formats", "planbench.hookspecs", "planbench.metrics", "planbench.seeds",
 )
 
 _ERRORS = ("HarnessError", "MapFormatError", "ParameterError", "PlanbenchError", "PlannerCheckError", "PluginError",
@@ -28,6 +28,7 @@ _LAZY: dict[str, str] = {
     **{n: "planbench.core" for n in ("CORNER_RULES", "GridMap", "NoParams", "Path", "PlanResult", "Planner", "Problem",
                                      "Smoother", "make_params")},
     **{n: "planbench.errors" for n in _ERRORS},
+    "Deadline": "planbench.deadline",
     "RunOutcome": "planbench.evaluate", "run_once": "planbench.evaluate",
     "MapFormat": "planbench.formats", "Metric": "planbench.formats", "ScenarioLine": "planbench.formats",
     "read_map": "planbench.formats",

@@ -11,6 +11,7 @@ import numpy as np
 
 from planbench.core.interfaces import Planner, Smoother
 from planbench.core.model import Path, PlanResult, Problem
+from planbench.deadline import run_clock
 from planbench.errors import PlanbenchError
 from planbench.metrics import convergence_generation, path_metrics
 from planbench.referee import check_path
@@ -157,11 +158,15 @@ def run_once(
     seed: int = 0,
     budget: float | None = None,
     smoother: Smoother | None = None,
+    budget_clock: str = "cpu",
 ) -> RunOutcome:
-    """Plan, referee and measure; an exception in the planner becomes an ``error`` run with its reason."""
+    """Plan, referee and measure; an exception in the planner becomes an ``error`` run with its reason.
+
+    ``budget_clock``: what the budget counts in the planner's ``Deadline`` (CPU seconds of this process, or wall)."""
     t0 = time.perf_counter()
     try:
-        result = planner.plan(problem, seed=seed, budget=budget)
+        with run_clock(budget_clock):
+            result = planner.plan(problem, seed=seed, budget=budget)
         if not isinstance(result, PlanResult):
             raise TypeError(f"plan() returned {type(result).__name__}, not a PlanResult")
     except (PlanbenchError, MemoryError, KeyboardInterrupt):

@@ -7,6 +7,7 @@ from pathlib import Path as FsPath
 
 from planbench.cli.args import (heading_radians, mebibytes, one_line, parse_cell, parse_params, positive_seconds,
                                 robot_radius_cells, run_seed, strict_json, time_limit_seconds)
+from planbench.deadline import CLOCKS
 from planbench.errors import PlanbenchError, ProblemError
 
 DEFAULT_TIME_LIMIT = 300.0
@@ -52,6 +53,7 @@ def _plan_in_sandbox(args, reg, problem, smoother_name):
         smoother_params=parse_params(args.smoother_param), seed=args.seed, budget=args.budget, time_limit=args.time_limit,
         optimum=problem.optimum if problem.optimum is not None else math.nan, start_heading=problem.start_heading,
         goal_heading=problem.goal_heading, memory_limit=args.memory_limit, robot_radius=problem.robot_radius,
+        budget_clock=args.budget_clock,
     )
     from planbench.harness.campaign import close_metric_sandbox
 
@@ -182,7 +184,10 @@ def add_commands(sub) -> None:
     s.add_argument("--planner", required=True)
     s.add_argument("--param", action="append", metavar="K=V", help="planner parameter (repeatable)")
     s.add_argument("--seed", type=run_seed, default=0, help="run seed, 0..2**63-1")
-    s.add_argument("--budget", type=positive_seconds, default=None, help="time budget in seconds (the planner stops when it is spent)")
+    s.add_argument("--budget", type=positive_seconds, default=None,
+                   help="time budget in seconds (the planner stops when it is spent), on --budget-clock")
+    s.add_argument("--budget-clock", choices=CLOCKS, default="cpu",
+                   help="what the budget counts: CPU seconds of the planning process (default) or wall-clock seconds")
     s.add_argument("--time-limit", type=time_limit_seconds, default=DEFAULT_TIME_LIMIT,
                    help=f"seconds after which the planner's process and every process it started are killed "
                         f"(default {DEFAULT_TIME_LIMIT:g}, at most 1e6)")

@@ -89,7 +89,8 @@ def execute_task(task: Task, warm: bool = True) -> dict[str, Any]:
                                lambda: reg.smoother(task.smoother).configure(task.smoother_params))
         # No metrics here: the parent measures every returned path itself (see campaign.referee_again),
         # so a run's time limit covers planning and refereeing only.
-        out = run_once(planner, problem, {}, seed=task.seed, budget=task.budget, smoother=smoother)
+        out = run_once(planner, problem, {}, seed=task.seed, budget=task.budget, smoother=smoother,
+                       budget_clock=task.budget_clock)
         record["outcome"] = out
     except MemoryError as exc:
         record["status"] = "memory"

@@ -14,13 +14,15 @@ from typing import Any
 
 from planbench.core.gridmap import CORNER_RULES
 from planbench.core.model import usable_heading
+from planbench.deadline import DEFAULT_CLOCK, check_clock
 from planbench.errors import PlanbenchError, ProblemError, SpecError
 from planbench.generate.family import DEFAULT_PROBLEMS, KINDS, Family
 from planbench.processes import MAX_MEMORY_LIMIT, MIN_MEMORY_LIMIT
 from planbench.plaintext import shown
 from planbench.seeds import INT64_MAX
 
-CAMPAIGN_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "time_limit": (int, float), "description": str,
+CAMPAIGN_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "budget_clock": str,
+                 "time_limit": (int, float), "description": str,
                  "memory_limit": (int, float), "tuned": str, "robot_radius": (int, float), "start_heading": (int, float)}
 MAP_KEYS = {"file": str, "scen": str, "name": str, "corner": str, "start": list, "goal": list, "buckets": list,
             "every": int, "lines": list, "limit": int, "start_heading": (int, float), "goal_heading": (int, float),
@@ -31,7 +33,8 @@ FAMILY_KEYS = {"generate", "name", "size", "density", "corridor", "room", "count
                "start_heading", "goal_heading"}
 PLANNER_KEYS = {"name": str, "label": str, "params": dict, "smoother": str, "smoother_params": dict, "runs": int, "tune": dict}
 TOP_KEYS = {"campaign": dict, "maps": list, "planners": list, "experiments": list}
-EXPERIMENT_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "maps": list, "planners": list,
+EXPERIMENT_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), "budget_clock": str, "maps": list,
+                   "planners": list,
                    "description": str, "paper_table": str, "turning_radius": (int, float), "tuned": str,
                    "tuning_budget": str, "summary": bool, "reference": str, "rivals": list, "show": dict,
                    "robot_radius": (int, float), "start_heading": (int, float)}
@@ -82,7 +85,8 @@ class Experiment:
     planners: tuple[PlannerEntry, ...]
     runs: int = 1
     seed: int = 0
-    budget: float | None = None  # wall-clock seconds per run: anytime planners plan until it (unless a cap of theirs ends first)
+    budget: float | None = None  # seconds per run: anytime planners plan until it (unless a cap of theirs ends first)
+    budget_clock: str = "cpu"  # what the budget counts: CPU seconds of the run's process (all threads), or "wall"
     description: str = ""
     robot_radius: float = 0.0  # one disc robot for every planner and path of the experiment (0 = a point)
     start_heading: float | None = None  # one start yaw (radians) for every entry; None = facing the goal (kinematic)
@@ -375,6 +379,7 @@ def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults
     if dup:
         raise SpecError(f"{file}: {where}: planner label {sorted(dup)[0]!r} is used twice; labels name the rows of the report")
     budget = _number(file, where, t, "budget", defaults.get("budget"), 0, strict=True)
+    clock = _budget_clock(file, where, t.get("budget_clock", defaults.get("budget_clock", DEFAULT_CLOCK)))
     runs = _number(file, where, t, "runs", defaults.get("runs", 1), 1)
     if runs > MAX_RUNS:
         raise SpecError(f"{file}: {where}: runs must be at most {MAX_RUNS}, got {runs}")
@@ -391,11 +396,20 @@ def _experiment(file: FsPath, where: str, t: dict, registry, name: str, defaults
         runs=runs,
         seed=seed,
         budget=float(budget) if budget is not None else None,
+        budget_clock=clock,
         description=t.get("description", ""),
         robot_radius=float(robot),
         start_heading=heading,
         turning_radius=float(t["turning_radius"]) if "turning_radius" in t else None,
     )
+
+
+def _budget_clock(file: FsPath, where: str, value: str) -> str:
+    """The experiment's budget clock, or a SpecError naming the key and the two clocks there are."""
+    try:
+        return check_clock(value)
+    except PlanbenchError as exc:
+        raise SpecError(f"{file}: {where}: {exc}") from None
 
 
 def parse_spec(text: str, file: FsPath, registry, tuned: str | FsPath | None = None) -> CampaignSpec:
@@ -414,13 +428,15 @@ def parse_spec(text: str, file: FsPath, registry, tuned: str | FsPath | None = N
     _check_keys(file, "[campaign]", camp, CAMPAIGN_KEYS)
     name = camp.get("name", file.stem)
     _check_name(file, "[campaign]", "name", name, "it keys the campaign's runs in the store")
-    defaults = {k: camp[k] for k in ("runs", "seed", "budget", "tuned", "robot_radius", "start_heading") if k in camp}
+    defaults = {k: camp[k] for k in ("runs", "seed", "budget", "budget_clock", "tuned", "robot_radius", "start_heading")
+                if k in camp}
     if "start_heading" in camp:  # checked (and wrapped) here, so an error names [campaign], not the first experiment
         defaults["start_heading"] = _heading(file, "[campaign]", camp, "start_heading")
     if tuned is not None:
         defaults["tuned_override"] = FsPath(tuned).resolve()
     _number(file, "[campaign]", camp, "runs", 1, 1)
     _number(file, "[campaign]", camp, "budget", None, 0, strict=True)
+    _budget_clock(file, "[campaign]", camp.get("budget_clock", DEFAULT_CLOCK))
     _number(file, "[campaign]", camp, "robot_radius", 0.0, 0)
     if "experiments" in doc:
         if "maps" in doc or "planners" in doc:

@@ -53,6 +53,7 @@ class Task:
     memory_limit: float | None = None
     grid_name: str = ""  # the stored map's name: the entry's own, or NAME-i for map i of a generated family
     robot_radius: float = 0.0  # the experiment's disc robot (0 = a point)
+    budget_clock: str = "cpu"  # what the budget counts: CPU seconds of the run's process, or "wall" seconds
 
     @property
     def grid(self) -> str:
@@ -229,11 +230,13 @@ def _planner_tasks(spec: CampaignSpec, ex: Experiment, registry, pe: PlannerEntr
         }
         if ex.robot_radius > 0:
             payload["robot_radius"] = ex.robot_radius
+        if ex.budget is not None and ex.budget_clock != "wall":  # a wall-clock budget keeps the keys it always had
+            payload["budget_clock"] = ex.budget_clock
         yield Task(
             key=run_key(payload), campaign=spec.name, experiment=ex.name, map_name=entry_name, problem_name=pname,
             shape=grid.occupied.shape, occupied=packed, diagonal=grid.diagonal, start=problem.start, goal=problem.goal,
             planner=pe.name, label=pe.label, params=dict(pe.params), smoother=smoother, smoother_params=dict(pe.smoother_params),
             seed=seed, budget=ex.budget, time_limit=spec.time_limit, optimum=best if math.isfinite(best) else math.inf,
             planner_version=cls.version, start_heading=problem.start_heading, goal_heading=problem.goal_heading,
-            memory_limit=spec.memory_limit, grid_name=grid.name, robot_radius=ex.robot_radius,
+            memory_limit=spec.memory_limit, grid_name=grid.name, robot_radius=ex.robot_radius, budget_clock=ex.budget_clock,
         )

@@ -2,13 +2,12 @@
 from __future__ import annotations
 
 import math
-import threading
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from planbench import ParameterError, generator_seed
+from planbench import Deadline, ParameterError, generator_seed
 from planbench.core.model import Path, PlanResult, Problem
 from planbench_aco import engine as E
 from planbench_search import distances_to
@@ -102,33 +101,26 @@ def aco_setup(problem: Problem, p) -> EngineSetup:
                        turn_factors(p), first_heading(problem, p))
 
 
-def run(problem: Problem, setup: EngineSetup, seed: int, budget: float | None = None, t0: float | None = None) -> PlanResult:
+def run(problem: Problem, setup: EngineSetup, seed: int, deadline: Deadline | None = None,
+        t0: float | None = None) -> PlanResult:
     """One seeded colony run on ``problem``; the history is the best length so far per iteration.
 
-    With a ``budget`` (seconds from ``t0``, the start of the plan call) a timer thread raises the
-    kernel's stop flag and the colony ends after the generation it is in; the history then covers the
-    generations that ran."""
+    With a ``deadline`` (made when the plan call started, on the run's budget clock) a watcher thread raises the
+    kernel's stop flag once it is spent and the colony ends after the generation it is in; the history then covers
+    the generations that ran; ``t0`` (perf_counter at the plan call's start) begins its ``time_s``."""
     t0 = time.perf_counter() if t0 is None else t0
     m = problem.map.inflated(problem.robot_radius)  # a disc robot's moves (the map itself for a point)
-    if setup.S[E.S_ITERS] == 0 and budget is None:
+    if setup.S[E.S_ITERS] == 0 and (deadline is None or deadline.budget is None):
         raise ParameterError("ACO: iterations = 0 runs until the budget, and this run has none; give the experiment "
                              "a budget (seconds) or set iterations >= 1")
     (sx, sy), (gx, gy) = problem.start, problem.goal
     P, S = setup.P, setup.S.copy()
     tau_init = setup.tau_init if setup.tau_init is not None else np.full(m.width * m.height * 8, P[E.P_TAU0])
-    timer = None
-    if budget is not None:
-        timer = threading.Timer(max(0.0, budget - (time.perf_counter() - t0)), S.__setitem__, (E.S_STOP, 1))
-        timer.daemon = True
-        timer.start()
-    try:
+    with (deadline or Deadline(None)).watch(lambda: S.__setitem__(E.S_STOP, 1)):
         cells, best, h_best, h_iter, h_mean, h_dead, h_ok, steps, _ = E.run_colony(
             m.move_mask, m.width, sy * m.width + sx, gy * m.width + gx, setup.dist_goal, setup.turn_factor, setup.first_prev,
             tau_init, setup.log_eta, setup.log_eta_turn, setup.log_static, setup.align, P, S, generator_seed(seed),
         )
-    finally:
-        if timer is not None:
-            timer.cancel()
     iterations = int(S[E.S_DONE])
     h_best, h_iter, h_mean, h_dead, h_ok = (a[:iterations] for a in (h_best, h_iter, h_mean, h_dead, h_ok))
     elapsed = time.perf_counter() - t0

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import time
 
+from planbench import Deadline
 from planbench.core.interfaces import Planner
 from planbench.core.model import Path, PlanResult, Problem
 from planbench_aco import colony
@@ -31,8 +32,8 @@ class EnginePlanner(Planner):
     def plan(self, problem: Problem, *, seed: int = 0, budget: float | None = None) -> PlanResult:
         if problem.start == problem.goal:  # nothing to search: the one-cell path (the engine divides by distances)
             return PlanResult(Path.from_cells([problem.start]), "solved", [0.0], 0, 0.0, {"ant_steps": 0, "deadlocks": 0})
-        t0 = time.perf_counter()
-        return colony.run(problem, self.setup(problem), seed, budget, t0)
+        t0, deadline = time.perf_counter(), Deadline(budget)  # the budget counts from the call, on the run's clock
+        return colony.run(problem, self.setup(problem), seed, deadline, t0)
 
     def default_smoother(self) -> str | None:
         return "bezier" if getattr(self.params, "bezier", False) else None

@@ -2,13 +2,12 @@
 from __future__ import annotations
 
 import math
-import threading
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from planbench import Path, Planner, PlanResult, PluginError, Problem
+from planbench import Deadline, Path, Planner, PlanResult, PluginError, Problem
 
 from planbench_kinematic import search
 
@@ -91,7 +90,7 @@ class HybridAStar(Planner):
         """Deterministic (seed unused); ``max_nodes`` bounds the work and ``budget`` (seconds) the time: a search the
         budget stops fails with that reason (``info['stopped_by']`` says which ended it)."""
         p = self.params
-        t0 = time.perf_counter()
+        t0, deadline = time.perf_counter(), Deadline(budget)  # the budget counts from the call, on the run's clock
         m = problem.map
         occ = np.ascontiguousarray(m.occupied)
         (sx, sy), (gx, gy) = problem.start_point, problem.goal_point
@@ -107,24 +106,16 @@ class HybridAStar(Planner):
         steer = np.array([i / k for i in range(-k, k + 1)], dtype=float)
         r = float(p.turning_radius)
         stop = np.zeros(1, dtype=np.int64)
-        timer = None
-        if budget is not None:  # the budget ends the search: a timer raises the flag the compiled loop reads
-            timer = threading.Timer(max(0.0, budget - (time.perf_counter() - t0)), stop.__setitem__, (0, 1))
-            timer.daemon = True
-            timer.start()
-        try:
+        with deadline.watch(lambda: stop.__setitem__(0, 1)):  # the budget ends the search: the compiled loop reads the flag
             status, X, Y, TH, PAR, PSTEER, PDIR, node, kinds, lens, nseg, expansions = search.hybrid_astar(
                 occ, hol, checked_radius(p, problem), p.sample_step, float(sx), float(sy),
                 float(start), float(gx), float(gy), yaws, r, p.reverse, p.step, steer, p.heading_bins, p.xy_resolution,
                 p.reverse_cost, p.switch_cost, p.steer_cost, p.shot_every, 2.0 * r, p.max_nodes, stop,
             )
-        finally:
-            if timer is not None:
-                timer.cancel()
         info = {"expanded": int(expansions), "nodes": int(len(X)),
                 "stopped_by": {1: "done", 0: "done", -1: "cap", -2: "budget"}[int(status)]}
         if status != 1:
-            info["reason"] = {-1: "node limit reached", -2: f"budget of {budget:g} s spent before the goal was reached"
+            info["reason"] = {-1: "node limit reached", -2: f"budget of {budget:g} s ({deadline.clock} clock) spent before the goal was reached"
                               if budget is not None else "stopped"}.get(int(status), "no collision-free motion reaches the goal")
             return PlanResult(None, "failed", np.array([np.nan]), int(expansions), time.perf_counter() - t0, info)
         s = search.trace(X, Y, TH, PAR, PSTEER, PDIR, node, steer, r, p.step, p.sample_step, kinds, lens, nseg)

@@ -10,7 +10,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from planbench import child_command, child_env, generator_seed, signal_name
+from planbench import Deadline, child_command, child_env, generator_seed, signal_name
 from planbench.core.interfaces import Planner
 from planbench.core.model import Path, PlanResult, Problem
 from planbench.errors import ParameterError, ProblemError
@@ -18,6 +18,7 @@ from planbench_ompl.params import BitParams, FmtParams, KpieceParams, OmplParams
 
 WORKER = FsPath(__file__).with_name("worker.py")
 STARTUP_GRACE = 20.0  # seconds a child may take beyond its planning budget (start-up, interpolation)
+CPU_SLACK = 4.0  # a CPU-second budget may take this many times longer in wall seconds on a busy machine
 
 
 class OmplPlanner(Planner):
@@ -69,7 +70,9 @@ class OmplPlanner(Planner):
             return r, p.check_step if p.check_step is not None else r / 2
         return p.robot_radius, p.collision_step
 
-    def request(self, problem: Problem, seed: int, budget: float | None) -> dict[str, Any]:
+    def request(self, problem: Problem, seed: int, budget: float | None, clock: str = "cpu") -> dict[str, Any]:
+        """What the child needs; ``clock`` is the budget's (the child plans until it spends that many CPU seconds of
+        its own, or wall seconds)."""
         p = self.params
         m = problem.map
         radius, step = self.robot(problem)
@@ -92,16 +95,17 @@ class OmplPlanner(Planner):
             "start": (*problem.start_point.tolist(), start_yaw), "goal": tuple(problem.goal_point.tolist()),
             "goal_yaws": goal_yaws, "ompl_class": self.ompl_class, "settings": self.settings(),
             "counter": self.counter, "anytime": self.anytime, "max_iterations": p.max_iterations,
-            "time_limit": float(budget) if budget is not None else p.time_limit,
+            "time_limit": float(budget) if budget is not None else p.time_limit, "clock": clock,
             "simplify": p.simplify, "seed": generator_seed(seed, 2**31 - 2) + 1,  # OMPL refuses seed 0
         }
 
     def plan(self, problem: Problem, *, seed: int = 0, budget: float | None = None) -> PlanResult:
-        req = self.request(problem, seed, budget)
+        clock = Deadline(budget).clock  # the run's budget clock: CPU seconds of the child that plans, or wall seconds
+        req = self.request(problem, seed, budget, clock)
         t0 = time.perf_counter()
-        reply = run_worker(req, req["time_limit"] + max(STARTUP_GRACE, req["time_limit"]))
+        reply = run_worker(req, req["time_limit"] + max(STARTUP_GRACE, req["time_limit"]) * (CPU_SLACK if clock == "cpu" else 1))
         wall = time.perf_counter() - t0
-        info = {k: reply[k] for k in ("reason", "ompl_status", "checks", "cost", "stopped_by") if k in reply}
+        info = {k: reply[k] for k in ("reason", "ompl_status", "checks", "cost", "stopped_by", "cpu_s", "clock") if k in reply}
         info["wall_s"] = wall
         time_s = reply.get("time_s", wall)
         path = None

@@ -16,11 +16,13 @@ import gc
 import math
 import os
 import pickle
+import signal
 import sys
 import time
 
 TWO_PI = 2.0 * math.pi
 GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
+CPU_BACKSTOP = 1e6  # wall seconds of the timed condition when the budget is on the CPU clock
 
 
 def wrap(a: float) -> float:
@@ -219,7 +221,11 @@ def solve(req: dict) -> dict:
     anytime = req["anytime"]
     history: list[float] = []
     stamps: list[float] = []
+    budget = float(req["time_limit"])
+    on_cpu = req.get("clock", "wall") == "cpu"  # the budget in CPU seconds of this process (the one that plans)
     t0 = time.perf_counter()
+    cpu0 = time.process_time()
+    cpu_end = cpu0 + budget
 
     def iterations() -> int:
         if counter == "numIterations":
@@ -235,21 +241,31 @@ def solve(req: dict) -> dict:
             best = c if math.isfinite(c) else math.nan
             history.extend([best] * (it - len(history)))
             stamps.extend([time.perf_counter() - t0] * (it - len(stamps)))
-        return cap > 0 and counter != "none" and it >= cap
+        return (cap > 0 and counter != "none" and it >= cap) or (on_cpu and time.process_time() >= cpu_end)
 
-    timed = ob.timedPlannerTerminationCondition(float(req["time_limit"]))
+    # On the CPU clock the timed condition is only a wall-clock backstop (the sandbox's time_limit is the real kill).
+    timed = ob.timedPlannerTerminationCondition(CPU_BACKSTOP if on_cpu else budget)
     if req["ompl_class"] == "PRMstar" and not (cap > 0 and counter != "none"):
         # PRM* grows its roadmap in a second thread that evaluates the condition too; a Python condition
-        # there contends for the GIL that solve() holds, and the child hung at the end (3 of 8 runs).
+        # there contends for the GIL that solve() holds, and the child hung at the end (3 of 8 runs). On the CPU
+        # clock a profiling timer (process CPU, every thread) ends the C++ condition from a signal handler instead,
+        # which runs in the validity checker that PRM* calls all the time.
         ptc = timed
+        if on_cpu:
+            signal.signal(signal.SIGPROF, lambda *_: timed.terminate())
+            signal.setitimer(signal.ITIMER_PROF, budget)
     else:
         ptc = ob.plannerOrTerminationCondition(timed, ob.PlannerTerminationCondition(stop))
     status = ss.solve(ptc)
+    signal.setitimer(signal.ITIMER_PROF, 0)
     elapsed = time.perf_counter() - t0
-    reply = {"ompl_status": str(status), "time_s": elapsed, "iterations": iterations(), "checks": checker.calls}
+    cpu = time.process_time() - cpu0
+    reply = {"ompl_status": str(status), "time_s": elapsed, "cpu_s": cpu, "iterations": iterations(),
+             "checks": checker.calls, "clock": "cpu" if on_cpu else "wall"}
     # What ended the solve: the iteration cap, the time budget, or the planner itself (a first solution, FMT*'s batch).
     capped = cap > 0 and counter != "none" and reply["iterations"] >= cap
-    reply["stopped_by"] = "cap" if capped else ("budget" if elapsed >= 0.98 * float(req["time_limit"]) else "done")
+    spent = cpu if on_cpu else elapsed
+    reply["stopped_by"] = "cap" if capped else ("budget" if spent >= 0.98 * budget else "done")
     if not ss.haveExactSolutionPath():
         reply.update(status="failed", reason=f"OMPL found no exact solution ({status}) within the budget")
         reply.update(history=history, history_time=stamps)
