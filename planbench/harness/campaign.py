@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
@@ -299,8 +300,9 @@ def _run(spec: CampaignSpec, tasks: list[Task], store_path, executor, registry, 
                 done.add(k)
                 todo.append(t)
         retried = sum((t.experiment, t.key) in retry for t in todo)
-        if todo:  # what runs now and where, for the report's disclosure
-            provenance.record(store.db, spec.name, todo, executor, registry)
+        # what runs now and where, and how busy the machine was, for the report's disclosure
+        load = provenance.Load(provenance.load_average(), os.cpu_count() or 1)
+        session = provenance.record(store.db, spec.name, todo, executor, registry, load) if todo else None
         summary = CampaignSummary(total=len(tasks), skipped=len(tasks) - len(todo), ran=len(todo), failed=0,
                                   store=FsPath(store_path), retried=retried)
         progress = Progress(len(todo), label=spec.name, quiet=quiet)
@@ -321,9 +323,12 @@ def _run(spec: CampaignSpec, tasks: list[Task], store_path, executor, registry, 
                     entry[1] = entry[1] or clipped(f"{task.label} on {task.problem_name}, seed {task.seed}: {reason}")
                 store.add(task, record, replace=(task.experiment, task.key) in retry)
                 writers.beat(store.db)
+                load.add(record)
                 progress.update(bad)
         finally:
             progress.close()
+            if session is not None:
+                provenance.finish(store.db, spec.name, session, load)
         summary.stored_failures = len(store.failed(spec.name, RETRY_STATUSES))
         summary.stored_invalid = store.invalid_counts(spec.name)
     return summary

@@ -74,7 +74,9 @@ def execute_task(task: Task, warm: bool = True) -> dict[str, Any]:
     ``warm``: warm the planner up first (in-process executors); a sandbox does it beforehand, outside the limit."""
     from planbench.registry import registry
 
-    t0 = time.perf_counter()
+    from planbench.harness.provenance import cpu_seconds
+
+    t0, cpu0 = time.perf_counter(), cpu_seconds()
     reg = registry()
     record: dict[str, Any] = {"key": task.key, "worker": f"{socket.gethostname()}:{os.getpid()}"}
     try:
@@ -102,6 +104,7 @@ def execute_task(task: Task, warm: bool = True) -> dict[str, Any]:
     except BaseException as exc:  # the harness must survive anything a plugin does
         record["error"] = f"{type(exc).__name__}: {exc}"
     record["wall_s"] = time.perf_counter() - t0
+    record["task_cpu_s"] = cpu_seconds() - cpu0  # beside wall_s: a run that waited for a core has less (session load)
     return record
 
 

@@ -17,7 +17,7 @@ from typing import Any
 PACKAGES = ("planbench", "numpy", "numba", "scipy", "pandas", "ompl")
 
 SCHEMA = """CREATE TABLE IF NOT EXISTS provenance (
-    campaign TEXT NOT NULL, recorded REAL NOT NULL, environment TEXT NOT NULL, entries TEXT NOT NULL
+    campaign TEXT NOT NULL, recorded REAL NOT NULL, environment TEXT NOT NULL, entries TEXT NOT NULL, load TEXT
 )"""
 
 
@@ -28,6 +28,47 @@ class Session:
     recorded: float
     environment: dict[str, Any]
     entries: list[dict[str, Any]] = field(default_factory=list)
+    load: dict[str, Any] = field(default_factory=dict)  # the machine's load and the runs' CPU / wall (see Load)
+
+
+@dataclass
+class Load:
+    """How busy the machine was for one session: the 1-minute load average when it started and ended, its cores,
+    and the CPU and wall seconds its runs took (a run that waits for a core has less CPU than wall time)."""
+
+    start: float
+    cores: int
+    end: float | None = None
+    cpu_s: float = 0.0
+    wall_s: float = 0.0
+    runs: int = 0
+
+    def add(self, record: dict[str, Any]) -> None:
+        """Count one finished run's record (its worker's CPU and wall seconds; a killed run has no CPU and is left out)."""
+        cpu, wall = record.get("task_cpu_s"), record.get("wall_s")
+        if isinstance(cpu, (int, float)) and isinstance(wall, (int, float)) and wall > 0:
+            self.cpu_s += float(cpu)
+            self.wall_s += float(wall)
+            self.runs += 1
+
+    def as_dict(self) -> dict[str, Any]:
+        ratio = self.cpu_s / self.wall_s if self.wall_s > 0 else None
+        return {"load_start": self.start, "load_end": self.end, "cores": self.cores, "cpu_s": self.cpu_s,
+                "wall_s": self.wall_s, "runs": self.runs, "cpu_per_wall": ratio}
+
+
+def load_average() -> float:
+    """The machine's 1-minute load average (runnable processes), NaN where the OS has none."""
+    try:
+        return float(os.getloadavg()[0])
+    except (OSError, AttributeError):
+        return float("nan")
+
+
+def cpu_seconds() -> float:
+    """CPU seconds of this process (every thread) and of its finished children (OMPL's planning child)."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
 
 
 def _version(package: str) -> str:
@@ -93,7 +134,7 @@ def entries(tasks, registry) -> list[dict[str, Any]]:
                "distribution": dist,
                "distribution version": _version(dist) if dist else "", "planner version": cls.version,
                "params": _plain(dataclasses.asdict(cls.configure(t.params).params)), "smoother": t.smoother or "",
-               "smoother params": {}}
+               "smoother params": {}, "budget clock": t.budget_clock if t.budget is not None else None}
         if t.smoother:
             sm = registry.smoother(t.smoother)
             row["smoother params"] = _plain(dataclasses.asdict(sm.configure(t.smoother_params).params))
@@ -106,20 +147,40 @@ def _plain(values: dict[str, Any]) -> dict[str, Any]:
     return json.loads(json.dumps(values, default=str))
 
 
-def record(db: sqlite3.Connection, campaign: str, tasks, executor, registry) -> Session:
-    """Store one session's provenance (one row per `planbench run`, in the store's own transaction)."""
-    s = Session(time.time(), environment(executor), entries(tasks, registry))
+def _with_load_column(db: sqlite3.Connection) -> None:
+    """A store from before the load record gains its column (its old sessions keep NULL: load unknown)."""
+    if "load" not in {r[1] for r in db.execute("PRAGMA table_info(provenance)")}:
+        with db:
+            db.execute("ALTER TABLE provenance ADD COLUMN load TEXT")
+
+
+def record(db: sqlite3.Connection, campaign: str, tasks, executor, registry, load: Load | None = None) -> Session:
+    """Store one session's provenance (one row per `planbench run`, in the store's own transaction); ``load`` is
+    its start, completed by ``finish`` when the session ends."""
+    _with_load_column(db)
+    s = Session(time.time(), environment(executor), entries(tasks, registry), load.as_dict() if load else {})
     with db:
-        db.execute("INSERT INTO provenance VALUES (?, ?, ?, ?)",
-                   (campaign, s.recorded, json.dumps(s.environment, sort_keys=True), json.dumps(s.entries)))
+        db.execute("INSERT INTO provenance (campaign, recorded, environment, entries, load) VALUES (?, ?, ?, ?, ?)",
+                   (campaign, s.recorded, json.dumps(s.environment, sort_keys=True), json.dumps(s.entries),
+                    json.dumps(s.load) if load else None))
     return s
+
+
+def finish(db: sqlite3.Connection, campaign: str, session: Session, load: Load) -> None:
+    """Complete a session's load record at its end: the load average then and its runs' CPU and wall seconds."""
+    load.end = load_average()
+    with db:
+        db.execute("UPDATE provenance SET load = ? WHERE campaign = ? AND recorded = ?",
+                   (json.dumps(load.as_dict()), campaign, session.recorded))
 
 
 def sessions(db: sqlite3.Connection, campaign: str) -> list[Session]:
     """The campaign's recorded sessions, oldest first; empty for a store from before provenance was recorded."""
-    try:
-        rows = db.execute("SELECT recorded, environment, entries FROM provenance WHERE campaign = ? ORDER BY recorded",
-                          (campaign,)).fetchall()
-    except sqlite3.OperationalError:  # no such table: an older store, opened read-only
-        return []
-    return [Session(float(r[0]), json.loads(r[1]), json.loads(r[2])) for r in rows]
+    rows = []
+    for columns in ("recorded, environment, entries, load", "recorded, environment, entries, NULL"):
+        try:
+            rows = db.execute(f"SELECT {columns} FROM provenance WHERE campaign = ? ORDER BY recorded", (campaign,)).fetchall()
+            break
+        except sqlite3.OperationalError:  # no load column (a store from before it, read-only), or no table at all
+            continue
+    return [Session(float(r[0]), json.loads(r[1]), json.loads(r[2]), json.loads(r[3]) if r[3] else {}) for r in rows]

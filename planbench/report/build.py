@@ -474,10 +474,10 @@ def _what_ran(runs: pd.DataFrame, sessions, meta: dict, camp_doc: dict) -> Secti
     """What ran and where, as the store recorded it when the runs were made (never the rendering machine's)."""
     s = Section("What ran")
     s.text(provenance.run_dates(runs))
-    s.table("what-ran-task", provenance.task_table(runs, meta, camp_doc),
+    s.table("what-ran-task", provenance.task_table(runs, meta, camp_doc, provenance.entry_records(sessions, runs)[0]),
             "The task each entry faced, one per experiment: the robot every path was refereed as (a disc keeps at "
             "least its radius from every obstacle), the start pose of kinematic entries, the time budget per run and "
-            "the turning radius; and what ended its runs, as each planner recorded it: the budget, a cap (iterations "
+            "its clock (`cpu`: CPU seconds of the run's own process, `wall`: wall-clock seconds), the turning radius; and what ended its runs, as each planner recorded it: the budget, a cap (iterations "
             "or nodes), or the planner finishing by itself (`not recorded`: a planner that does not say, or a failed run).")
     env = provenance.environment_table(sessions, runs)
     if env.empty:
@@ -486,7 +486,12 @@ def _what_ran(runs: pd.DataFrame, sessions, meta: dict, camp_doc: dict) -> Secti
     else:
         s.table("what-ran-environment", env, "Each `planbench run` session that made runs of this report: when it started, how "
                 "many of the runs it made, planbench (and its git commit when run from a checkout, +dirty with "
-                "uncommitted changes), Python and library versions, processor, cores, operating system and executor.")
+                "uncommitted changes), Python and library versions, processor, cores, operating system and executor, "
+                "and how busy the machine was: its 1-minute load average when the session started and ended, and the "
+                "CPU seconds its runs got per wall second.")
+        warning = provenance.load_warning(sessions, runs)
+        if warning:
+            s.text(warning)
     entries, resolved = provenance.entries_table(sessions, runs)
     if entries.empty:
         return s

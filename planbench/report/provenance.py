@@ -11,6 +11,11 @@ import pandas as pd
 from planbench.harness.provenance import PACKAGES, Session
 
 ENVIRONMENT_COLUMNS = ["planbench", "git commit", "python", *PACKAGES[1:], "processor", "cores", "os", "executor"]
+LOAD_COLUMNS = ["load at start", "load at end", "CPU / wall"]
+# A session ran on an oversubscribed machine when its runs got less than MIN_CPU_PER_WALL CPU seconds per wall second
+# (they waited for a core a fifth of their time or more), or when the 1-minute load average at its start or end
+# exceeded the machine's cores (more runnable processes than cores: its own workers and everyone else's).
+MIN_CPU_PER_WALL = 0.8
 
 
 def _date(t: float) -> str:
@@ -25,20 +30,66 @@ def run_dates(runs: pd.DataFrame) -> str:
     return f"Runs made from {_date(t.min())} to {_date(t.max())} ({len(runs)} runs)."
 
 
-def environment_table(sessions: list[Session], runs: pd.DataFrame) -> pd.DataFrame:
-    """One row per recorded session (a `planbench run` that computed runs): when, how many of this report's runs it
-    made, and on what software, machine and executor."""
+def _made(sessions: list[Session], runs: pd.DataFrame) -> list[tuple[Session, int]]:
+    """The sessions that made runs of this report, each with how many (a run belongs to the last session begun before
+    it finished)."""
     finished = runs["finished"].dropna().astype(float).to_numpy() if "finished" in runs else np.zeros(0)
-    rows = []
+    out = []
     for i, s in enumerate(sessions):
         end = sessions[i + 1].recorded if i + 1 < len(sessions) else np.inf
         made = int(((finished >= s.recorded) & (finished < end)).sum())
-        if not made:
-            continue
-        env = s.environment
+        if made:
+            out.append((s, made))
+    return out
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and bool(np.isfinite(v))
+
+
+def _figure(v) -> str:
+    return f"{float(v):.2f}" if _finite(v) else "-"
+
+
+def _loads(load: dict) -> list[float]:
+    """The finite load averages of a session's record (at its start and end)."""
+    return [float(v) for v in (load.get("load_start"), load.get("load_end")) if _finite(v)]
+
+
+def environment_table(sessions: list[Session], runs: pd.DataFrame) -> pd.DataFrame:
+    """One row per recorded session (a `planbench run` that computed runs): when, how many of this report's runs it
+    made, on what software, machine and executor, and how busy the machine was (load average at its start and end,
+    its runs' CPU seconds per wall second; "-" for a session recorded before planbench kept them)."""
+    rows = []
+    for s, made in _made(sessions, runs):
+        env, load = s.environment, s.load
         rows.append({"session": _date(s.recorded), "runs": made,
-                     **{c: "-" if env.get(c) in (None, "") else str(env.get(c)) for c in ENVIRONMENT_COLUMNS}})
-    return pd.DataFrame(rows, columns=["session", "runs", *ENVIRONMENT_COLUMNS])
+                     **{c: "-" if env.get(c) in (None, "") else str(env.get(c)) for c in ENVIRONMENT_COLUMNS},
+                     "load at start": _figure(load.get("load_start")), "load at end": _figure(load.get("load_end")),
+                     "CPU / wall": _figure(load.get("cpu_per_wall"))})
+    return pd.DataFrame(rows, columns=["session", "runs", *ENVIRONMENT_COLUMNS, *LOAD_COLUMNS])
+
+
+def oversubscribed(load: dict) -> bool:
+    """The rule above (MIN_CPU_PER_WALL, load average over the cores) on one session's load record; False when unknown."""
+    ratio, cores = load.get("cpu_per_wall"), load.get("cores") or 0
+    return (_finite(ratio) and ratio < MIN_CPU_PER_WALL) or (cores > 0 and max(_loads(load), default=0.0) > cores)
+
+
+def load_warning(sessions: list[Session], runs: pd.DataFrame) -> str | None:
+    """One sentence when a session that made this report's runs ran on an oversubscribed machine, else None."""
+    made = _made(sessions, runs)
+    busy = [(s, n) for s, n in made if oversubscribed(s.load)]
+    if not busy:
+        return None
+    peak = max((v for s, _ in busy for v in _loads(s.load)), default=0.0)
+    ratios = [s.load["cpu_per_wall"] for s, _ in busy if _finite(s.load.get("cpu_per_wall"))]
+    cores = max(int(s.load.get("cores") or 0) for s, _ in busy)
+    got = f", and its runs got as little as {min(ratios):.2f} CPU second per wall second" if ratios else ""
+    return (f"Warning: the machine was oversubscribed while {sum(n for _, n in busy)} of these {len(runs)} runs were made "
+            f"({len(busy)} of {len(made)} sessions; load average up to {peak:.1f} on {cores} cores{got}), so their wall-clock "
+            "times are longer and less repeatable than on a quiet machine (budgets on the CPU clock still gave each run its "
+            "CPU seconds).")
 
 
 def _params_text(values: dict) -> str:
@@ -143,9 +194,11 @@ def _stopped_by(info) -> str | None:
     return v if v in ("budget", "cap", "done") else None
 
 
-def task_table(runs: pd.DataFrame, meta: dict[str, dict], camp: dict) -> pd.DataFrame:
-    """Per experiment and entry, the task every planner of it faced (robot, start pose, budget, turning radius) and
-    what ended its runs: the budget, a cap (iterations, nodes) or the planner finishing, counted from the runs."""
+def task_table(runs: pd.DataFrame, meta: dict[str, dict], camp: dict, records: dict | None = None) -> pd.DataFrame:
+    """Per experiment and entry, the task every planner of it faced (robot, start pose, budget and its clock, turning
+    radius) and what ended its runs: the budget, a cap (iterations, nodes) or the planner finishing, counted from the
+    runs. The clock is the one the session recorded (``records``, see entry_records); an entry recorded before
+    planbench kept it ran on the wall clock, as every budget did then."""
     rows = []
     for (ex, label), g in runs.groupby(["experiment", "label"], sort=False):
         m = {**{k: camp[k] for k in ("robot_radius", "start_heading", "budget") if k in camp}, **meta.get(ex, {})}
@@ -161,6 +214,7 @@ def task_table(runs: pd.DataFrame, meta: dict[str, dict], camp: dict) -> pd.Data
             "robot": f"disc of radius {robot:g}" if robot > 0 else "point",
             "start pose": pose,
             "budget s": f"{float(budget):g}" if budget is not None else "-",
+            "budget clock": ((records or {}).get((ex, label), {}).get("budget clock") or "wall") if budget is not None else "-",
             "turning radius": f"{float(m['turning_radius']):g}" if "turning_radius" in m else "-",
             "runs": len(g),
             "ended by budget": int(ended.get("budget", 0)), "ended by a cap": int(ended.get("cap", 0)),
