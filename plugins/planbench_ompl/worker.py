@@ -16,7 +16,6 @@ import gc
 import math
 import os
 import pickle
-import signal
 import sys
 import time
 
@@ -47,6 +46,8 @@ class DiscChecker:
         self.k = max(1, math.ceil(radius)) if radius > 0 else 0
         self.near: dict[int, tuple] = {}
         self.calls = 0
+        self.cpu_end = 0.0  # > 0: call ``expire`` once this process's CPU clock passes it (looked at every 256 calls)
+        self.expire = None
 
     def _blocked(self, x: int, y: int) -> bool:
         return x < 0 or y < 0 or x >= self.w or y >= self.h or self.occ[y * self.w + x] != 0
@@ -63,6 +64,9 @@ class DiscChecker:
 
     def __call__(self, state) -> bool:
         self.calls += 1
+        if self.cpu_end and not self.calls & 255 and time.process_time() >= self.cpu_end:
+            self.cpu_end = 0.0
+            self.expire()
         if self.indexed:  # RealVectorStateSpace(2): coordinates by index (inline: this runs millions of times)
             x = state[0]
             y = state[1]
@@ -248,16 +252,14 @@ def solve(req: dict) -> dict:
     if req["ompl_class"] == "PRMstar" and not (cap > 0 and counter != "none"):
         # PRM* grows its roadmap in a second thread that evaluates the condition too; a Python condition
         # there contends for the GIL that solve() holds, and the child hung at the end (3 of 8 runs). On the CPU
-        # clock a profiling timer (process CPU, every thread) ends the C++ condition from a signal handler instead,
-        # which runs in the validity checker that PRM* calls all the time.
+        # clock the validity checker, which PRM* calls all the time, ends the C++ condition instead (a profiling
+        # timer's signal handler ran up to 0.3 s late: Python runs it only between the main thread's bytecodes).
         ptc = timed
         if on_cpu:
-            signal.signal(signal.SIGPROF, lambda *_: timed.terminate())
-            signal.setitimer(signal.ITIMER_PROF, budget)
+            checker.cpu_end, checker.expire = cpu_end, timed.terminate
     else:
         ptc = ob.plannerOrTerminationCondition(timed, ob.PlannerTerminationCondition(stop))
     status = ss.solve(ptc)
-    signal.setitimer(signal.ITIMER_PROF, 0)
     elapsed = time.perf_counter() - t0
     cpu = time.process_time() - cpu0
     reply = {"ompl_status": str(status), "time_s": elapsed, "cpu_s": cpu, "iterations": iterations(),
