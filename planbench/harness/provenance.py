@@ -66,9 +66,12 @@ def load_average() -> float:
 
 
 def cpu_seconds() -> float:
-    """CPU seconds of this process (every thread) and of its finished children (OMPL's planning child)."""
-    t = os.times()
-    return t.user + t.system + t.children_user + t.children_system
+    """CPU seconds of this process (every thread) and of its finished children (OMPL's planning child), finer than
+    os.times' 10 ms ticks."""
+    import resource
+
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + children.ru_utime + children.ru_stime
 
 
 def _version(package: str) -> str:
