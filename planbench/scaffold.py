@@ -117,7 +117,7 @@ class $cls(pb.Planner):
         self._moves[id(grid)] = (grid, moves)  # the grid is kept too, so its id is not reused meanwhile
 
     def plan(self, problem: pb.Problem, *, seed: int = 0, budget: float | None = None) -> pb.PlanResult:
-        t0 = time.perf_counter()
+        t0, deadline = time.perf_counter(), pb.Deadline(budget)  # the budget on the run's clock (CPU s by default)
         rng = np.random.default_rng(seed)  # every random number comes from the seed: same seed, same path
         p, grid = self.params, problem.map
         if id(grid) not in self._moves:  # not prepared (e.g. `planbench plan`): do it now, on the clock
@@ -129,7 +129,7 @@ class $cls(pb.Planner):
         heap = [(p.weight * _octile(start, goal), 0.0, start)]
         expanded = 0
         while heap:
-            if budget is not None and expanded % 256 == 0 and time.perf_counter() - t0 > budget:
+            if expanded % 256 == 0 and deadline.expired():
                 return pb.PlanResult(None, "timeout", history=[math.nan], iterations=expanded,
                                      time_s=time.perf_counter() - t0, info={"reason": "budget spent"})
             _, _, cell = heapq.heappop(heap)
@@ -211,7 +211,8 @@ Rules the checks enforce (`planbench.testing.check_planner`):
 - parameters live on the frozen `Params` dataclass; planbench refuses unknown and ill-typed ones for you,
   and `__post_init__` refuses values outside their domain;
 - an unreachable goal returns `PlanResult(None, "failed")`, never an exception;
-- `budget` (seconds) is honoured: check the clock between iterations;
+- `budget` (seconds) is honoured: check `pb.Deadline(budget).expired()` between iterations (CPU seconds of
+  the planner's process unless the experiment counts wall-clock seconds);
 - per-map set-up (a distance field, another library's grid) goes in `prepare(grid)`: the harness calls it once
   per map and worker before any run's clock starts, so it is not counted in `time_s`; keep what it builds keyed
   by the map (several maps may be prepared before the first plan) and let `plan()` work without it;

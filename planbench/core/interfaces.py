@@ -145,7 +145,8 @@ class Planner(ABC):
 
     @abstractmethod
     def plan(self, problem: Problem, *, seed: int = 0, budget: float | None = None) -> PlanResult:
-        """Plan on ``problem``; ``budget`` is a wall-clock limit in seconds where the planner honours one."""
+        """Plan on ``problem``; ``budget`` is a limit in seconds of the run's clock (``planbench.Deadline(budget)``: CPU
+        seconds of this process unless the experiment says wall) where the planner honours one."""
 
     def prepare(self, grid: GridMap) -> None:
         """Per-map set-up kept off the clock (a distance field, a library's own grid, caches keyed by the map).
