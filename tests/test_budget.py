@@ -196,3 +196,16 @@ def test_plan_budget_clock_option(map2):
     assert bad.returncode == 2 and "--budget-clock" in bad.stderr
     ok = subprocess.run(cli + ["--budget-clock", "wall", "--json"], capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
+
+
+def test_what_ran_names_each_experiments_budget_clock():
+    """The clock comes from the session's entry record; an entry recorded before budgets had clocks ran on the wall."""
+    import pandas as pd
+
+    from planbench.report.provenance import task_table
+
+    runs = pd.DataFrame({"experiment": ["cpu", "old", "none"], "label": ["A", "B", "C"], "info": [None] * 3})
+    meta = {"cpu": {"budget": 0.4}, "old": {"budget": 0.4}, "none": {}}
+    records = {("cpu", "A"): {"budget clock": "cpu"}, ("old", "B"): {}, ("none", "C"): {"budget clock": None}}
+    t = task_table(runs, meta, {}, records).set_index("experiment")
+    assert t["budget clock"].to_dict() == {"cpu": "cpu", "old": "wall", "none": "-"}
