@@ -116,15 +116,20 @@ def objective(runs, penalty: float) -> float:
     return float(np.mean(per_problem)) if per_problem else float(penalty)
 
 
+def _budget(ex: Experiment):
+    """The budget as a study's identity sees it: a CPU-second budget is another study; a wall one keeps its old digest."""
+    return (ex.budget, ex.budget_clock) if ex.budget is not None and ex.budget_clock != "wall" else ex.budget
+
+
 def study_identity(spec: CampaignSpec, ex: Experiment, pe: PlannerEntry, dims: list[Dimension], seed: int,
                    penalty: float) -> str:
     """A digest of everything a study's trials depend on: the entry (planner, fixed parameters such as ants and
-    iterations, search space), its problems, runs, seeds and budget, the time limit, the TPE seed and the penalty.
+    iterations, search space), its problems, runs, seeds and budget (with its clock), the time limit, the TPE seed and the penalty.
     A study is reused only under the same settings; other settings get a study of their own."""
     import hashlib
 
     what = repr((pe.name, sorted(pe.params.items()), sorted((k, repr(v)) for k, v in pe.tune.items()),
-                 [(d.name, repr(d.distribution())) for d in dims], ex.maps, ex.runs, ex.seed, ex.budget,
+                 [(d.name, repr(d.distribution())) for d in dims], ex.maps, ex.runs, ex.seed, _budget(ex),
                  spec.time_limit, spec.memory_limit, int(seed), float(penalty)))
     return hashlib.sha256(what.encode()).hexdigest()[:12]
 
