@@ -74,7 +74,9 @@ def execute_task(task: Task, warm: bool = True) -> dict[str, Any]:
     ``warm``: warm the planner up first (in-process executors); a sandbox does it beforehand, outside the limit."""
     from planbench.registry import registry
 
-    t0 = time.perf_counter()
+    from planbench.harness.provenance import cpu_seconds
+
+    t0, cpu0 = time.perf_counter(), cpu_seconds()
     reg = registry()
     record: dict[str, Any] = {"key": task.key, "worker": f"{socket.gethostname()}:{os.getpid()}"}
     try:
@@ -89,7 +91,8 @@ def execute_task(task: Task, warm: bool = True) -> dict[str, Any]:
                                lambda: reg.smoother(task.smoother).configure(task.smoother_params))
         # No metrics here: the parent measures every returned path itself (see campaign.referee_again),
         # so a run's time limit covers planning and refereeing only.
-        out = run_once(planner, problem, {}, seed=task.seed, budget=task.budget, smoother=smoother)
+        out = run_once(planner, problem, {}, seed=task.seed, budget=task.budget, smoother=smoother,
+                       budget_clock=task.budget_clock)
         record["outcome"] = out
     except MemoryError as exc:
         record["status"] = "memory"
@@ -101,6 +104,7 @@ def execute_task(task: Task, warm: bool = True) -> dict[str, Any]:
     except BaseException as exc:  # the harness must survive anything a plugin does
         record["error"] = f"{type(exc).__name__}: {exc}"
     record["wall_s"] = time.perf_counter() - t0
+    record["task_cpu_s"] = cpu_seconds() - cpu0  # beside wall_s: a run that waited for a core has less (session load)
     return record
 
 
