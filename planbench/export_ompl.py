@@ -32,6 +32,7 @@ from planbench.errors import ReportError
 from planbench.harness.results import load_runs, problem_ids, run_history
 from planbench.harness.spec import DEFAULT_TIME_LIMIT
 from planbench.harness.store import Store
+from planbench.metrics import gap_pct
 
 STATUSES = ("solved", "failed", "timeout", "error", "crashed", "invalid", "memory")  # appended only: indices stay
 HEADER = "planbench version"  # the first line of every log written here: a file without it is not ours to replace
@@ -45,6 +46,11 @@ def _stopped_by(r) -> int | None:
         return None
     return STOPPED_BY.index(v) if v in STOPPED_BY else None
 
+def _gap(r) -> float | None:
+    g = gap_pct(r.length if _finite(r.length) else None, r.optimum if _finite(r.optimum) else None)
+    return None if math.isnan(g) else g
+
+
 RUN_PROPERTIES = (  # (name in the log, type, column or function of the run row)
     ("time", "REAL", "time_s"),
     ("solved", "BOOLEAN", lambda r: int(r.status == "solved")),
@@ -57,7 +63,7 @@ RUN_PROPERTIES = (  # (name in the log, type, column or function of the run row)
     ("min clearance", "REAL", "min_clearance"),
     ("convergence generation", "REAL", "convergence_generation"),
     ("iterations", "INTEGER", "iterations"),
-    ("gap to optimum", "REAL", lambda r: 100.0 * (r.length - r.optimum) / r.optimum if _finite(r.length) and _finite(r.optimum) and r.optimum > 0 else None),
+    ("gap to optimum", "REAL", _gap),
     ("simplified solution length", "REAL", "smoothed_length"),
     ("simplified max curvature", "REAL", "smoothed_max_curvature"),
     ("seed", "INTEGER", "seed"),

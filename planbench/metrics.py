@@ -224,7 +224,7 @@ def aggregate(lengths, turn_counts, convergence, runs: int, optimum: float | Non
         mean_convergence_generation=float(np.nanmean(convergence)) if n and np.isfinite(convergence).any() else nan,
         std_length=float(L.std(ddof=STD_DDOF)) if n > STD_DDOF else (0.0 if n else nan),
         success_rate=n / runs if runs else nan,
-        gap_to_optimum=100.0 * (mean - optimum) / optimum if (n and optimum and math.isfinite(optimum)) else nan,
+        gap_to_optimum=gap_pct(mean, optimum) if n else nan,
     )
 
 

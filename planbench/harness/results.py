@@ -11,7 +11,7 @@ import pandas as pd
 
 from planbench.errors import StoreError
 from planbench.harness.store import Store
-from planbench.metrics import STD_DDOF, gap_summary
+from planbench.metrics import STD_DDOF, gap_pct, gap_summary
 
 AGG_COLUMNS = ["experiment", "map", "planner", "label", "runs", "success_rate", "best_length", "mean_length", "mean_turns",
                "mean_convergence_generation", "std_length", "gap_to_optimum", "median_time_s", "optimum",
@@ -119,9 +119,8 @@ def deadlock_rate(runs: pd.DataFrame) -> float:
 
 def run_gaps(runs: pd.DataFrame) -> pd.Series:
     """Each run's gap %, 100 * (length / its own problem's optimum - 1): NaN without a valid path or an optimum."""
-    opt = runs["optimum"].astype(float)
-    usable = runs["valid"] & np.isfinite(opt) & (opt > 0)
-    return (100.0 * (runs["length"].astype(float) / opt.where(usable) - 1.0)).where(usable)
+    gaps = pd.Series(gap_pct(runs["length"].astype(float), runs["optimum"].astype(float)), index=runs.index)
+    return gaps.where(runs["valid"].astype(bool))
 
 
 def _final_time_s(runs: pd.DataFrame) -> pd.Series:

@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 
 from planbench.harness.results import median_first_solution_s
-from planbench.metrics import DRIVABLE_SLACK, gap_summary, tied
+from planbench.metrics import DRIVABLE_SLACK, gap_pct, gap_summary, tied
 from planbench.report import paper_numbers as PN
 from planbench.report.stats import ALPHA, compare, median_ci
 
@@ -352,7 +352,7 @@ def summary_sentences(runs: pd.DataFrame, turning_radius: float | None = None) -
         else:
             what = ""
         if r["problem"].nunique() > 1:  # lengths of different problems are not pooled: gaps to each one's optimum
-            gap = pd.Series({l: gap_summary(100.0 * (g["final_length"] / g["optimum"] - 1.0), g["problem"]).mean_gap
+            gap = pd.Series({l: gap_summary(gap_pct(g["final_length"], g["optimum"]), g["problem"]).mean_gap
                              for l, g in ok.groupby("label", sort=False)})
             parts.append(f"lowest mean gap of the {what}final paths to each problem's optimum: {_ends(gap, '.2f', ' %')}")
         else:

@@ -21,6 +21,7 @@ from typing import Callable
 import numpy as np
 
 from planbench.errors import PlanbenchError, SpecError
+from planbench.metrics import gap_pct
 from planbench.harness.spec import CampaignSpec, Experiment, PlannerEntry
 from planbench.tune.space import Dimension, search_space
 from planbench.tune.tuned import TunedEntry
@@ -111,7 +112,7 @@ def objective(runs, penalty: float) -> float:
     for _, g in runs.groupby(["map", "problem"], sort=True):
         ok = g["valid"].to_numpy(bool) & np.isfinite(g["length"].to_numpy(float))
         opt = g["optimum"].to_numpy(float)
-        gap = np.where(ok, 100.0 * (g["length"].to_numpy(float) - opt) / opt, penalty)
+        gap = np.where(ok, gap_pct(g["length"].to_numpy(float), opt), penalty)
         per_problem.append(float(np.mean(gap)))
     return float(np.mean(per_problem)) if per_problem else float(penalty)
 
