@@ -35,7 +35,7 @@ _LAZY: dict[str, str] = {
     "hookimpl": "planbench.hookspecs",
     "Aggregate": "planbench.metrics", "aggregate": "planbench.metrics", "convergence_generation": "planbench.metrics",
     "Verdict": "planbench.referee", "check_path": "planbench.referee", "fits": "planbench.referee",
-    "clear_segments": "planbench.referee",
+    "clear_segments": "planbench.referee", "continuous_optimum": "planbench.visibility",
     "Reading": "planbench.readings", "readings_of": "planbench.readings",
     **{n: "planbench.processes" for n in ("child_command", "child_env", "die_with_parent", "kill_group", "signal_name")},
     "SEED_MAX": "planbench.seeds", "generator_seed": "planbench.seeds",
