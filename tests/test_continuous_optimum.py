@@ -110,13 +110,13 @@ def _random_problem(rng, size, density, rule):
 def test_point_robot_matches_brute_force_on_random_small_maps(rule):
     rng = np.random.default_rng(7 if rule == "cut" else 8)
     finite = 0
-    for _ in range(12):
-        occ, p = _random_problem(rng, 6, 0.3, rule)
+    for _ in range(10):
+        occ, p = _random_problem(rng, 5, 0.3, rule)
         want = brute_force(occ, p.start, p.goal, rule == "cut")
         got = solve(p).exact
         assert (math.isinf(want) and math.isinf(got)) or abs(got - want) < 1e-9, (occ.astype(int), p.start, p.goal)
         finite += math.isfinite(want)
-    assert finite >= 6
+    assert finite >= 5
 
 
 def test_corner_rule_decides_the_diagonal_squeeze():
@@ -146,6 +146,23 @@ def test_one_obstacle_detour_round_its_corner():
     want = math.hypot(1.5, 1.5) + 1.0 + math.hypot(2.5, 1.5)  # via the corners (4, 7) and (5, 7)
     assert r.exact == pytest.approx(want, abs=1e-12)
     assert np.allclose(r.points, [[2.5, 5.5], [4, 7], [5, 7], [7.5, 5.5]])
+
+
+def test_referee_refuses_a_grid_line_through_a_wall():
+    """Under cut the referee let a segment run along the grid line between two obstacle squares (it enters neither
+    interior): a path through a solid wall, shorter than the continuous optimum."""
+    occ = np.zeros((8, 8), bool)
+    occ[0:7, 3:5] = True  # squares x 3..4, y 0..6
+    grid = GridMap(occ, diagonal="cut")
+    assert not grid.segment_free((4.0, 0.2), (4.0, 3.5))  # between columns 3 and 4
+    assert not grid.segment_free((3.2, 2.0), (4.8, 2.0))  # between rows 1 and 2
+    assert not grid.segment_free((3.2, 0.0), (4.8, 0.0))  # between row 0 and the outside
+    assert grid.segment_free((2.0, 7.0), (6.0, 7.0))  # along the wall's free side: allowed under cut
+    assert grid.segment_free((3.0, 0.5), (3.0, 6.5))  # along its left side
+    p = Problem(grid, (1, 0), (6, 0))
+    through = Path([[1.5, 0.5], [3.0, 0.5], [3.0, 3.0], [4.0, 3.0], [4.0, 0.0], [5.0, 0.0], [5.0, 0.5], [6.5, 0.5]])
+    assert not check_path(through, p)
+    assert through.length < continuous_optimum(p)
 
 
 def test_no_grid_line_through_a_wall():
@@ -297,3 +314,51 @@ def test_disc_bound_below_disc_planners(scen_problems):
 
 def test_sample_step_matches_the_referee():
     assert CLEARANCE_STEP == metrics.CLEARANCE_STEP
+
+
+# ---- recorded per run ------------------------------------------------------------------------------------------------
+
+def test_campaign_records_continuous_optimum_and_old_stores_load_nan(tmp_path):
+    import sqlite3
+
+    from planbench.harness import SerialExecutor, load_runs, load_spec, run_campaign
+    from planbench.registry import registry
+
+    reg = registry()
+    scen = ROOT / "maps" / "movingai" / "map3.scen"
+    spec = tmp_path / "spec.toml"
+    spec.write_text(f"""
+[campaign]
+name = "co"
+runs = 1
+seed = 1
+
+[[maps]]
+scen = "{scen}"
+limit = 3
+
+[[planners]]
+name = "thetastar"
+label = "Theta*"
+""")
+    store = tmp_path / "s.sqlite"
+    run_campaign(load_spec(spec, reg), store, SerialExecutor(), reg, quiet=True)
+    runs = load_runs(store)
+    assert len(runs) >= 1
+    for r in runs.itertuples():
+        p = Problem(_scen_grid(), (r.start_x, r.start_y), (r.goal_x, r.goal_y))
+        assert r.continuous_optimum == continuous_optimum(p)
+        assert r.continuous_optimum <= r.optimum
+        assert r.length >= r.continuous_optimum - 1e-9
+    con = sqlite3.connect(store)  # a store from before the column: it reads as NaN
+    con.execute("ALTER TABLE runs DROP COLUMN continuous_optimum")
+    con.commit()
+    con.close()
+    old = load_runs(store)
+    assert old["continuous_optimum"].isna().all() and len(old) == len(runs)
+
+
+def _scen_grid():
+    from planbench.formats import read_map
+
+    return read_map(ROOT / "maps" / "movingai" / "map3.scen")

@@ -5,8 +5,9 @@ Two readings of "touching", one per corner rule:
 - ``closed`` (the ``no-cut`` rule): a segment collides when it meets an occupied square at all,
   even at a single boundary point. A diagonal grid move past an obstacle corner, or a squeeze
   through the zero-width gap of two obstacles that meet at a corner, is therefore a collision.
-- open (the ``cut`` rule): a segment collides only when it enters an occupied square's interior,
-  so grazing corners and running along an edge are allowed, as in paper-style ACO grids.
+- open (the ``cut`` rule): a segment collides only when it enters an occupied square's interior or runs
+  along a grid line between two occupied squares (inside a wall), so grazing corners and running along an
+  obstacle's side are allowed, as in paper-style ACO grids.
 The test walks the columns the segment spans and, per column, the exact row interval; values within
 1e-9 of a grid line are snapped onto it so that cell-centre arithmetic is exact.
 """
@@ -37,6 +38,19 @@ def _blocked(occ, cx: int, cy: int) -> bool:
 
 
 @numba.njit(cache=True)
+def _between_blocked(occ, line: int, lo: float, hi: float, vertical: bool) -> bool:
+    """A stretch of the grid line ``line`` from lo to hi has an obstacle square on both sides somewhere."""
+    for c in range(int(math.floor(lo)), int(math.ceil(hi))):
+        if min(hi, c + 1.0) - max(lo, float(c)) <= 0.0:
+            continue
+        if vertical and _blocked(occ, line - 1, c) and _blocked(occ, line, c):
+            return True
+        if not vertical and _blocked(occ, c, line - 1) and _blocked(occ, c, line):
+            return True
+    return False
+
+
+@numba.njit(cache=True)
 def segment_collides(occ, x0: float, y0: float, x1: float, y1: float, closed: bool) -> bool:
     """True when the segment (x0,y0)-(x1,y1) meets an occupied cell under the given touching rule."""
     x0 = _snap(x0)
@@ -56,9 +70,9 @@ def segment_collides(occ, x0: float, y0: float, x1: float, y1: float, closed: bo
         cx_hi = int(math.ceil(x1)) - 1
     else:
         if x0 == math.floor(x0):
-            # Vertical segment on a grid line touches no open cell; its end cells still matter
-            # only in the closed reading.
-            return False
+            # Vertical segment on a grid line touches no open cell; it may run along an obstacle's side, never
+            # between two obstacle squares (inside a wall).
+            return _between_blocked(occ, int(x0), min(y0, y1), max(y0, y1), True)
         cx_lo = int(math.floor(x0))
         cx_hi = cx_lo
     for cx in range(cx_lo, cx_hi + 1):
@@ -80,6 +94,8 @@ def segment_collides(occ, x0: float, y0: float, x1: float, y1: float, closed: bo
             cy_hi = int(math.ceil(yb)) - 1
         else:
             if ya == math.floor(ya):
+                if _between_blocked(occ, int(ya), xa, xb, False):
+                    return True  # along a grid line between two obstacle squares
                 continue
             cy_lo = int(math.floor(ya))
             cy_hi = cy_lo

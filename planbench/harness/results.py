@@ -43,7 +43,7 @@ def load_runs(path: str | FsPath, campaign: str | None = None) -> pd.DataFrame:
                          f"{path}: the store holds no runs yet (run a campaign into it: planbench run SPEC --store {path})")
     from planbench.harness.store import KINEMATIC_COLUMNS
 
-    for col in (*KINEMATIC_COLUMNS, "smoothed_time_s"):  # a store from before these metrics, opened read-only
+    for col in (*KINEMATIC_COLUMNS, "smoothed_time_s", "continuous_optimum"):  # a store from before them, read-only
         if col not in df:
             df[col] = np.nan
     df["grid"] = df["grid"].fillna(df["map"]) if "grid" in df else df["map"]  # before families: the entry's own map

@@ -37,6 +37,7 @@ CREATE TABLE IF NOT EXISTS runs (
     smoothed_reason TEXT, path TEXT, smoothed_path TEXT, history TEXT, history_time TEXT, info TEXT,
     worker TEXT, finished REAL, min_turn_radius REAL, heading_change REAL, aol REAL,
     smoothed_turns REAL, smoothed_min_turn_radius REAL, smoothed_heading_change REAL, grid TEXT, smoothed_time_s REAL,
+    continuous_optimum REAL,
     PRIMARY KEY (campaign, experiment, key)
 );
 CREATE TABLE IF NOT EXISTS maps (
@@ -54,14 +55,15 @@ KINEMATIC_COLUMNS = ("min_turn_radius", "heading_change", "aol", "smoothed_turns
                      "smoothed_heading_change")
 # Added with generated map families: the stored map a run was on (a family entry holds several); older stores gain
 # it on open, and readers take the entry's name where it is missing (one map per entry then).
-ADDED_COLUMNS = {**{c: "REAL" for c in KINEMATIC_COLUMNS}, "grid": "TEXT", "smoothed_time_s": "REAL"}
+ADDED_COLUMNS = {**{c: "REAL" for c in KINEMATIC_COLUMNS}, "grid": "TEXT", "smoothed_time_s": "REAL",
+                 "continuous_optimum": "REAL"}
 COLUMNS = (
     "key", "campaign", "experiment", "map", "problem", "corner", "start_x", "start_y", "goal_x", "goal_y", "optimum",
     "planner", "planner_version", "label", "params", "smoother", "seed", "budget", "status", "valid", "reason",
     "length", "turns", "max_curvature", "min_clearance", "convergence_generation", "iterations", "time_s",
     "wall_s", "smoothed_valid", "smoothed_length", "smoothed_max_curvature", "smoothed_min_clearance",
     "smoothed_reason", "path", "smoothed_path", "history", "history_time", "info", "worker", "finished",
-    *KINEMATIC_COLUMNS, "grid", "smoothed_time_s",
+    *KINEMATIC_COLUMNS, "grid", "smoothed_time_s", "continuous_optimum",
 )
 
 
@@ -259,6 +261,7 @@ class Store:
             "planner_version": task.planner_version, "label": task.label, "params": json.dumps(task.params, sort_keys=True),
             "smoother": task.smoother, "seed": task.seed, "budget": task.budget, "wall_s": _num(record.get("wall_s")),
             "worker": record.get("worker"), "finished": time.time(), "grid": task.grid,
+            "continuous_optimum": _num(task.continuous_optimum),
         }
         out = record.get("outcome")
         if out is None:

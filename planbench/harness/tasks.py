@@ -21,6 +21,7 @@ from planbench.core.model import Problem
 from planbench.errors import PlanbenchError, SpecError
 from planbench.formats import format_for, read_map
 from planbench.harness.spec import CampaignSpec, Experiment, MapEntry, PlannerEntry
+from planbench.visibility import continuous_optimum
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,7 @@ class Task:
     grid_name: str = ""  # the stored map's name: the entry's own, or NAME-i for map i of a generated family
     robot_radius: float = 0.0  # the experiment's disc robot (0 = a point)
     budget_clock: str = "cpu"  # what the budget counts: CPU seconds of the run's process, or "wall" seconds
+    continuous_optimum: float = math.nan  # the shortest continuous path's bound (planbench.visibility), the gap's reference
 
     @property
     def grid(self) -> str:
@@ -159,10 +161,12 @@ def start_heading_of(entry: MapEntry, ex: Experiment, start: tuple, goal: tuple)
 def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
     """All tasks of a campaign, in a stable order (map, problem, planner, seed).
 
-    ``optimum_of(problem)`` gives the exact optimum recorded with each run (the oracle's job).
+    ``optimum_of(problem)`` gives the exact optimum recorded with each run (the oracle's job), and beside it each
+    run records the problem's continuous optimum (planbench.visibility, pruned by the grid optimum).
     """
     tasks: list[Task] = []
     optima: dict[tuple, float] = {}
+    continuous: dict[tuple, float] = {}
     stored: dict[str, tuple[str, str, str]] = {}  # stored map name -> (content hash, experiment, entry)
     for ex in spec.experiments:
         held: dict[tuple, str] = {}  # problem -> the problem name that holds it first in this experiment
@@ -201,14 +205,15 @@ def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
                         raise SpecError(f"{spec.path}: experiment {ex.name!r}, map {entry.name!r}: goal {problem.goal} is "
                                         f"unreachable from start {problem.start}{robot} under the {grid.diagonal} corner "
                                         "rule; pick other cells, the other corner rule or a smaller robot_radius")
+                    continuous[where] = continuous_optimum(problem, optima[where])
                 for pe in ex.planners:
                     tasks.extend(_planner_tasks(spec, ex, registry, pe, entry, grid, pname, problem, optima[where],
-                                                packed, map_hash))
+                                                packed, map_hash, continuous[where]))
     return tasks
 
 
 def _planner_tasks(spec: CampaignSpec, ex: Experiment, registry, pe: PlannerEntry, entry: MapEntry, grid, pname, problem,
-                   best, packed, map_hash):
+                   best, packed, map_hash, shortest: float = math.nan):
     entry_name = entry.name
     cls = registry.planner(pe.name)
     planner = cls.configure(pe.params)
@@ -239,4 +244,5 @@ def _planner_tasks(spec: CampaignSpec, ex: Experiment, registry, pe: PlannerEntr
             seed=seed, budget=ex.budget, time_limit=spec.time_limit, optimum=best if math.isfinite(best) else math.inf,
             planner_version=cls.version, start_heading=problem.start_heading, goal_heading=problem.goal_heading,
             memory_limit=spec.memory_limit, grid_name=grid.name, robot_radius=ex.robot_radius, budget_clock=ex.budget_clock,
+            continuous_optimum=shortest,
         )
