@@ -69,23 +69,17 @@ def main() -> None:
     warm = Problem(read_map(ROOT / "maps" / "map1.txt"), (0, 0), (19, 19))
     solve(warm), solve(Problem(warm.map, (0, 0), (19, 19), robot_radius=0.6))
     for f in ("map1.txt", "map2.txt", "map3.txt"):
-        grid = read_map(ROOT / "maps" / f)
-        h, w = grid.occupied.shape
-        measure(f"maps/{f} ({w}x{h}, {grid.diagonal})", [Problem(grid, (0, 0), (w - 1, h - 1))])
-        measure(f"maps/{f} disc r=0.6", [Problem(grid, (0, 0), (w - 1, h - 1), robot_radius=0.6)]) \
-            if _fits(grid, 0.6) else None
-    measure("maps/movingai/map3.scen (point)", scen_problems(ROOT / "maps" / "movingai" / "map3.scen", 12))
-    measure("maps/movingai/map3.scen (disc r=0.6)", scen_problems(ROOT / "maps" / "movingai" / "map3.scen", 12, 0.6))
+        for rule in ("cut", "no-cut"):
+            grid = read_map(ROOT / "maps" / f, diagonal=rule)
+            h, w = grid.occupied.shape
+            measure(f"maps/{f} ({w}x{h}, {rule})", [Problem(grid, (0, 0), (w - 1, h - 1))])
+    scen = ROOT / "maps" / "movingai" / "map3.scen"
+    measure("maps/movingai/map3.scen (point)", scen_problems(scen, 12))
+    measure("maps/movingai/map3.scen (disc r=0.3)", scen_problems(scen, 12, 0.3))
     boston = SHARED / "Boston_1_1024.map"
     if boston.exists():
         measure("Boston_1_1024 cropped to 512x512", crop_512(boston, 10))
-
-
-def _fits(grid: GridMap, r: float) -> bool:
-    try:
-        return math.isfinite(optimum(Problem(grid, (0, 0), (grid.width - 1, grid.height - 1), robot_radius=r)))
-    except Exception:
-        return False
+        measure("Boston_1_1024.map.scen (1024x1024, point)", scen_problems(SHARED / "Boston_1_1024.map.scen", 10))
 
 
 if __name__ == "__main__":
