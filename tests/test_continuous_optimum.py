@@ -288,12 +288,23 @@ def test_below_astar_thetastar_and_bspline_on_map3_scen(scen_problems):
     assert seen >= 30
 
 
-@pytest.mark.slow
-def test_below_rrtstar_on_map3_scen(scen_problems):
+def _rrtstar_lengths(problems, iterations):
     from planbench.registry import registry
 
-    pl = registry().planner("ompl-rrtstar").configure({"space": "r2", "max_iterations": 2000, "time_limit": 60})
-    got = _valid_lengths(scen_problems, pl)
+    pl = registry().planner("ompl-rrtstar").configure({"space": "r2", "max_iterations": iterations, "time_limit": 60})
+    return _valid_lengths(problems, pl)
+
+
+def test_below_rrtstar_on_two_map3_scen_problems(scen_problems):
+    got = _rrtstar_lengths(scen_problems[-2:], 500)
+    assert len(got) == 2
+    for p, length in got:
+        assert length >= continuous_optimum(p) - 1e-9
+
+
+@pytest.mark.slow
+def test_below_rrtstar_on_map3_scen(scen_problems):
+    got = _rrtstar_lengths(scen_problems, 2000)
     assert len(got) >= 8
     for p, length in got:
         assert length >= continuous_optimum(p) - 1e-9
