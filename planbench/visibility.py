@@ -24,6 +24,7 @@ import numba
 import numpy as np
 
 from planbench.core.model import Problem
+from planbench.core.raycast import blocked as _cell
 from planbench.referee import CLEARANCE_TOL, ENDPOINT_TOL
 
 CHAMFER_STEPS = 4  # polygon edges per quarter of the robot's disc (the bound's gap to the true disc path: < 0.8 %)
@@ -129,14 +130,6 @@ def _vertices(occ: np.ndarray, rho: float, closed: bool) -> tuple[np.ndarray, np
 
 
 # ---- compiled geometry -------------------------------------------------------------------------------------------
-
-@numba.njit(cache=True, inline="always")
-def _cell(occ, x: int, y: int) -> bool:
-    h, w = occ.shape
-    if x < 0 or y < 0 or x >= w or y >= h:
-        return True
-    return occ[y, x]
-
 
 @numba.njit(cache=True)
 def _los_point(occ, x0: float, y0: float, x1: float, y1: float, closed: bool) -> bool:

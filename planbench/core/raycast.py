@@ -30,7 +30,8 @@ def _snap(v: float) -> float:
 
 
 @numba.njit(cache=True, inline="always")
-def _blocked(occ, cx: int, cy: int) -> bool:
+def blocked(occ, cx: int, cy: int) -> bool:
+    """Square (cx, cy) is occupied or outside the map (the outside counts as occupied)."""
     h, w = occ.shape
     if cx < 0 or cy < 0 or cx >= w or cy >= h:
         return True
@@ -43,9 +44,9 @@ def _between_blocked(occ, line: int, lo: float, hi: float, vertical: bool) -> bo
     for c in range(int(math.floor(lo)), int(math.ceil(hi))):
         if min(hi, c + 1.0) - max(lo, float(c)) <= 0.0:
             continue
-        if vertical and _blocked(occ, line - 1, c) and _blocked(occ, line, c):
+        if vertical and blocked(occ, line - 1, c) and blocked(occ, line, c):
             return True
-        if not vertical and _blocked(occ, c, line - 1) and _blocked(occ, c, line):
+        if not vertical and blocked(occ, c, line - 1) and blocked(occ, c, line):
             return True
     return False
 
@@ -100,7 +101,7 @@ def segment_collides(occ, x0: float, y0: float, x1: float, y1: float, closed: bo
             cy_lo = int(math.floor(ya))
             cy_hi = cy_lo
         for cy in range(cy_lo, cy_hi + 1):
-            if _blocked(occ, cx, cy):
+            if blocked(occ, cx, cy):
                 return True
     return False
 
