@@ -373,3 +373,27 @@ def _scen_grid():
     from planbench.formats import read_map
 
     return read_map(ROOT / "maps" / "movingai" / "map3.scen")
+
+
+def test_check_map_and_plan_json_print_it():
+    import json
+    import subprocess
+    import sys
+
+    exe = FsPath(sys.executable).parent / "planbench"
+    m = str(ROOT / "maps" / "map1.txt")
+    want = {rule: continuous_optimum(Problem(_map1().with_diagonal(rule), (0, 0), (29, 29))) for rule in ("cut", "no-cut")}
+    chk = subprocess.run([exe, "check-map", m, "--start", "0,0", "--goal", "29,29"], capture_output=True, text=True)
+    assert chk.returncode == 0, chk.stderr
+    lines = chk.stdout.splitlines()
+    assert f"continuous optimum {want['cut']:.6f}" in lines[1] and f"continuous optimum {want['no-cut']:.6f}" in lines[2]
+    out = subprocess.run([exe, "plan", m, "--start", "0,0", "--goal", "29,29", "--planner", "thetastar", "--json"],
+                         capture_output=True, text=True)
+    d = json.loads(out.stdout)
+    assert d["continuous_optimum"] == want["no-cut"] and d["length"] >= d["continuous_optimum"]
+
+
+def _map1():
+    from planbench.formats import read_map
+
+    return read_map(ROOT / "maps" / "map1.txt")

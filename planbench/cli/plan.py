@@ -109,7 +109,9 @@ def _cmd_plan(args) -> int:
             paths.append((f"{args.planner} + {smoother_name}", np.asarray(out.smoothed["path"], dtype=float) + 0.5))
         save_path_plot(args.plot, problem, paths, title=f"{args.planner} on {problem.label}: length {out.length:.3f}")
     if args.json:
-        print(strict_json(out.as_json()))
+        from planbench.visibility import continuous_optimum
+
+        print(strict_json({**out.as_json(), "continuous_optimum": continuous_optimum(problem)}))
     else:
         robot = f", robot radius {problem.robot_radius:g}" if problem.robot_radius > 0 else ""
         print(f"planner {args.planner} on {problem.label} ({problem.map.diagonal}{robot}), seed {args.seed}")
@@ -158,6 +160,7 @@ def _cmd_check_map(args) -> int:
     from planbench.formats import read_map
     from planbench.oracle import optimum
     from planbench.registry import registry
+    from planbench.visibility import continuous_optimum
 
     grid = read_map(args.map, registry().formats, time_limit=args.time_limit)
     print(f"map {grid.name}: {grid.width}x{grid.height}, obstacle ratio {grid.obstacle_ratio:.3f}, "
@@ -169,8 +172,11 @@ def _cmd_check_map(args) -> int:
     start, goal = parse_cell(args.start, "start"), parse_cell(args.goal, "goal")
     robot = f" (robot radius {args.robot_radius:g})" if args.robot_radius > 0 else ""
     for rule in ("cut", "no-cut"):
-        best = optimum(Problem(grid.with_diagonal(rule), start, goal, robot_radius=args.robot_radius))  # inf: cannot fit
+        problem = Problem(grid.with_diagonal(rule), start, goal, robot_radius=args.robot_radius)
+        best = optimum(problem)  # inf: cannot fit
         state = f"reachable, optimum {best:.6f}" if math.isfinite(best) else "UNREACHABLE"
+        if math.isfinite(best):
+            state += f", continuous optimum {continuous_optimum(problem, best):.6f}"
         print(f"  {rule:<7} {start} -> {goal}{robot}: {state}")
     return 0
 
