@@ -51,6 +51,27 @@ def crop_512(path: FsPath, count: int) -> list[Problem]:
     return out
 
 
+def maze(cells: int, seed: int = 0) -> np.ndarray:
+    """A perfect maze of cells x cells rooms (1-cell corridors and walls, 2 * cells + 1 a side): the worst case, every
+    corner of the map lies inside the ellipse that bounds the path."""
+    rng = np.random.default_rng(seed)
+    occ = np.ones((2 * cells + 1, 2 * cells + 1), dtype=bool)
+    occ[1, 1] = False
+    stack, seen = [(0, 0)], {(0, 0)}
+    while stack:
+        x, y = stack[-1]
+        nxt = [(x + dx, y + dy) for dx, dy in ((1, 0), (-1, 0), (0, 1), (0, -1))
+               if 0 <= x + dx < cells and 0 <= y + dy < cells and (x + dx, y + dy) not in seen]
+        if not nxt:
+            stack.pop()
+            continue
+        a, b = nxt[rng.integers(len(nxt))]
+        occ[y + b + 1, x + a + 1] = occ[2 * b + 1, 2 * a + 1] = False
+        seen.add((a, b))
+        stack.append((a, b))
+    return occ
+
+
 def measure(name: str, problems: list[Problem]) -> None:
     secs, ratios = [], []
     for p in problems:
@@ -80,6 +101,10 @@ def main() -> None:
     if boston.exists():
         measure("Boston_1_1024 cropped to 512x512", crop_512(boston, 10))
         measure("Boston_1_1024.map.scen (1024x1024, point)", scen_problems(SHARED / "Boston_1_1024.map.scen", 10))
+    for cells in (80, 255):
+        occ = maze(cells)
+        n = occ.shape[0]
+        measure(f"maze {n}x{n}, corner to corner", [Problem(GridMap(occ, name=f"maze-{n}"), (1, 1), (n - 2, n - 2))])
 
 
 if __name__ == "__main__":
