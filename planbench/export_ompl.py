@@ -46,8 +46,10 @@ def _stopped_by(r) -> int | None:
         return None
     return STOPPED_BY.index(v) if v in STOPPED_BY else None
 
+
 def _gap(r) -> float | None:
-    g = gap_pct(r.length if _finite(r.length) else None, r.optimum if _finite(r.optimum) else None)
+    """The run's gap % (metrics.gap_pct), None where it has none."""
+    g = gap_pct(r.length, r.optimum)
     return None if math.isnan(g) else g
 
 
