@@ -69,11 +69,11 @@ def test_eq15_bezier():
 def final_tau(problem, setup, seed=0):
     """The pheromone [cells, 8] (IQACO: node values [cells]) after a run, straight from the engine."""
     m = problem.map
-    tau_init = setup.tau_init if setup.tau_init is not None else np.full(m.width * m.height * 8, setup.P[E.P_TAU0])
+    tau_init = setup.tau_init if setup.tau_init is not None else np.full(m.width * m.height * 8, setup.params.tau0)
     (sx, sy), (gx, gy) = problem.start, problem.goal
     out = E.run_colony(m.move_mask, m.width, sy * m.width + sx, gy * m.width + gx, setup.dist_goal, setup.turn_factor,
-                       setup.first_prev, tau_init, setup.log_eta, setup.log_eta_turn, setup.log_static, setup.align, setup.P,
-                       setup.S, seed)
+                       setup.first_prev, tau_init, setup.log_eta, setup.log_eta_turn, setup.log_static, setup.align,
+                       setup.params, setup.switches, np.zeros(2, dtype=np.int64), seed)
     return out[-1].reshape(m.height * m.width, -1)
 
 

@@ -25,7 +25,7 @@ def test_acs_local_and_global_update(reg):
     p = corridor()
     acs = planner(reg, "acs", ants=1, iterations=1)
     s = acs.setup(p)
-    tau0 = s.P[E.P_TAU0]
+    tau0 = s.params.tau0
     assert tau0 == pytest.approx(1 / 25)  # 1 / (K * L_oct), K = 5 moves, L_oct = 5
     t = final_tau(p, s)
     # Local update keeps tau0 (it moves tau towards tau0); the global one: 0.9 tau0 + 0.1 / 5.
@@ -75,7 +75,7 @@ def test_iaaco_factors_and_adaptive_update(reg):
     # (1, 1) is diagonally next to it (clearance sqrt 0.5): xi = Rs / d = 0.5 / 0.7071.
     d = math.sqrt(0.5)
     assert ls[0, SE] == pytest.approx(lam * math.log(1.0) + math.log(0.5 / d))
-    assert E._q0_at(s.S, s.P, 30, 30) == pytest.approx(0.15 * math.exp(-0.5))
+    assert E._q0_at(s.switches.q0mode, s.params.q0, 30, 30) == pytest.approx(0.15 * math.exp(-0.5))
     # Adaptive evaporation on a corridor: r = 0.9 * 5 / 5; tau = 0.1 * 2.5 + r 2.5/5 + r (2.5/5)(5 + 5)/2.
     c = corridor()
     t = final_tau(c, planner(reg, "iaaco", ants=1, iterations=1).setup(c))
@@ -90,9 +90,9 @@ def test_maaco_initial_trail_candidates_and_schedule(reg):
     d_sg = math.hypot(8, 8)
     assert tau[0, SE] == pytest.approx(1.0)  # (1, 1) lies on the straight line: d_Sj + d_jG = d_SG
     assert tau[0, EAST] == pytest.approx(d_sg / (1 + math.hypot(7, 8)))
-    assert E._q0_at(s.S, s.P, 21, 30) == pytest.approx(0.0)  # V bottom at 0.7 NC
-    assert E._q0_at(s.S, s.P, 30, 30) == pytest.approx(0.5)
-    assert E._q0_at(s.S, s.P, 0, 30) == pytest.approx(0.5)
+    assert E._q0_at(s.switches.q0mode, s.params.q0, 21, 30) == pytest.approx(0.0)  # V bottom at 0.7 NC
+    assert E._q0_at(s.switches.q0mode, s.params.q0, 30, 30) == pytest.approx(0.5)
+    assert E._q0_at(s.switches.q0mode, s.params.q0, 0, 30) == pytest.approx(0.5)
     # A turning move's eta has the extra +a in its denominator.
     le, lt = s.log_eta.reshape(81, 8), s.log_eta_turn.reshape(81, 8)
     assert lt[40, EAST] < le[40, EAST]

@@ -1,4 +1,4 @@
-"""From a parameter dataclass to the engine's arrays and back to a PlanResult."""
+"""From a parameter dataclass to the engine's typed parameters and switches, and back to a PlanResult."""
 from __future__ import annotations
 
 import math
@@ -54,8 +54,8 @@ def first_heading(problem: Problem, p) -> int:
 class EngineSetup:
     """Everything ``engine.run_colony`` takes besides the map: what one variant's configuration compiles to."""
 
-    P: np.ndarray
-    S: np.ndarray
+    params: E.Params
+    switches: E.Switches
     dist_goal: np.ndarray
     turn_factor: np.ndarray = field(default_factory=lambda: np.ones(5))
     first_prev: int = -1
@@ -66,38 +66,27 @@ class EngineSetup:
     align: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
-def base_arrays(ants: int, iterations: int) -> tuple[np.ndarray, np.ndarray]:
-    """Fresh parameter arrays with the colony size set and every strategy off."""
-    P = np.zeros(E.N_P)
-    S = np.zeros(E.N_S, dtype=np.int64)
-    S[E.S_ANTS], S[E.S_ITERS] = ants, iterations
-    S[E.S_GOAL_TAKE] = 1
-    return P, S
-
-
-def engine_arrays(p) -> tuple[np.ndarray, np.ndarray]:
-    """Pack an AcoParams (ACO, ACO1-4, NMS-EACO) into the engine's float and int arrays."""
-    P, S = base_arrays(p.ants, p.iterations)
-    P[E.P_ALPHA], P[E.P_BETA], P[E.P_RHO], P[E.P_Q], P[E.P_TAU0] = p.alpha, p.beta, p.rho, p.Q, p.tau0
-    P[E.P_EPS], P[E.P_GAMMA_TURN] = p.epsilon, p.gamma_turn
-    S[E.S_HEUR] = E.HEUR_EQ5 if p.astar_heuristic else HEUR[p.heuristic]
+def engine_params(p) -> tuple[E.Params, E.Switches]:
+    """An AcoParams (ACO, ACO1-4, NMS-EACO) as the engine's numbers and switches."""
+    prm = E.Params.of(ants=p.ants, iters=p.iterations, alpha=p.alpha, beta=p.beta, rho=p.rho, Q=p.Q, tau0=p.tau0,
+                      eps=p.epsilon, gamma_turn=p.gamma_turn)
     if p.astar_heuristic:
         # Eqs. 5-6 belong to the A*-guided heuristic alone: u (and a rising epsilon) act only where it is on, so
         # ACO, ACO2-ACO4 and nf-aco stay "basic ACO plus exactly one strategy" whatever u_mode says.
-        S[E.S_UMODE] = E.U_EXPONENT if p.u_mode == "exponent" else E.U_FACTOR  # Eq. 6
-        S[E.S_EPSMODE] = E.EPS_RISING if p.epsilon_mode == "rising" else E.EPS_CONST  # Eq. 5
+        umode = E.U_EXPONENT if p.u_mode == "exponent" else E.U_FACTOR  # Eq. 6
+        epsmode = E.EPS_RISING if p.epsilon_mode == "rising" else E.EPS_CONST  # Eq. 5
     else:
-        S[E.S_UMODE], S[E.S_EPSMODE] = E.U_NONE, E.EPS_CONST
-    S[E.S_UPDATE] = E.UPD_NMS if p.enhanced_update else E.UPD_AS
-    S[E.S_DEPOSIT] = DEPOSIT[p.deposit]
-    S[E.S_GOAL_TAKE] = int(p.goal_take)
-    return P, S
+        umode, epsmode = E.U_NONE, E.EPS_CONST
+    sw = E.Switches(heur=E.HEUR_EQ5 if p.astar_heuristic else HEUR[p.heuristic], umode=umode, epsmode=epsmode,
+                    update=E.UPD_NMS if p.enhanced_update else E.UPD_AS, deposit=DEPOSIT[p.deposit],
+                    goal_take=int(p.goal_take))
+    return prm, sw
 
 
 def aco_setup(problem: Problem, p) -> EngineSetup:
     """The engine inputs of ACO, ACO1-ACO4 and NMS-EACO."""
-    P, S = engine_arrays(p)
-    return EngineSetup(P, S, goal_distances(problem, p.d_je if p.astar_heuristic else "euclidean"),
+    prm, sw = engine_params(p)
+    return EngineSetup(prm, sw, goal_distances(problem, p.d_je if p.astar_heuristic else "euclidean"),
                        turn_factors(p), first_heading(problem, p))
 
 
@@ -110,22 +99,23 @@ def run(problem: Problem, setup: EngineSetup, seed: int, deadline: Deadline | No
     the generations that ran; ``t0`` (perf_counter at the plan call's start) begins its ``time_s``."""
     t0 = time.perf_counter() if t0 is None else t0
     m = problem.map.inflated(problem.robot_radius)  # a disc robot's moves (the map itself for a point)
-    if setup.S[E.S_ITERS] == 0 and (deadline is None or deadline.budget is None):
+    if setup.params.iters == 0 and (deadline is None or deadline.budget is None):
         raise ParameterError("ACO: iterations = 0 runs until the budget, and this run has none; give the experiment "
                              "a budget (seconds) or set iterations >= 1")
     (sx, sy), (gx, gy) = problem.start, problem.goal
-    P, S = setup.P, setup.S.copy()
-    tau_init = setup.tau_init if setup.tau_init is not None else np.full(m.width * m.height * 8, P[E.P_TAU0])
-    with (deadline or Deadline(None)).watch(lambda: S.__setitem__(E.S_STOP, 1)):
+    prm, ctl = setup.params, np.zeros(2, dtype=np.int64)  # ctl: [STOP, DONE], shared with the watcher thread
+    tau_init = setup.tau_init if setup.tau_init is not None else np.full(m.width * m.height * 8, prm.tau0)
+    with (deadline or Deadline(None)).watch(lambda: ctl.__setitem__(E.STOP, 1)):
         cells, best, h_best, h_iter, h_mean, h_dead, h_ok, steps, _ = E.run_colony(
             m.move_mask, m.width, sy * m.width + sx, gy * m.width + gx, setup.dist_goal, setup.turn_factor, setup.first_prev,
-            tau_init, setup.log_eta, setup.log_eta_turn, setup.log_static, setup.align, P, S, generator_seed(seed),
+            tau_init, setup.log_eta, setup.log_eta_turn, setup.log_static, setup.align, prm, setup.switches, ctl,
+            generator_seed(seed),
         )
-    iterations = int(S[E.S_DONE])
+    iterations = int(ctl[E.DONE])
     h_best, h_iter, h_mean, h_dead, h_ok = (a[:iterations] for a in (h_best, h_iter, h_mean, h_dead, h_ok))
     elapsed = time.perf_counter() - t0
-    launched = int(S[E.S_ANTS]) * iterations
-    capped = setup.S[E.S_ITERS] > 0 and iterations >= setup.S[E.S_ITERS] or iterations >= E.OPEN_MAX
+    launched = prm.ants * iterations
+    capped = prm.iters > 0 and iterations >= prm.iters or iterations >= E.OPEN_MAX
     info = {
         "stopped_by": "cap" if capped else "budget",  # the iteration count, or the budget's stop flag
         "ant_steps": int(steps),

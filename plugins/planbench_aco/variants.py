@@ -79,13 +79,11 @@ class Acs(EnginePlanner):
 
     def setup(self, problem: Problem) -> colony.EngineSetup:
         p = self.params
-        P, S = colony.base_arrays(p.ants, p.iterations)
         k = max(abs(problem.goal[0] - problem.start[0]), abs(problem.goal[1] - problem.start[1]), 1)
-        P[E.P_ALPHA], P[E.P_BETA], P[E.P_RHO], P[E.P_Q] = 1.0, p.beta, p.rho, 1.0
-        P[E.P_TAU0] = 1.0 / (k * max(octile(problem), 1.0))
-        P[E.P_XI], P[E.P_Q0] = p.xi, p.q0
-        S[E.S_HEUR], S[E.S_UPDATE] = E.HEUR_GOAL_INV, E.UPD_ACS
-        return colony.EngineSetup(P, S, colony.goal_distances(problem, "euclidean"))
+        prm = E.Params.of(ants=p.ants, iters=p.iterations, alpha=1.0, beta=p.beta, rho=p.rho, Q=1.0,
+                          tau0=1.0 / (k * max(octile(problem), 1.0)), xi=p.xi, q0=p.q0)
+        sw = E.Switches(heur=E.HEUR_GOAL_INV, update=E.UPD_ACS)
+        return colony.EngineSetup(prm, sw, colony.goal_distances(problem, "euclidean"))
 
 
 # ---------------------------------------------------------------- MMAS
@@ -131,14 +129,11 @@ class Mmas(EnginePlanner):
 
     def setup(self, problem: Problem) -> colony.EngineSetup:
         p = self.params
-        P, S = colony.base_arrays(p.ants, p.iterations)
-        P[E.P_ALPHA], P[E.P_BETA], P[E.P_RHO], P[E.P_Q] = p.alpha, p.beta, p.rho, 1.0
-        P[E.P_TAU0] = 1.0 / (p.rho * max(octile(problem), 1.0))
-        P[E.P_PBEST], P[E.P_AVG] = p.p_best, max(mean_branching(problem), 2.0)
-        S[E.S_HEUR], S[E.S_UPDATE] = E.HEUR_GOAL_INV, E.UPD_MMAS
-        S[E.S_DEPOSIT] = colony.DEPOSIT[p.deposit]
-        S[E.S_CLAMP], S[E.S_REINIT] = E.CLAMP_MMAS, p.reinit_after
-        return colony.EngineSetup(P, S, colony.goal_distances(problem, "euclidean"))
+        prm = E.Params.of(ants=p.ants, iters=p.iterations, alpha=p.alpha, beta=p.beta, rho=p.rho, Q=1.0,
+                          tau0=1.0 / (p.rho * max(octile(problem), 1.0)), pbest=p.p_best,
+                          avg=max(mean_branching(problem), 2.0), reinit=p.reinit_after)
+        sw = E.Switches(heur=E.HEUR_GOAL_INV, update=E.UPD_MMAS, deposit=colony.DEPOSIT[p.deposit], clamp=E.CLAMP_MMAS)
+        return colony.EngineSetup(prm, sw, colony.goal_distances(problem, "euclidean"))
 
 
 # ---------------------------------------------------------------- IAACO
@@ -185,12 +180,10 @@ class Iaaco(EnginePlanner):
     def setup(self, problem: Problem) -> colony.EngineSetup:
         p = self.params
         ed = Edges.of(problem)
-        P, S = colony.base_arrays(p.ants, p.iterations)
-        P[E.P_ALPHA], P[E.P_BETA], P[E.P_RHO], P[E.P_Q], P[E.P_TAU0] = p.alpha, p.beta, 0.0, p.Q, p.Q
-        P[E.P_Q0], P[E.P_KAPPA], P[E.P_NEG_FLOOR] = p.delta0, p.kappa, 0.1
         (sx, sy), (gx, gy) = problem.start, problem.goal
-        P[E.P_LSG] = math.hypot(gx - sx, gy - sy)
-        S[E.S_HEUR], S[E.S_UPDATE], S[E.S_Q0MODE], S[E.S_UMODE] = E.HEUR_TABLE, E.UPD_IAACO, E.Q0_IAACO, E.U_IAACO
+        prm = E.Params.of(ants=p.ants, iters=p.iterations, alpha=p.alpha, beta=p.beta, rho=0.0, Q=p.Q, tau0=p.Q,
+                          q0=p.delta0, kappa=p.kappa, neg_floor=0.1, lsg=math.hypot(gx - sx, gy - sy))
+        sw = E.Switches(heur=E.HEUR_TABLE, update=E.UPD_IAACO, q0mode=E.Q0_IAACO, umode=E.U_IAACO)
         log_eta = log_or_inf(1.0 / (p.sigma1 * ed.step + p.sigma2 * ed.d_goal[ed.target] + 1e-9), ed.valid)
         mu = np.maximum((1.0 + ed.goal_cos) / 2.0, p.angle_floor)
         m = problem.map
@@ -198,7 +191,8 @@ class Iaaco(EnginePlanner):
         d = m.clearance(centres)
         xi = np.where(d > 2 * p.rs, 1.0, np.where(d > p.rs, p.rs / np.maximum(d, 1e-12), p.xi_floor))
         log_static = np.where(ed.valid, p.lam * np.log(mu) + np.log(xi[ed.target]), -np.inf)
-        return colony.EngineSetup(P, S, colony.goal_distances(problem, "euclidean"), log_eta=log_eta, log_static=log_static)
+        return colony.EngineSetup(prm, sw, colony.goal_distances(problem, "euclidean"), log_eta=log_eta,
+                                  log_static=log_static)
 
 
 # ---------------------------------------------------------------- MAACO
@@ -244,11 +238,9 @@ class Maaco(EnginePlanner):
     def setup(self, problem: Problem) -> colony.EngineSetup:
         p = self.params
         ed = Edges.of(problem)
-        P, S = colony.base_arrays(p.ants, p.iterations)
-        P[E.P_ALPHA], P[E.P_BETA], P[E.P_RHO], P[E.P_Q] = p.alpha, p.beta, p.rho, p.Q
-        P[E.P_Q0], P[E.P_PBEST], P[E.P_AVG] = p.q0, p.p_best, max(mean_branching(problem), 2.0)
-        S[E.S_HEUR], S[E.S_UPDATE], S[E.S_Q0MODE] = E.HEUR_TABLE, E.UPD_AS, E.Q0_MAACO
-        S[E.S_CLAMP], S[E.S_TOPK] = E.CLAMP_MMAS, p.candidates
+        prm = E.Params.of(ants=p.ants, iters=p.iterations, alpha=p.alpha, beta=p.beta, rho=p.rho, Q=p.Q, q0=p.q0,
+                          pbest=p.p_best, avg=max(mean_branching(problem), 2.0), topk=p.candidates)
+        sw = E.Switches(heur=E.HEUR_TABLE, update=E.UPD_AS, q0mode=E.Q0_MAACO, clamp=E.CLAMP_MMAS)
         d_sg = max(float(ed.d_start[problem.goal[1] * problem.map.width + problem.goal[0]]), 1.0)
         d_jt = ed.d_goal[ed.target]
         h = p.wh_max - (p.wh_max - p.wh_min) * np.exp(-p.k * d_jt / d_sg)
@@ -257,7 +249,7 @@ class Maaco(EnginePlanner):
         log_eta_turn = log_or_inf(1.0 / (base + p.a), ed.valid)
         tau_cell = p.t0 * d_sg / np.maximum(ed.d_start + ed.d_goal, 1e-9)
         tau_init = np.ascontiguousarray(tau_cell[ed.target])
-        return colony.EngineSetup(P, S, colony.goal_distances(problem, "euclidean"), tau_init=tau_init, log_eta=log_eta,
+        return colony.EngineSetup(prm, sw, colony.goal_distances(problem, "euclidean"), tau_init=tau_init, log_eta=log_eta,
                                   log_eta_turn=log_eta_turn, align=np.ascontiguousarray(ed.goal_cos))
 
 
@@ -290,10 +282,9 @@ class Iqaco(EnginePlanner):
 
     def setup(self, problem: Problem) -> colony.EngineSetup:
         p = self.params
-        P, S = colony.base_arrays(p.ants, p.iterations)
-        P[E.P_TAU0], P[E.P_DISC_STRAIGHT], P[E.P_DISC_DIAG] = 1.0, p.d_straight, p.d_diagonal
-        S[E.S_RULE], S[E.S_UPDATE] = E.RULE_IQACO, E.UPD_QBACK
-        return colony.EngineSetup(P, S, colony.goal_distances(problem, "euclidean"))
+        prm = E.Params.of(ants=p.ants, iters=p.iterations, tau0=1.0, disc_straight=p.d_straight, disc_diag=p.d_diagonal)
+        sw = E.Switches(rule=E.RULE_IQACO, update=E.UPD_QBACK)
+        return colony.EngineSetup(prm, sw, colony.goal_distances(problem, "euclidean"))
 
 
 # ---------------------------------------------------------------- Alg. 2: nf-aco
@@ -345,11 +336,9 @@ class NfAco(EnginePlanner):
     def setup(self, problem: Problem) -> colony.EngineSetup:
         p = self.params
         s = colony.aco_setup(problem, p)
-        s.S[E.S_NEG_FEEDBACK], s.S[E.S_EXTENDED] = 1, 1
-        s.P[E.P_SIGMA], s.P[E.P_NEG_FLOOR] = p.sigma, p.tau_floor
-        s.P[E.P_EXT_FRACTION], s.P[E.P_EXT_START] = p.extended_fraction, p.extended_from
-        s.P[E.P_EXT_BETA], s.P[E.P_EXT_WEIGHT] = p.extended_beta, p.extended_weight
-        s.S[E.S_EXT_PREFIX] = int(p.extended_start == "best-path")
+        s.params = s.params.but(sigma=p.sigma, neg_floor=p.tau_floor, ext_fraction=p.extended_fraction,
+                                ext_start=p.extended_from, ext_beta=p.extended_beta, ext_weight=p.extended_weight)
+        s.switches = s.switches._replace(neg_feedback=1, extended=1, ext_prefix=int(p.extended_start == "best-path"))
         return s
 
 
