@@ -215,11 +215,13 @@ def centres_collide(occ, x0, y0, x1, y1, closed) -> bool:
     centre and the line is v = b u / a, so the rows it meets (closed squares, or open ones for the
     ``cut`` rule) follow from comparing multiples of 2a; no rounding, no snapping, no divisions by dx.
     Both end cells lie in the map, so every cell visited lies in their bounding box.
+
+    The walk starts at (x0, y0), mirrored when x1 < x0 (the cells a segment meets are symmetric under
+    the mirror): Theta* passes the new node first, next to which a blocked shortcut is usually blocked,
+    so a failing test stops after a few cells instead of walking the whole segment.
     """
-    if x1 < x0:
-        x0, x1 = x1, x0
-        y0, y1 = y1, y0
-    a = x1 - x0
+    sx = 1 if x1 >= x0 else -1
+    a = (x1 - x0) * sx
     sy = 1 if y1 >= y0 else -1
     b = (y1 - y0) * sy
     if a == 0:
@@ -259,7 +261,7 @@ def centres_collide(occ, x0, y0, x1, y1, closed) -> bool:
             if hi_r >= two_a:
                 hi_r -= two_a
                 hi_q += 1
-        x = U(x0 + i)
+        x = U(x0 + sx * i)
         for j in range(j_lo, j_hi + 1):
             if occ[U(y0 + sy * j), x]:
                 return True
@@ -327,8 +329,14 @@ def disc_sight(occ, x0, y0, x1, y1, r) -> bool:
     return True
 
 
+NO_STATS = np.zeros(0, dtype=np.int64)
+# Theta*'s counters (benchmarks/thetastar_buckets.py): with a ``stats`` array of ST_N + 4 * capacity entries the
+# kernel counts and logs every line-of-sight test as (x0, y0, x1, y1) after the counters, to be timed apart.
+(ST_EXPANDED, ST_REEXPANDED, ST_PUSHES, ST_STALE, ST_VIA, ST_SIGHT, ST_BLOCKED, ST_N) = range(8)
+
+
 @numba.njit(cache=True)
-def thetastar(occ, cut, mask, sx, sy, gx, gy, g, parent, heap, r=0.0):
+def thetastar(occ, cut, mask, sx, sy, gx, gy, g, parent, heap, r=0.0, stats=NO_STATS):
     """Theta* with re-opening: any-angle parents through line of sight, never longer than the octile optimum.
 
     ``r`` > 0 plans for a disc robot of that radius: ``mask`` is then the inflated map's move mask and a shortcut
@@ -345,17 +353,21 @@ def thetastar(occ, cut, mask, sx, sy, gx, gy, g, parent, heap, r=0.0):
     g[s] = 0.0
     parent[s] = s
     n = _push(heap, 0, math.hypot(gx - sx, gy - sy), 0.0, s)
-    n, expanded, done = _thetastar_loop(occ, cut, mask, w, goal, gx, gy, g, parent, heap, r, n, 0)
+    stats[:ST_N] = 0
+    seen = np.zeros(g.shape[0] if stats.shape[0] > 0 else 0, dtype=np.bool_)  # counting only: expanded before
+    n, expanded, done = _thetastar_loop(occ, cut, mask, w, goal, gx, gy, g, parent, heap, r, n, 0, stats, seen)
     while not done:
         heap = _grow(heap)
-        n, expanded, done = _thetastar_loop(occ, cut, mask, w, goal, gx, gy, g, parent, heap, r, n, expanded)
+        n, expanded, done = _thetastar_loop(occ, cut, mask, w, goal, gx, gy, g, parent, heap, r, n, expanded, stats,
+                                            seen)
     return g[goal], expanded, heap
 
 
 @numba.njit(cache=True)
-def _thetastar_loop(occ, cut, mask, w, goal, gx, gy, g, parent, heap, r, n, expanded):
+def _thetastar_loop(occ, cut, mask, w, goal, gx, gy, g, parent, heap, r, n, expanded, stats, seen):
     """Theta*'s main loop from an open list of n entries; returns (n, expanded, done)."""
     closed_rule = not cut
+    counting = stats.shape[0] > 0
     room = heap.shape[0] - ROOM
     while n > 0:
         if n > room:
@@ -365,10 +377,16 @@ def _thetastar_loop(occ, cut, mask, w, goal, gx, gy, g, parent, heap, r, n, expa
         gu = heap[0, 1]
         n = _pop(heap, n)
         if gu > g[U(u)]:
+            if counting:
+                stats[ST_STALE] += 1
             continue
         if f_min >= g[goal] - 1e-12:
             break
         expanded += 1
+        if counting:
+            stats[ST_EXPANDED] += 1
+            stats[ST_REEXPANDED] += seen[u]  # re-opened: its g improved after it was expanded
+            seen[u] = True
         ux = u % w
         uy = u // w
         p = parent[U(u)]
@@ -386,20 +404,39 @@ def _thetastar_loop(occ, cut, mask, w, goal, gx, gy, g, parent, heap, r, n, expa
             gv = g[vu]
             cand = gu + COST[d]
             par = u
-            if p != u:
+            # The shortcut via u's parent p is worth a square root and a line-of-sight test only if it could
+            # improve v: the distance is at least the larger coordinate difference, so a bound settles most.
+            if p != u and gp + max(abs(vx - px), abs(vy - py)) < min(cand, gv - 1e-12):
                 via = gp + math.hypot(vx - px, vy - py)
+                if counting:
+                    stats[ST_VIA] += 1
                 # Line of sight only matters when the shortcut would improve v: skipping it otherwise
                 # changes nothing (cand >= via >= g[v] either way) and saves most of the checks.
-                if via < cand and via < gv - 1e-12 and (
-                        disc_sight(occ, px, py, vx, vy, r) if r > 0.0
-                        else not centres_collide(occ, px, py, vx, vy, closed_rule)):
-                    cand = via
-                    par = p
+                if via < cand and via < gv - 1e-12:
+                    if counting:
+                        _log_sight(stats, px, py, vx, vy)
+                    if (disc_sight(occ, px, py, vx, vy, r) if r > 0.0
+                            else not centres_collide(occ, vx, vy, px, py, closed_rule)):
+                        cand = via
+                        par = p
+                    elif counting:
+                        stats[ST_BLOCKED] += 1
             if cand < gv - 1e-12:
+                if counting:
+                    stats[ST_PUSHES] += 1
                 g[vu] = cand
                 parent[vu] = par
                 n = _push(heap, n, cand + math.hypot(gx - vx, gy - vy), cand, v)
     return n, expanded, True
+
+
+@numba.njit(cache=True, inline="always")
+def _log_sight(stats, x0, y0, x1, y1):
+    """Count a line-of-sight test and log its end cells while the stats array has room."""
+    k = ST_N + 4 * stats[ST_SIGHT]
+    stats[ST_SIGHT] += 1
+    if k + 4 <= stats.shape[0]:
+        stats[k], stats[k + 1], stats[k + 2], stats[k + 3] = x0, y0, x1, y1
 
 
 @numba.njit(cache=True)
