@@ -678,11 +678,9 @@ def kernel(spec: Kernel):
                 pdec = prm.pbest ** (1.0 / best_steps)
                 tau_min = tau_max * (1.0 - pdec) / ((prm.avg - 1.0) * pdec)
             if CLAMP != CLAMP_NONE and tau_max > 0.0:
-                for e in range(tau.shape[0]):
-                    if tau[e] > tau_max:
-                        tau[e] = tau_max
-                    elif tau[e] < tau_min:
-                        tau[e] = tau_min
+                for e in range(tau.shape[0]):  # selects, not branches: the loop vectorises (it runs every generation)
+                    t = tau[e]
+                    tau[e] = tau_max if t > tau_max else (tau_min if t < tau_min else t)
             if prm.reinit > 0 and since_improve >= prm.reinit:
                 # Stagnation: start the trail afresh (at tau_max where bounds are kept, as MMAS does).
                 if tau_max > 0.0:
