@@ -90,7 +90,13 @@ def test_fixture_covers_every_registered_aco_planner(reg, recorded):
     assert len(recorded) == len(CONFIGS) * 8
 
 
-@pytest.mark.parametrize("config", list(CONFIGS))
+# Configurations whose switches compile a kernel of their own that no other test needs (about 10 s each on a
+# fresh clone): slow, so the default suite compiles only the registered planners' kernels.
+OWN_KERNEL = {"aco step heuristic", "aco1 factor rising geodesic", "aco1 euclidean", "aco2 iteration-best",
+              "nf-aco from start", "mmas best-so-far grid"}
+
+
+@pytest.mark.parametrize("config", [pytest.param(c, marks=pytest.mark.slow) if c in OWN_KERNEL else c for c in CONFIGS])
 def test_walks_identical_to_the_generic_kernel(reg, recorded, config):
     for c in cases():
         if c[0] == config:
