@@ -13,7 +13,8 @@ $(STAMP): pyproject.toml
 	test -n "$(NO_WARM)" || $(MAKE) --no-print-directory warm
 	touch $(STAMP)
 
-# Compile (and cache) numba's kernels once (`make setup NO_WARM=1` skips it), with the README's first commands, so that they answer at once later.
+# Compile (and cache) numba's kernels once (`make setup NO_WARM=1` skips it), with the README's first commands and then every
+# built-in planner, smoother and metric on tiny problems (planbench.warmup), so that they answer at once later.
 # `plan` exits 1 when a capped ACO run finds no path: that still compiled everything it needed.
 WARM_PLAN := $(BIN)/planbench plan maps/map2.txt --start 0,0 --goal 39,39
 warm:
@@ -22,6 +23,7 @@ warm:
 	@for p in astar thetastar; do $(WARM_PLAN) --planner $$p --json > /dev/null || exit 1; done
 	@$(WARM_PLAN) --planner nms-eaco --param iterations=2 --json > /dev/null || test $$? -eq 1
 	@$(BIN)/planbench plan maps/movingai/map3.scen --planner acs --param iterations=2 --json > /dev/null || test $$? -eq 1
+	@$(BIN)/python -m planbench.warmup  # every built-in planner, smoother and metric (hybrid A*, rs-shortcut, B-spline, ...)
 
 setup: $(STAMP)
 

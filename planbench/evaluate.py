@@ -15,6 +15,9 @@ from planbench.deadline import run_clock
 from planbench.errors import PlanbenchError
 from planbench.metrics import convergence_generation, path_metrics
 from planbench.referee import check_path
+from planbench.usage import Usage
+
+MAX_PATH_POINTS = 250_000  # points a returned path (or smoothed path) may have; more is an invalid run (or smoothing)
 
 
 @dataclass
@@ -36,6 +39,9 @@ class RunOutcome:
     grid_path: bool = False
     headings: list[float] | None = None
     min_turn_radius: float | None = None
+    cpu_s: float = math.nan  # CPU seconds of the planning process (all threads, finished children too)
+    peak_rss_mb: float = math.nan  # the process's resident high-water mark during the run (planbench.usage)
+    expanded: int | None = None  # the planner's work: its ``info["expanded"]`` (see PlanResult)
 
     def to_path(self) -> Path | None:
         """The returned path rebuilt from its plain form, claims included, for an independent re-check."""
@@ -110,6 +116,7 @@ def evaluate_result(result: PlanResult, problem: Problem, metrics, smoother: Smo
         grid_path=result.path is not None and result.path.cells is not None,
         headings=None if result.path is None or result.path.headings is None else result.path.headings.tolist(),
         min_turn_radius=None if result.path is None else result.path.min_turn_radius,
+        expanded=work_done(result.info),
     )
     if smoother is not None and valid:
         out.smoothed = smooth_and_measure(smoother, result.path, problem, metrics)
@@ -127,22 +134,51 @@ def smoothed_values(values: dict[str, float]) -> dict[str, Any]:
     return out
 
 
+def work_done(info: dict[str, Any]) -> int | None:
+    """A planner's ``info["expanded"]`` as a whole number >= 0 (None when it gave none or nonsense)."""
+    v = info.get("expanded") if isinstance(info, dict) else None
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer, float)):
+        return None
+    try:
+        n = int(v)
+    except (ValueError, OverflowError):
+        return None
+    return n if 0 <= n <= 2**63 - 1 and n == v else None
+
+
+def smoothing_failed(name: str, what: str, **extra: Any) -> dict[str, Any]:
+    """The smoothed-path record of a smoother that did not give a usable path: the reason names it and what it did."""
+    return {"smoother": name, "valid": False, "reason": f"smoother {name!r} {what}", **smoothed_values({}), **extra}
+
+
 def smooth_and_measure(smoother: Smoother, path: Path, problem: Problem, metrics) -> dict[str, Any]:
-    """Run a smoother and referee its output; a smoother that raises is reported, not fatal."""
+    """Run a smoother and referee its output; a smoother that raises, exits (under ``--serial``) or returns
+    something that is not a path, or one of more than MAX_PATH_POINTS points, is a failed smoothing, never a failed run."""
+    usage = Usage().start()
     t0 = time.perf_counter()
     try:
         sp = smoother.smooth(path, problem)
-    except Exception as exc:
-        return {"smoother": smoother.name, "valid": False, "reason": f"smoother {smoother.name!r} raised {type(exc).__name__}: {exc}",
-                "time_s": time.perf_counter() - t0}
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:  # MemoryError and a plugin's os._exit under --serial (PluginExit) included
+        usage.stop()
+        return smoothing_failed(smoother.name, f"raised {type(exc).__name__}: {str(exc)[:500]}",
+                                time_s=time.perf_counter() - t0, cpu_s=usage.cpu_s, peak_rss_mb=usage.peak_rss_mb)
     smoothing_s = time.perf_counter() - t0  # the smoother alone: refereeing and metrics are the harness's, not its cost
+    usage.stop()
+    spent = {"time_s": smoothing_s, "cpu_s": usage.cpu_s, "peak_rss_mb": usage.peak_rss_mb}
+    if not isinstance(sp, Path):
+        return smoothing_failed(smoother.name, f"returned {type(sp).__name__} {str(sp)[:40]!r}, not a planbench Path", **spent)
+    if len(sp) > MAX_PATH_POINTS:
+        return smoothing_failed(smoother.name, f"returned a path of {len(sp)} points, more than the {MAX_PATH_POINTS} a run "
+                                "may return", **spent)
     valid, reason, values = _measure(sp, problem, metrics)
     return {
         "smoother": smoother.name,
         "valid": valid,
         "reason": reason,
         **smoothed_values(values),
-        "time_s": smoothing_s,
+        **spent,
         "path": sp.as_cell_coords(),
         # The smoother's claims, kept apart from the measured min_turn_radius so the harness can re-check them.
         "headings": None if sp.headings is None else [float(v) for v in sp.headings],
@@ -162,7 +198,9 @@ def run_once(
 ) -> RunOutcome:
     """Plan, referee and measure; an exception in the planner becomes an ``error`` run with its reason.
 
-    ``budget_clock``: what the budget counts in the planner's ``Deadline`` (CPU seconds of this process, or wall)."""
+    ``budget_clock``: what the budget counts in the planner's ``Deadline`` (CPU seconds of this process, or wall).
+    The planning's CPU seconds and peak memory are measured here, around ``plan`` alone (planbench.usage)."""
+    usage = Usage().start()
     t0 = time.perf_counter()
     try:
         with run_clock(budget_clock):
@@ -172,10 +210,16 @@ def run_once(
     except (PlanbenchError, MemoryError, KeyboardInterrupt):
         raise
     except BaseException as exc:  # SystemExit or a plugin's own BaseException is the run's error, not ours
+        usage.stop()
         tb = traceback.extract_tb(exc.__traceback__)
         where = f" at {tb[-1].filename.rsplit('/', 1)[-1]}:{tb[-1].lineno}" if tb else ""
         return RunOutcome("error", False, f"planner {planner.name!r} raised {type(exc).__name__}: {exc}{where}",
-                          time_s=time.perf_counter() - t0)
+                          time_s=time.perf_counter() - t0, cpu_s=usage.cpu_s, peak_rss_mb=usage.peak_rss_mb)
+    usage.stop()
     if result.time_s <= 0:
         result.time_s = time.perf_counter() - t0
-    return evaluate_result(result, problem, metrics, smoother)
+    out = evaluate_result(result, problem, metrics, smoother)
+    out.cpu_s, out.peak_rss_mb = usage.cpu_s, usage.peak_rss_mb
+    if out.smoothed is not None and math.isfinite(out.smoothed.get("peak_rss_mb", math.nan)):
+        out.peak_rss_mb = max(out.peak_rss_mb, out.smoothed["peak_rss_mb"])
+    return out

@@ -56,6 +56,7 @@ def _cmd_results(args) -> int:
     table["median_time_ms"] = table["median_time_s"] * 1e3  # one unit for planning time everywhere: ms
     if not args.suite:  # the final path's time includes its smoother's; the smoother's share on its own
         table["median_smoother_ms"] = table["median_smoother_time_s"] * 1e3
+        table["median_cpu_ms"] = table["median_cpu_s"] * 1e3  # CPU beside wall: a busy machine shows as cpu << wall
     if args.csv:
         table.to_csv(sys.stdout, index=False, float_format="%.6g")
         return 0
@@ -66,9 +67,10 @@ def _cmd_results(args) -> int:
     else:
         cols = ["experiment", "map", "label", "planner", "runs", "problems", "success_rate", "best_length", "mean_length",
                 "std_length", "mean_turns", "mean_convergence_generation", "gap_to_optimum", "best_gap_pct", "std_gap_pct",
-                "deadlock_rate", "median_time_ms", "median_smoother_ms"]
+                "deadlock_rate", "median_time_ms", "median_cpu_ms", "median_smoother_ms", "median_peak_rss_mb",
+                "median_expanded"]
         head = ["experiment", "map", "label", "planner", "runs", "problems", "success", "best", "mean", "std", "turns", "conv",
-                "gap %", "best gap %", "gap std", "deadlocks", "median ms", "smoother ms"]
+                "gap %", "best gap %", "gap std", "deadlocks", "median ms", "cpu ms", "smoother ms", "peak MB", "expanded"]
     rows = [[_fmt(r[c]) for c in cols] for _, r in table.iterrows()]
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
     print("  ".join(h.ljust(w) for h, w in zip(head, widths)))

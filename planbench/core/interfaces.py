@@ -156,14 +156,15 @@ class Planner(ABC):
         it). Keep what it builds keyed by the map (e.g. ``id(grid)`` or a dict on the planner): one planner
         object may be prepared for several maps before it plans on them. The default does nothing."""
 
-    def warm_up(self) -> None:
-        """Load compiled code before the first timed run (the harness calls it once per process)."""
-        from planbench.core.gridmap import GridMap
-        from planbench.core.model import Problem
+    def warm_up(self, problem: Problem | None = None) -> None:
+        """Load compiled code before the first timed run: by default, plan ``problem`` once.
 
-        import numpy as np
+        The harness calls it in each worker before the first run of this configuration, with a tiny problem of the
+        run's kind (``planbench.warmup.tiny_problem``: its corner rule, robot radius and headings); None is a 4x4
+        open map. Override it when a tiny problem does not reach every kernel the runs will (a larger map, say)."""
+        from planbench.warmup import WARM_BUDGET, tiny_problem
 
-        self.plan(Problem(GridMap(np.zeros((3, 3), bool)), (0, 0), (2, 2)), seed=0)
+        self.plan(problem if problem is not None else tiny_problem(), seed=0, budget=WARM_BUDGET)
 
     def default_smoother(self) -> str | None:
         """A smoother the harness applies when none is asked for (NMS-EACO's Bezier step); None by default."""
@@ -183,6 +184,14 @@ class Smoother(ABC):
     @classmethod
     def configure(cls, overrides: dict[str, Any] | None = None) -> "Smoother":
         return cls(make_params(f"smoother {cls.name!r}", cls.Params, overrides))
+
+    def warm_up(self, problem: Problem | None = None) -> None:
+        """Load compiled code before the first timed run: by default, smooth a one-turn grid path on ``problem``
+        (the harness passes a tiny problem of the run's kind, as for planners; None is a 4x4 open map)."""
+        from planbench.warmup import tiny_path, tiny_problem
+
+        problem = problem if problem is not None else tiny_problem()
+        self.smooth(tiny_path(problem), problem)
 
     @abstractmethod
     def smooth(self, path: Path, problem: Problem) -> Path:

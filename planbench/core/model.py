@@ -110,7 +110,10 @@ class Path:
 
 @dataclass
 class PlanResult:
-    """What a planner returns. The harness, not the planner, computes the report's metrics."""
+    """What a planner returns. The harness, not the planner, computes the report's metrics.
+
+    ``info["expanded"]`` is the planner's work as one whole number, stored as the run's ``expanded``: node
+    expansions of a search (A*, Theta*, hybrid A*), ant steps of ACO, OMPL's iterations (or graph states)."""
 
     path: Path | None
     status: Status

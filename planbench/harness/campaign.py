@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from planbench.core.model import Path
-from planbench.evaluate import smoothed_values
+from planbench.evaluate import MAX_PATH_POINTS, smoothed_values, work_done
 from planbench.harness import provenance, writers
 from planbench.metrics import convergence_generation, path_metrics
 from planbench.plaintext import clipped, plain
@@ -128,6 +128,7 @@ def measure(path: Path, task: Task, problem, metrics) -> tuple[dict[str, float],
     for name in others:
         if _metric_box is None:
             _metric_box = Sandbox()
+        _warm_metric(_metric_box, name, task, limit)
         try:
             kind, reply = _metric_box.request(("metric", name, task, path), limit)
         except Exception as exc:  # the sandbox could not even start
@@ -145,16 +146,29 @@ def measure(path: Path, task: Task, problem, metrics) -> tuple[dict[str, float],
     return values, errors
 
 
-def _too_long(out) -> str | None:
-    from planbench.harness.sandbox import MAX_PATH_POINTS
+def _warm_metric(box, name: str, task: Task, limit: float) -> None:
+    """A plugin metric's first computation in its sandbox is a warm-up on a tiny problem (compiled code loads there,
+    not in a measured run); one that hangs or crashes is not warmed again, the runs then show what it does."""
+    key = ("metric", name, task.diagonal, float(task.robot_radius))
+    if key in box.warmed or key in box.cold:
+        return
+    try:
+        kind, _ = box.request(("warm-metric", name, task), limit)
+    except Exception:
+        kind = "crashed"
+    (box.warmed if kind == "ok" else box.cold).add(key)
 
-    for what, pts in (("path", out.path), ("smoothed path", (out.smoothed or {}).get("path"))):
-        try:
-            n = len(pts) if pts is not None else 0
-        except TypeError:
-            continue
-        if n > MAX_PATH_POINTS:
-            return f"the returned {what} has {n} points, more than the {MAX_PATH_POINTS} a run may return"
+
+def _too_long(out) -> str | None:
+    """Why the planner's path is refused for its size (an oversize smoothed path fails only the smoothing)."""
+    from planbench.evaluate import MAX_PATH_POINTS
+
+    try:
+        n = len(out.path) if out.path is not None else 0
+    except TypeError:
+        return None
+    if n > MAX_PATH_POINTS:
+        return f"the returned path has {n} points, more than the {MAX_PATH_POINTS} a run may return"
     return None
 
 
@@ -230,6 +244,10 @@ def _sanitise(out, record: dict[str, Any]) -> str | None:
     if not (math.isfinite(t) and t >= 0):
         t = float(record.get("wall_s") or 0.0)  # a nonsense planner clock falls back to the measured wall time
     out.time_s = t
+    out.expanded = work_done({"expanded": getattr(out, "expanded", None)})  # the planner's own count: a whole number or none
+    for name in ("cpu_s", "peak_rss_mb"):  # measured in the worker (planbench.usage); anything else is unknown
+        v = getattr(out, name, math.nan)
+        setattr(out, name, float(v) if isinstance(v, (int, float)) and math.isfinite(v) and v >= 0 else math.nan)
     return None
 
 
@@ -238,7 +256,12 @@ def _remeasure_smoothed(out, problem, metrics) -> None:
     if not out.valid:
         out.smoothed = None
         return
-    sp = _rebuilt(s.get("path"), s.get("headings"), s.get("claimed_radius")) if s.get("path") else None
+    too_many = len(s["path"]) if isinstance(s.get("path"), (list, tuple)) and len(s["path"]) > MAX_PATH_POINTS else 0
+    sp = _rebuilt(s.get("path"), s.get("headings"), s.get("claimed_radius")) if s.get("path") and not too_many else None
+    if too_many:
+        s.update(valid=False, path=None, **smoothed_values({}), reason=f"smoother {s.get('smoother')!r} returned a path of "
+                 f"{too_many} points, more than the {MAX_PATH_POINTS} a run may return")
+        return
     if sp is None:
         s.update(valid=False, **smoothed_values({}),
                  reason=s.get("reason") if not s.get("valid") else "harness: smoother returned no usable path")

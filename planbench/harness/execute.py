@@ -12,7 +12,7 @@ from planbench.evaluate import run_once
 from planbench.harness.tasks import Task
 
 _planners: dict[tuple, Any] = {}
-_warm: set[str] = set()
+_warm: set[tuple] = set()
 _prepared: dict[tuple[int, int], tuple] = {}  # (planner, map) ids -> both, kept so an id is never reused meanwhile
 PREPARED_MAX = 256
 
@@ -51,27 +51,88 @@ def _planner_of(task: Task, reg):
     return _cached("planner", task.planner, task.params, lambda: reg.planner(task.planner).configure(task.params))
 
 
-def warm_planner(task: Task) -> str | None:
-    """Load the task's planner's compiled code (its ``warm_up``) outside any run's clock; the error text, if any."""
-    from planbench.registry import registry
+def _smoother_of(task: Task, reg):
+    return _cached("smoother", task.smoother, task.smoother_params,
+                   lambda: reg.smoother(task.smoother).configure(task.smoother_params))
 
-    key = repr((task.planner, sorted(task.params.items())))
+
+def warm_key(task: Task, part: str = "all") -> tuple:
+    """What a warm-up covers: the planner's (``part`` "planner") or smoother's ("smoother") configuration, or both
+    ("all"), and the kind of problem they see."""
+    kind = (task.diagonal, float(task.robot_radius), task.start_heading is None, task.goal_heading is None)
+    planner = (task.planner, repr(sorted(task.params.items())))
+    smoother = (task.smoother, repr(sorted(task.smoother_params.items())))
+    return (part, *(planner if part != "smoother" else ()), *(smoother if part != "planner" else ()), kind)
+
+
+def warm_task(task: Task, part: str = "all") -> str | None:
+    """Warm the task's planner and/or smoother (``part``: "planner", "smoother" or "all") and the referee up on a tiny
+    problem of the task's kind (their ``warm_up``s, planbench.warmup), outside any run's clock; the error text, if any
+    (the runs will show it again)."""
+    from planbench.registry import registry
+    from planbench.warmup import call_warm_up, tiny_problem, warm_referee
+
+    key = warm_key(task, part)
     if key in _warm:
         return None
     _warm.add(key)
+    errors = []
     try:
-        _planner_of(task, registry()).warm_up()
+        tiny = tiny_problem(task.problem())
+        warm_referee(tiny)
     except KeyboardInterrupt:
         raise
-    except BaseException as exc:  # a planner that cannot warm up will show its real error in the run itself
-        return f"{type(exc).__name__}: {exc}"
-    return None
+    except BaseException as exc:
+        return f"warm-up problem: {type(exc).__name__}: {exc}"
+    reg = registry()
+    parts = {"planner": _planner_of, "smoother": _smoother_of if task.smoother else None}
+    for what, make in parts.items():
+        if make is None or part not in ("all", what):
+            continue
+        try:
+            call_warm_up(make(task, reg), tiny)  # not prepare: it has a request and a limit of its own
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:  # a plugin that cannot warm up will show its real error in the run itself
+            errors.append(f"{what} warm-up: {type(exc).__name__}: {exc}")
+    return "; ".join(errors) or None
 
 
-def execute_task(task: Task, warm: bool = True) -> dict[str, Any]:
+def prepare_task(task: Task) -> dict[str, Any]:
+    """The task's per-map preparation as a request of its own (the sandbox gives it its own time limit)."""
+    from planbench.registry import registry
+
+    try:
+        prepare_for(_planner_of(task, registry()), task.problem())
+    except KeyboardInterrupt:
+        raise
+    except PlanbenchError as exc:
+        return {"error": str(exc)}
+    except BaseException as exc:
+        return {"error": f"planner {task.planner!r}: prepare(grid) raised {type(exc).__name__}: {exc}"}
+    return {}
+
+
+def smooth_task(task: Task, outcome) -> dict[str, Any]:
+    """Smooth a planner's refereed path as a request of its own: the smoothed-path record (never raises)."""
+    from planbench.evaluate import smooth_and_measure, smoothing_failed
+    from planbench.registry import registry
+
+    try:
+        smoother = _smoother_of(task, registry())
+        path = outcome.to_path()
+        return smooth_and_measure(smoother, path, task.problem(), {})
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:
+        return smoothing_failed(task.smoother, f"could not be run: {type(exc).__name__}: {exc}")
+
+
+def execute_task(task: Task, warm: bool = True, smooth: bool = True) -> dict[str, Any]:
     """Run one task and return its record (plain data). Never raises for a planner's fault.
 
-    ``warm``: warm the planner up first (in-process executors); a sandbox does it beforehand, outside the limit."""
+    ``warm``: warm the planner up first (in-process executors); a sandbox does it beforehand, outside the limit.
+    ``smooth``: apply the task's smoother here (in-process); a sandbox smooths in a request of its own."""
     from planbench.registry import registry
 
     from planbench.harness.provenance import cpu_seconds
@@ -83,12 +144,9 @@ def execute_task(task: Task, warm: bool = True) -> dict[str, Any]:
         problem = task.problem()
         planner = _planner_of(task, reg)
         if warm:  # JIT/cache loading must not count as planning time
-            warm_planner(task)
+            warm_task(task)
         prepare_for(planner, problem)  # per-map set-up (move masks, distance fields, a plugin's own) before the clock
-        smoother = None
-        if task.smoother:
-            smoother = _cached("smoother", task.smoother, task.smoother_params,
-                               lambda: reg.smoother(task.smoother).configure(task.smoother_params))
+        smoother = _smoother_of(task, reg) if task.smoother and smooth else None
         # No metrics here: the parent measures every returned path itself (see campaign.referee_again),
         # so a run's time limit covers planning and refereeing only.
         out = run_once(planner, problem, {}, seed=task.seed, budget=task.budget, smoother=smoother,
@@ -124,6 +182,20 @@ def plugin_metric(name: str, task: Task, path) -> dict[str, Any]:
         raise
     except BaseException as exc:
         return {"error": f"{type(exc).__name__}: {str(exc)[:200]}"}
+
+
+def warm_metric_task(name: str, task: Task) -> dict[str, Any]:
+    """A plugin metric warmed up on a tiny problem of the task's kind, in a sandbox: {} or {"error": why}."""
+    from planbench.registry import registry
+    from planbench.warmup import tiny_problem, warm_metric
+
+    try:
+        warm_metric(registry().metrics[name], tiny_problem(task.problem()))
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:
+        return {"error": f"{type(exc).__name__}: {str(exc)[:200]}"}
+    return {}
 
 
 def metric_value(v) -> float:

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path as FsPath
 from typing import Any
 
+from planbench.usage import cpu_seconds  # the one per-run CPU clock (each run's cpu_s too); re-exported here
+
 PACKAGES = ("planbench", "numpy", "numba", "scipy", "pandas", "ompl")
 
 SCHEMA = """CREATE TABLE IF NOT EXISTS provenance (
@@ -63,15 +65,6 @@ def load_average() -> float:
         return float(os.getloadavg()[0])
     except (OSError, AttributeError):
         return float("nan")
-
-
-def cpu_seconds() -> float:
-    """CPU seconds of this process (every thread) and of its finished children (OMPL's planning child), finer than
-    os.times' 10 ms ticks."""
-    import resource
-
-    children = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return time.process_time() + children.ru_utime + children.ru_stime
 
 
 def _version(package: str) -> str:

@@ -16,7 +16,8 @@ from planbench.metrics import STD_DDOF, gap_pct, gap_summary
 AGG_COLUMNS = ["experiment", "map", "planner", "label", "runs", "success_rate", "best_length", "mean_length", "mean_turns",
                "mean_convergence_generation", "std_length", "gap_to_optimum", "median_time_s", "optimum",
                "smoothed_mean_length", "smoothed_max_curvature", "smoothed_valid_rate", "median_first_solution_s",
-               "deadlock_rate", "problems", "best_gap_pct", "std_gap_pct", "median_smoother_time_s"]
+               "deadlock_rate", "problems", "best_gap_pct", "std_gap_pct", "median_smoother_time_s",
+               "median_cpu_s", "median_peak_rss_mb", "median_expanded"]
 
 # What makes two runs the same problem within a map entry: the stored map (one per entry, or map i of a generated
 # family), the corner rule, start and goal.
@@ -41,9 +42,9 @@ def load_runs(path: str | FsPath, campaign: str | None = None) -> pd.DataFrame:
     if df.empty:
         raise StoreError(f"{path}: no runs for campaign {campaign!r}" if campaign else
                          f"{path}: the store holds no runs yet (run a campaign into it: planbench run SPEC --store {path})")
-    from planbench.harness.store import KINEMATIC_COLUMNS
+    from planbench.harness.store import KINEMATIC_COLUMNS, MEASURE_COLUMNS
 
-    for col in (*KINEMATIC_COLUMNS, "smoothed_time_s", "continuous_optimum"):  # a store from before them, read-only
+    for col in (*KINEMATIC_COLUMNS, "smoothed_time_s", "continuous_optimum", *MEASURE_COLUMNS):  # a store from before them
         if col not in df:
             df[col] = np.nan
     df["grid"] = df["grid"].fillna(df["map"]) if "grid" in df else df["map"]  # before families: the entry's own map
@@ -130,6 +131,12 @@ def _final_time_s(runs: pd.DataFrame) -> pd.Series:
     return runs["time_s"].astype(float) + runs["smoothed_time_s"].astype(float).where(smoothed, 0.0)
 
 
+def final_cpu_s(runs: pd.DataFrame) -> pd.Series:
+    """A run's final-path CPU seconds: planning plus, where a smoother ran, smoothing (NaN where the store has none)."""
+    smoothed = runs["smoother"].fillna("").astype(bool)
+    return runs["cpu_s"].astype(float) + runs["smooth_cpu_s"].astype(float).where(smoothed, 0.0)
+
+
 def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
     """The paper's five metrics plus success rate, gap to optimum, median time and time to a first path, per map and label.
 
@@ -164,6 +171,8 @@ def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
             "deadlock_rate": deadlock_rate(g), "problems": problems, "best_gap_pct": gaps.best_gap, "std_gap_pct": gaps.std_gap,
             "median_smoother_time_s": g["smoothed_time_s"].astype(float).median() if g["smoother"].fillna("").astype(bool).any()
             else np.nan,
+            "median_cpu_s": final_cpu_s(g).median(), "median_peak_rss_mb": g["peak_rss_mb"].astype(float).median(),
+            "median_expanded": g["expanded"].astype(float).median(),
         })
     return pd.DataFrame(out, columns=AGG_COLUMNS)
 

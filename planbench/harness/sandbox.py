@@ -38,6 +38,7 @@ import time
 from typing import Any
 
 from planbench.errors import HarnessError
+from planbench.evaluate import MAX_PATH_POINTS
 from planbench.harness.execute import failure_record
 from planbench.harness.tasks import Task
 from planbench.processes import (MAX_TIME_LIMIT, PARENT_VAR, become_subreaper, can_fork_here, child_command, child_env,
@@ -49,6 +50,13 @@ FORKED_VAR = "PLANBENCH_FORKED"
 SPAWN_VAR = "PLANBENCH_SANDBOX_SPAWN"  # set to 1: always start workers as fresh interpreters (no fork)
 STARTUP_LIMIT = 180.0
 MAX_REPLY_BYTES = 64 * 2**20  # one reply (a run's record) may not exceed this; the run is then invalid
+WARM_TIME_LIMIT = 600.0  # s a warm-up may take at least (compiling every kernel from a cold cache on a busy machine)
+SMOOTHER_TIME_SHARE = 0.5  # a smoother's own time limit, as a share of the run's time_limit (after the planner's)
+
+
+def smoother_time_limit(task: Task) -> float:
+    """Seconds the task's smoother may take, on a clock of its own: SMOOTHER_TIME_SHARE of the run's time limit."""
+    return min(SMOOTHER_TIME_SHARE * float(task.time_limit), MAX_TIME_LIMIT)
 
 
 class _Timeout(Exception):
@@ -228,6 +236,8 @@ class Sandbox:
         self.last_output = ""
         self.warmed: set[tuple] = set()  # planner configurations warmed up in the current child
         self.cold: set[tuple] = set()  # whose warm-up timed out or crashed: not tried again
+        self.prepared: set[tuple] = set()  # (planner configuration, map) pairs prepared in the current child
+        self.unprepared: dict[tuple, tuple[str, str]] = {}  # whose prepare hung or crashed: (status, reason), kept
 
     def start(self) -> None:
         """Start the child (if it is not running) and check what it loaded."""
@@ -295,6 +305,7 @@ class Sandbox:
         self.proc = None
         self.errlog = None
         self.warmed.clear()
+        self.prepared.clear()
 
     def request(self, message: Any, limit: float) -> tuple[str, Any]:
         """Send one message and wait up to ``limit`` s: ("ok", reply), ("timeout", None), ("crashed", reason)
@@ -323,22 +334,85 @@ class Sandbox:
         return "ok", reply
 
     def warm(self, task: Task, limit: float) -> None:
-        """Warm the task's planner up in the child before its run's clock starts (once per child and configuration)."""
-        key = (task.planner, repr(sorted(task.params.items())))
-        if key in self.warmed or key in self.cold:
-            return
-        kind, _ = self.request(("warm", task), limit)
+        """Warm the task's planner and smoother (each in a request of its own, so one that hangs leaves the other warm)
+        and the referee up in the child before its run's clock starts, once per child, configuration and kind of
+        problem (planbench.warmup), under ``max(limit, WARM_TIME_LIMIT)``."""
+        from planbench.harness.execute import warm_key
+
+        for part in ("planner", "smoother") if task.smoother else ("planner",):
+            key = warm_key(task, part)
+            if key in self.warmed or key in self.cold:
+                continue
+            kind, _ = self.request(("warm", task, part), max(limit, WARM_TIME_LIMIT))
+            if kind == "ok":
+                self.warmed.add(key)
+            else:  # a warm-up that hangs or crashes would do so again: the runs themselves will show it
+                self.cold.add(key)
+
+    def prepare(self, task: Task, limit: float) -> dict[str, Any] | None:
+        """The planner's ``prepare(grid)`` for the task's map as a request of its own, under its own ``limit``: None
+        when done, else the run's failure record naming ``prepare``. One that hung or crashed is not tried again."""
+        key = (task.planner, repr(sorted(task.params.items())), task.occupied, task.shape, task.diagonal, task.robot_radius)
+        if key in self.prepared:
+            return None
+        if key in self.unprepared:
+            return failure_record(task, *self.unprepared[key], 0.0)
+        t0 = time.monotonic()
+        kind, reply = self.request(("prepare", task), limit)
+        wall = time.monotonic() - t0
+        where = f"planner {task.planner!r}: prepare(grid) for map {task.grid!r}"
+        if kind == "ok" and not (isinstance(reply, dict) and reply.get("error")):
+            self.prepared.add(key)
+            return None
         if kind == "ok":
-            self.warmed.add(key)
-        else:  # a warm-up that hangs or crashes would do so again: the runs themselves will show it
-            self.cold.add(key)
+            return failure_record(task, "error", str(reply["error"]), wall)  # raised: tried again on the next run
+        if kind == "timeout":
+            self.unprepared[key] = ("timeout", f"{where} did not return within its {limit:g} s limit (killed)")
+        elif kind == "crashed":
+            self.unprepared[key] = ("crashed", f"{where} crashed: {reply}")
+        else:
+            self.unprepared[key] = ("error", f"{where}: reply of {reply / 2**20:.0f} MiB")
+        return failure_record(task, *self.unprepared[key], wall)
+
+    def smooth(self, task: Task, outcome, limit: float) -> float:
+        """Smooth the planner's refereed path in a request of its own, under the smoother's own ``limit``: whatever the
+        smoother does (raise, hang, exit, return garbage or too many points), ``outcome`` keeps the planner's path and
+        status, and ``outcome.smoothed`` says what happened. Returns the wall seconds it took."""
+        from planbench.evaluate import smoothing_failed
+
+        t0 = time.monotonic()
+        kind, reply = self.request(("smooth", task, outcome), limit)
+        wall = time.monotonic() - t0
+        name = task.smoother
+        if kind == "ok" and isinstance(reply, dict):
+            outcome.smoothed = reply
+        elif kind == "ok":
+            outcome.smoothed = smoothing_failed(name, f"gave the harness {type(reply).__name__}", time_s=wall)
+        elif kind == "timeout":
+            outcome.smoothed = smoothing_failed(name, f"did not return within its own {limit:g} s limit "
+                                                f"({SMOOTHER_TIME_SHARE:g} x time_limit) and was killed", time_s=wall)
+        elif kind == "crashed":
+            outcome.smoothed = smoothing_failed(name, f"crashed: {reply}", time_s=wall)
+        else:
+            outcome.smoothed = smoothing_failed(name, f"returned {reply / 2**20:.0f} MiB, more than the "
+                                                f"{MAX_REPLY_BYTES // 2**20} MiB a run may return", time_s=wall)
+        peak = outcome.smoothed.get("peak_rss_mb")
+        if isinstance(peak, float) and peak == peak:
+            outcome.peak_rss_mb = max(outcome.peak_rss_mb, peak) if outcome.peak_rss_mb == outcome.peak_rss_mb else peak
+        return wall
 
     def execute(self, task: Task, time_limit: float | None = None) -> dict[str, Any]:
-        """Run one task in the child; a timeout or a dead child is a failure record, a broken child a HarnessError."""
+        """Run one task in the child; a timeout or a dead child is a failure record, a broken child a HarnessError.
+
+        Warm-up, ``prepare`` and smoothing are requests of their own with limits of their own, so the planner's
+        result is in this process before any smoother runs (see ``smooth``)."""
         limit = min(task.time_limit if time_limit is None else time_limit, MAX_TIME_LIMIT)
         self.warm(task, limit)
+        failed = self.prepare(task, limit)
+        if failed is not None:
+            return failed
         t0 = time.monotonic()
-        kind, reply = self.request(task, limit)
+        kind, reply = self.request(("plan", task), limit)
         wall = time.monotonic() - t0
         if kind == "timeout":
             return failure_record(task, "timeout", f"killed after the {limit:g} s time limit", wall)
@@ -347,6 +421,14 @@ class Sandbox:
         if kind == "too-big":
             return failure_record(task, "invalid", f"harness: the worker's reply is {reply / 2**20:.0f} MiB, more than the "
                                   f"{MAX_REPLY_BYTES // 2**20} MiB a run may return", wall)
+        out = reply.get("outcome") if isinstance(reply, dict) else None
+        if task.smoother and out is not None and out.valid and out.path is not None:
+            output, self.last_output = self.last_output, ""
+            reply["wall_s"] = float(reply.get("wall_s") or 0.0) + self.smooth(task, out, smoother_time_limit(task))
+            self.last_output = output + self.last_output
+            cpu = out.smoothed.get("cpu_s")  # the session's CPU per wall (provenance.Load) counts the smoothing too
+            if isinstance(reply.get("task_cpu_s"), float) and isinstance(cpu, float) and cpu == cpu:
+                reply["task_cpu_s"] += cpu
         return reply
 
     def _output_since(self, since: int, limit: int = 65536) -> str:
@@ -469,21 +551,24 @@ def _sweep() -> None:
     kill_children()
 
 
-MAX_PATH_POINTS = 250_000  # points a returned path (or smoothed path) may have; more is an invalid run
-
-
 def bound_outcome(record: dict[str, Any]) -> dict[str, Any]:
-    """A record whose path or smoothed path exceeds ``MAX_PATH_POINTS`` becomes an invalid run without them."""
+    """A record whose path exceeds ``MAX_PATH_POINTS`` becomes an invalid run without it; an oversize smoothed path is
+    only a failed smoothing (the planner's path stays)."""
+    from planbench.evaluate import smoothing_failed
+
     out = record.get("outcome")
     if out is None:
         return record
+    n = len(out.path) if isinstance(out.path, (list, tuple)) else 0
+    if n > MAX_PATH_POINTS:
+        return {"key": record.get("key"), "worker": record.get("worker"), "wall_s": record.get("wall_s"),
+                "status": "invalid", "reason": f"harness: the returned path has {n} points, more than the "
+                f"{MAX_PATH_POINTS} a run may return"}
     sm = out.smoothed.get("path") if isinstance(out.smoothed, dict) else None
-    for what, pts in (("path", out.path), ("smoothed path", sm)):
-        n = len(pts) if isinstance(pts, (list, tuple)) else 0
-        if n > MAX_PATH_POINTS:
-            return {"key": record.get("key"), "worker": record.get("worker"), "wall_s": record.get("wall_s"),
-                    "status": "invalid", "reason": f"harness: the returned {what} has {n} points, more than the "
-                    f"{MAX_PATH_POINTS} a run may return"}
+    n = len(sm) if isinstance(sm, (list, tuple)) else 0
+    if n > MAX_PATH_POINTS:
+        out.smoothed = smoothing_failed(out.smoothed.get("smoother"), f"returned a path of {n} points, more than the "
+                                        f"{MAX_PATH_POINTS} a run may return", time_s=out.smoothed.get("time_s"))
     return record
 
 
@@ -500,14 +585,23 @@ def _reply(proto, record: Any) -> None:
 
 
 def _handle(message: Any) -> Any:
-    """One request in the worker: a task to run, a planner to warm up, or a plugin metric to compute."""
-    from planbench.harness.execute import execute_task, plugin_metric, warm_planner
+    """One request in the worker: a task to run (whole, or ``plan`` only), a planner to warm up or prepare, a path to
+    smooth, or a plugin metric to warm up or compute."""
+    from planbench.harness.execute import execute_task, plugin_metric, prepare_task, smooth_task, warm_metric_task, warm_task
 
     if isinstance(message, Task):
         return bound_outcome(execute_task(message, warm=False))
     op = message[0]
+    if op == "plan":
+        return bound_outcome(execute_task(message[1], warm=False, smooth=False))
+    if op == "smooth":
+        return smooth_task(message[1], message[2])
+    if op == "prepare":
+        return prepare_task(message[1])
     if op == "warm":
-        return {"warmed": True, "error": warm_planner(message[1])}
+        return {"warmed": True, "error": warm_task(*message[1:])}
+    if op == "warm-metric":
+        return warm_metric_task(*message[1:])
     if op == "metric":
         return plugin_metric(*message[1:])
     return {"error": f"unknown request {op!r}"}

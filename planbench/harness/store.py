@@ -37,7 +37,7 @@ CREATE TABLE IF NOT EXISTS runs (
     smoothed_reason TEXT, path TEXT, smoothed_path TEXT, history TEXT, history_time TEXT, info TEXT,
     worker TEXT, finished REAL, min_turn_radius REAL, heading_change REAL, aol REAL,
     smoothed_turns REAL, smoothed_min_turn_radius REAL, smoothed_heading_change REAL, grid TEXT, smoothed_time_s REAL,
-    continuous_optimum REAL,
+    continuous_optimum REAL, cpu_s REAL, smooth_cpu_s REAL, peak_rss_mb REAL, expanded INTEGER,
     PRIMARY KEY (campaign, experiment, key)
 );
 CREATE TABLE IF NOT EXISTS maps (
@@ -55,15 +55,17 @@ KINEMATIC_COLUMNS = ("min_turn_radius", "heading_change", "aol", "smoothed_turns
                      "smoothed_heading_change")
 # Added with generated map families: the stored map a run was on (a family entry holds several); older stores gain
 # it on open, and readers take the entry's name where it is missing (one map per entry then).
+# Added with the per-run measures (planbench.usage): planning and smoothing CPU seconds, peak memory, the planner's work.
+MEASURE_COLUMNS = ("cpu_s", "smooth_cpu_s", "peak_rss_mb", "expanded")
 ADDED_COLUMNS = {**{c: "REAL" for c in KINEMATIC_COLUMNS}, "grid": "TEXT", "smoothed_time_s": "REAL",
-                 "continuous_optimum": "REAL"}
+                 "continuous_optimum": "REAL", **{c: "REAL" for c in MEASURE_COLUMNS[:3]}, "expanded": "INTEGER"}
 COLUMNS = (
     "key", "campaign", "experiment", "map", "problem", "corner", "start_x", "start_y", "goal_x", "goal_y", "optimum",
     "planner", "planner_version", "label", "params", "smoother", "seed", "budget", "status", "valid", "reason",
     "length", "turns", "max_curvature", "min_clearance", "convergence_generation", "iterations", "time_s",
     "wall_s", "smoothed_valid", "smoothed_length", "smoothed_max_curvature", "smoothed_min_clearance",
     "smoothed_reason", "path", "smoothed_path", "history", "history_time", "info", "worker", "finished",
-    *KINEMATIC_COLUMNS, "grid", "smoothed_time_s", "continuous_optimum",
+    *KINEMATIC_COLUMNS, "grid", "smoothed_time_s", "continuous_optimum", *MEASURE_COLUMNS,
 )
 
 
@@ -277,7 +279,9 @@ class Store:
             path=json.dumps(out.path) if out.path is not None else None,
             history=json.dumps([_num(v) for v in out.history]),
             history_time=json.dumps(out.history_time) if out.history_time is not None else None,
-            info=json.dumps(out.info, sort_keys=True),
+            info=json.dumps(out.info, sort_keys=True), cpu_s=_num(getattr(out, "cpu_s", None)),
+            peak_rss_mb=_num(getattr(out, "peak_rss_mb", None)),
+            expanded=out.expanded if isinstance(getattr(out, "expanded", None), int) and 0 <= out.expanded <= INT64_MAX else None,
         )
         s = out.smoothed
         if s is not None:
@@ -286,7 +290,7 @@ class Store:
                 smoothed_max_curvature=_curvature(s.get("max_curvature")), smoothed_min_clearance=_num(s.get("min_clearance")),
                 smoothed_turns=_num(s.get("turns")), smoothed_min_turn_radius=_num(s.get("min_turn_radius")),
                 smoothed_heading_change=_num(s.get("heading_change")), smoothed_reason=s.get("reason", ""), smoothed_path=json.dumps(s.get("path")) if s.get("path") else None,
-                smoothed_time_s=_num(s.get("time_s")),
+                smoothed_time_s=_num(s.get("time_s")), smooth_cpu_s=_num(s.get("cpu_s")),
             )
         return row
 

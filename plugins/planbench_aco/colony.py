@@ -119,6 +119,7 @@ def run(problem: Problem, setup: EngineSetup, seed: int, deadline: Deadline | No
     info = {
         "stopped_by": "cap" if capped else "budget",  # the iteration count, or the budget's stop flag
         "ant_steps": int(steps),
+        "expanded": int(steps),  # the run's work (PlanResult): every step of every ant
         "ants_launched": launched,
         "deadlocks": int(h_dead.sum()),
         "deadlock_rate": float(h_dead.sum()) / launched,  # lost ants cost something: reported beside length

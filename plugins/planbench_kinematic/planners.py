@@ -76,6 +76,11 @@ def disc_margin(radius: float, sample_step: float) -> float:
     return radius + sample_step / 2
 
 
+def warm_size(turning_radius: float) -> int:
+    """The side of a warm-up map on which a car of this turning radius reaches the opposite corner (four radii)."""
+    return max(10, math.ceil(4 * turning_radius) + 2)
+
+
 class HybridAStar(Planner):
     """Hybrid A* (Dolgov et al. 2008): forward/reverse arcs at the turning radius plus straight moves on
     continuous poses, closed per (cell, heading) bin, heuristic max(non-holonomic without obstacles,
@@ -85,6 +90,13 @@ class HybridAStar(Planner):
     Params = HybridParams
     version = "2"  # 2: honours the budget
     grid = False
+
+    def warm_up(self, problem: Problem | None = None) -> None:
+        """Plan a tiny problem of the run's kind that the car can solve (room for its turns), so the search, the
+        analytic expansion and the trace of the path are all compiled before the first timed run."""
+        from planbench.warmup import tiny_problem
+
+        self.plan(tiny_problem(problem, warm_size(self.params.turning_radius)), seed=0)
 
     def plan(self, problem: Problem, *, seed: int = 0, budget: float | None = None) -> PlanResult:
         """Deterministic (seed unused); ``max_nodes`` bounds the work and ``budget`` (seconds) the time: a search the

@@ -10,7 +10,7 @@ import numpy as np
 
 from planbench import Path, PluginError, Problem, Smoother
 
-from planbench_kinematic.planners import checked_radius
+from planbench_kinematic.planners import checked_radius, warm_size
 from planbench_kinematic.curves import MAX_SEG, word_count, word_free, word_samples, words
 
 
@@ -145,6 +145,14 @@ class RsShortcut(Smoother):
     name = "rs-shortcut"
     Params = RsShortcutParams
     version = "2"  # 2: starts at the problem's start heading, else facing the goal (was: the path's first segment)
+
+    def warm_up(self, problem: Problem | None = None) -> None:
+        """Smooth a one-turn path on a tiny problem with room for the turning radius, so the join search and the
+        sampling of a found curve are both compiled before the first timed run."""
+        from planbench.warmup import tiny_path, tiny_problem
+
+        tiny = tiny_problem(problem, warm_size(self.params.turning_radius))
+        self.smooth(tiny_path(tiny), tiny)
 
     def smooth(self, path: Path, problem: Problem) -> Path:
         p = self.params

@@ -107,6 +107,7 @@ class OmplPlanner(Planner):
         wall = time.perf_counter() - t0
         info = {k: reply[k] for k in ("reason", "ompl_status", "checks", "cost", "stopped_by", "cpu_s", "clock") if k in reply}
         info["wall_s"] = wall
+        info["expanded"] = int(reply.get("iterations") or reply.get("checks") or 0)  # the run's work (PlanResult)
         time_s = reply.get("time_s", wall)
         path = None
         if reply["status"] == "solved":

@@ -1,0 +1,113 @@
+"""Smoothers (and planners' prepare steps) that misbehave on purpose, one way each: the planner's path must survive."""
+import os
+import time
+
+import numpy as np
+
+import planbench as pb
+
+
+class _Fault(pb.Smoother):
+    def warm_up(self, problem=None):
+        pass  # the fault is the smoothing itself
+
+
+class Raises(_Fault):
+    """Raises on every path."""
+
+    name = "toy-smooth-raise"
+
+    def smooth(self, path, problem):
+        raise RuntimeError("toy smoother failure")
+
+
+class Hangs(_Fault):
+    """Never returns."""
+
+    name = "toy-smooth-hang"
+
+    def smooth(self, path, problem):
+        time.sleep(10_000)
+
+
+class Exits(_Fault):
+    """Ends its process with exit status 7."""
+
+    name = "toy-smooth-exit"
+
+    def smooth(self, path, problem):
+        os._exit(7)
+
+
+class ReturnsNone(_Fault):
+    """Returns None instead of a path."""
+
+    name = "toy-smooth-none"
+
+    def smooth(self, path, problem):
+        return None
+
+
+class ReturnsText(_Fault):
+    """Returns a string instead of a path."""
+
+    name = "toy-smooth-text"
+
+    def smooth(self, path, problem):
+        return "a smooth path"
+
+
+class Oversize(_Fault):
+    """Returns the planner's polyline resampled to 10**6 points (collision-free, but far more than a run may return)."""
+
+    name = "toy-smooth-huge"
+
+    def smooth(self, path, problem):
+        pts = path.points
+        t = np.linspace(0.0, len(pts) - 1.0, 1_000_000)
+        i = np.minimum(t.astype(int), len(pts) - 2)
+        f = (t - i)[:, None]
+        return pb.Path(pts[i] * (1 - f) + pts[i + 1] * f)
+
+
+class _Bfs(pb.Planner):
+    def warm_up(self, problem=None):
+        pass
+
+    def plan(self, problem, *, seed=0, budget=None):
+        from planbench_toy import Bfs
+
+        return Bfs().plan(problem, seed=seed)
+
+
+class PrepareHangs(_Bfs):
+    """A breadth-first planner whose prepare(grid) never returns."""
+
+    name = "toy-prepare-hang"
+
+    def prepare(self, grid):
+        time.sleep(10_000)
+
+
+class PrepareExits(_Bfs):
+    """A breadth-first planner whose prepare(grid) ends its process."""
+
+    name = "toy-prepare-exit"
+
+    def prepare(self, grid):
+        os._exit(5)
+
+
+SMOOTHERS = (Raises, Hangs, Exits, ReturnsNone, ReturnsText, Oversize)
+
+
+@pb.hookimpl
+def register_smoothers(register):
+    for cls in SMOOTHERS:
+        register(cls)
+
+
+@pb.hookimpl
+def register_planners(register):
+    for cls in (PrepareHangs, PrepareExits):
+        register(cls)
