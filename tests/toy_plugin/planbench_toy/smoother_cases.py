@@ -1,4 +1,5 @@
-"""Smoothers (and planners' prepare steps) that misbehave on purpose, one way each: the planner's path must survive."""
+"""Smoothers (and planners' prepare steps) that misbehave on purpose, one way each: the planner's path must survive;
+and a smoother that records its warm-up, to show it happens before the first timed smoothing."""
 import os
 import time
 
@@ -70,6 +71,30 @@ class Oversize(_Fault):
         return pb.Path(pts[i] * (1 - f) + pts[i + 1] * f)
 
 
+_warmed: list[str] = []  # what this process's Recorder warm-ups saw
+
+
+class Recorder(pb.Smoother):
+    """Returns the path unchanged; appends what its warm-up saw and, per smoothing, whether it was warmed in this
+    process before, to the file TOY_RECORD names."""
+
+    name = "toy-smooth-record"
+
+    def _write(self, line):
+        with open(os.environ.get("TOY_RECORD", os.devnull), "a") as f:
+            f.write(line + "\n")
+
+    def warm_up(self, problem=None):
+        what = (f"warm {problem.map.width}x{problem.map.height} {problem.map.diagonal} r={problem.robot_radius:g} "
+                f"start_heading={problem.start_heading is not None} goal_heading={problem.goal_heading is not None}")
+        _warmed.append(what)
+        self._write(what)
+
+    def smooth(self, path, problem):
+        self._write(f"smooth warmed={len(_warmed)} r={problem.robot_radius:g}")
+        return path
+
+
 class _Bfs(pb.Planner):
     def warm_up(self, problem=None):
         pass
@@ -98,7 +123,7 @@ class PrepareExits(_Bfs):
         os._exit(5)
 
 
-SMOOTHERS = (Raises, Hangs, Exits, ReturnsNone, ReturnsText, Oversize)
+SMOOTHERS = (Raises, Hangs, Exits, ReturnsNone, ReturnsText, Oversize, Recorder)
 
 
 @pb.hookimpl
