@@ -51,6 +51,23 @@ def test_a_smoother_is_warmed_on_the_runs_kind_before_its_first_smoothing(toy_si
     assert lines == ["warm 8x8 cut r=0.7 start_heading=False goal_heading=False"] + ["smooth warmed=1 r=0.7"] * 3
 
 
+def test_a_warm_up_longer_than_the_time_limit_is_not_a_timeout(toy_site, tmp_path):
+    """A cold numba compile can outlast `time_limit`: warm-ups get a limit of their own (at least 600 s)."""
+    (tmp_path / "m.txt").write_text("00000\n00000\n")
+    spec = tmp_path / "spec.toml"
+    spec.write_text('[campaign]\nname = "w"\nruns = 2\ntime_limit = 2\n'
+                    '[[maps]]\nfile = "m.txt"\nstart = [0, 0]\ngoal = [4, 1]\n'
+                    '[[planners]]\nname = "toy-compile"\nparams = { seconds = 3.0 }\n'
+                    'smoother = "toy-smooth-compile"\nsmoother_params = { seconds = 3.0 }\n')
+    r = _cli("run", spec, "--workers", "1", "--quiet", env=toy_env(toy_site))
+    assert r.returncode == 0, r.stderr
+    import sqlite3
+
+    with sqlite3.connect(tmp_path / "spec.sqlite") as db:
+        rows = db.execute("SELECT status, smoothed_valid, smoothed_reason FROM runs ORDER BY seed").fetchall()
+    assert rows == [("solved", 1, ""), ("solved", 1, "")]
+
+
 def _fresh(code: str) -> str:
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, cwd=ROOT)
     assert r.returncode == 0, r.stderr
@@ -58,7 +75,8 @@ def _fresh(code: str) -> str:
 
 
 def test_kinematic_warm_ups_reach_every_kernel_of_a_run():
-    """The default 4x4 warm-up left hybrid A*'s path trace and rs-shortcut's curve sampling to the first run."""
+    """Their warm-ups (on maps with room for the turning radius) compile the search, the path trace, the join search
+    and the curve sampling: no kernel of theirs is left to a run's clock."""
     out = _fresh(
         "from planbench.warmup import tiny_problem\n"
         "from planbench.registry import registry\n"

@@ -2,6 +2,7 @@
 and a smoother that records its warm-up, to show it happens before the first timed smoothing."""
 import os
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -95,6 +96,24 @@ class Recorder(pb.Smoother):
         return path
 
 
+@dataclass(frozen=True)
+class CompileParams:
+    seconds: float = field(default=3.0, metadata={"doc": "how long the warm-up takes (as a numba compile would)"})
+
+
+class SlowCompile(pb.Smoother):
+    """Returns the path unchanged at once, after a warm-up of ``seconds`` (a cold compile): off the smoother's clock."""
+
+    name = "toy-smooth-compile"
+    Params = CompileParams
+
+    def warm_up(self, problem=None):
+        time.sleep(self.params.seconds)
+
+    def smooth(self, path, problem):
+        return path
+
+
 class _Bfs(pb.Planner):
     def warm_up(self, problem=None):
         pass
@@ -114,6 +133,16 @@ class PrepareHangs(_Bfs):
         time.sleep(10_000)
 
 
+class PlanSlowCompile(_Bfs):
+    """Plans at once, after a warm-up of ``seconds`` (a cold compile) that may exceed the run's time limit."""
+
+    name = "toy-compile"
+    Params = CompileParams
+
+    def warm_up(self, problem=None):
+        time.sleep(self.params.seconds)
+
+
 class PrepareExits(_Bfs):
     """A breadth-first planner whose prepare(grid) ends its process."""
 
@@ -123,7 +152,7 @@ class PrepareExits(_Bfs):
         os._exit(5)
 
 
-SMOOTHERS = (Raises, Hangs, Exits, ReturnsNone, ReturnsText, Oversize, Recorder)
+SMOOTHERS = (Raises, Hangs, Exits, ReturnsNone, ReturnsText, Oversize, Recorder, SlowCompile)
 
 
 @pb.hookimpl
@@ -134,5 +163,5 @@ def register_smoothers(register):
 
 @pb.hookimpl
 def register_planners(register):
-    for cls in (PrepareHangs, PrepareExits):
+    for cls in (PrepareHangs, PrepareExits, PlanSlowCompile):
         register(cls)
