@@ -72,6 +72,9 @@ class RunOutcome:
             "iterations": self.iterations,
             "convergence_generation": _num(self.convergence_generation),
             "time_s": self.time_s,
+            "cpu_s": _num(self.cpu_s),
+            "peak_rss_mb": _num(self.peak_rss_mb),
+            "expanded": self.expanded,
             "metrics": self.json_metrics(),
             "path": self.path,
         }

@@ -49,6 +49,7 @@ class Metric:
     name: str
     fn: Callable  # fn(path: Path, problem: Problem) -> float
     doc: str = ""
+    warm_up: Callable | None = None  # () -> None, once per process before the first run; None: fn on a tiny path
 
 
 def format_for(path: FsPath, formats: dict[str, MapFormat]) -> MapFormat:

@@ -121,7 +121,8 @@ def _cmd_plan(args) -> int:
             print(f"  length {_num(m.get('length'), 4)}, turns {_num(m.get('turns'), 0)}, "
                   f"max curvature {_num(m.get('max_curvature'), 3)}, min clearance {_num(m.get('min_clearance'), 3)}")
         print(f"  iterations {out.iterations}, convergence generation {_num(out.convergence_generation, 0)}, "
-              f"time {out.time_s * 1e3:.1f} ms")
+              f"time {out.time_s * 1e3:.1f} ms (CPU {_num(out.cpu_s * 1e3, 1)} ms, peak {_num(out.peak_rss_mb, 0)} MB"
+              + (f", expanded {out.expanded})" if out.expanded is not None else ")"))
         if out.smoothed:
             s = out.smoothed
             print(f"  smoothed by {s['smoother']}: valid {s['valid']}, length {_num(s.get('length'), 4)}, "

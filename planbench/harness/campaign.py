@@ -273,6 +273,22 @@ def _remeasure_smoothed(out, problem, metrics) -> None:
     s.update(valid=True, reason="", **smoothed_values(path_metrics(sp, problem, {n: m for n, m in metrics.items() if _trusted(m)})))
 
 
+def _warm_parent(tasks: list[Task], metrics) -> None:
+    """This process's referee and own metrics warmed once per kind of problem, before the first run comes back
+    (plugin metrics warm in their sandbox: _warm_metric)."""
+    from planbench.warmup import tiny_problem, warm_metric, warm_referee
+
+    mine = [m for m in metrics.values() if _trusted(m)]
+    for task in {(t.diagonal, t.robot_radius, t.start_heading is None, t.goal_heading is None): t for t in tasks}.values():
+        try:
+            tiny = tiny_problem(task.problem())
+            warm_referee(tiny)
+            for metric in mine:
+                warm_metric(metric, tiny)
+        except Exception:  # warming is an optimisation: the runs are refereed and measured whatever happens here
+            pass
+
+
 def is_failure(record: dict[str, Any]) -> bool:
     out = record.get("outcome")
     return out is None or not out.valid
@@ -328,6 +344,7 @@ def _run(spec: CampaignSpec, tasks: list[Task], store_path, executor, registry, 
         session = provenance.record(store.db, spec.name, todo, executor, registry, load) if todo else None
         summary = CampaignSummary(total=len(tasks), skipped=len(tasks) - len(todo), ran=len(todo), failed=0,
                                   store=FsPath(store_path), retried=retried)
+        _warm_parent(todo, registry.metrics)
         progress = Progress(len(todo), label=spec.name, quiet=quiet)
         try:
             for task, record in executor.map(todo):

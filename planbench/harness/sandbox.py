@@ -20,8 +20,12 @@ orphaned sandbox (timeout, parent gone) has its keeper kill the worker and all o
 one thread only (``plan``, a pool being set up), the keeper is forked from it instead of started afresh, so
 the worker reuses every module the parent imported (the registry and the planner's compiled code) instead of
 importing them again; from a threaded process (pool restarts, Dask workers) it starts as a fresh interpreter.
-A planner's ``warm_up`` (JIT and cache loading) runs before its run's clock starts, under a limit of its own,
-and a warm-up that timed out or crashed is not tried again. A reply is bounded (``MAX_REPLY_BYTES``), so a
+A run is up to four requests, each under a limit of its own: the planner's and the smoother's ``warm_up`` (JIT and
+cache loading, on a tiny problem of the run's kind: planbench.warmup; at least WARM_TIME_LIMIT, and one that timed
+out or crashed is not tried again), the planner's ``prepare(grid)`` for the map (``time_limit``; one that hung or
+crashed fails that map's later runs at once, naming it), the plan itself (``time_limit``) and the smoothing
+(``smoother_time_limit``), which starts only once the planner's result is back here, so nothing a smoother does can
+cost the run its planner's path. A reply is bounded (``MAX_REPLY_BYTES``), so a
 planner cannot make the parent hold what its own memory limit would refuse.
 """
 from __future__ import annotations
