@@ -5,6 +5,10 @@ A* + rs-shortcut and hybrid A* on maps/map2.txt (no-cut, turning radius 1.5, 1 s
 with ``--serial`` (in-process) and once with ``--workers 1`` (one sandbox), each from its own empty cache and
 store, and prints per entry the first run's planner + smoother time over the median of the other three
 (wall and CPU seconds). Target: at most 3x. Usage: ``python benchmarks/cold_cache.py [--mode serial|workers]``.
+
+Measured on the project's busy 2-core machine (each cold campaign 235-260 s, nearly all of it compiling in the
+warm-ups): --serial A* + rs-shortcut 0.61x wall / 0.77x CPU, hybrid A* 1.34x / 1.04x; --workers 1 0.83x / 1.11x
+and 1.25x / 1.05x. Before the warm-ups covered smoothers, the first A* + rs-shortcut run recorded 172 s.
 """
 from __future__ import annotations
 
