@@ -134,7 +134,12 @@ def _final_time_s(runs: pd.DataFrame) -> pd.Series:
 def final_cpu_s(runs: pd.DataFrame) -> pd.Series:
     """A run's final-path CPU seconds: planning plus, where a smoother ran, smoothing (NaN where the store has none)."""
     smoothed = runs["smoother"].fillna("").astype(bool)
-    return runs["cpu_s"].astype(float) + runs["smooth_cpu_s"].astype(float).where(smoothed, 0.0)
+    return _column(runs, "cpu_s") + _column(runs, "smooth_cpu_s").where(smoothed, 0.0)
+
+
+def _column(runs: pd.DataFrame, name: str) -> pd.Series:
+    """A float column, all NaN where the frame has none (one built by hand, or from a store before the column)."""
+    return runs[name].astype(float) if name in runs else pd.Series(np.nan, index=runs.index)
 
 
 def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
@@ -171,8 +176,8 @@ def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
             "deadlock_rate": deadlock_rate(g), "problems": problems, "best_gap_pct": gaps.best_gap, "std_gap_pct": gaps.std_gap,
             "median_smoother_time_s": g["smoothed_time_s"].astype(float).median() if g["smoother"].fillna("").astype(bool).any()
             else np.nan,
-            "median_cpu_s": final_cpu_s(g).median(), "median_peak_rss_mb": g["peak_rss_mb"].astype(float).median(),
-            "median_expanded": g["expanded"].astype(float).median(),
+            "median_cpu_s": final_cpu_s(g).median(), "median_peak_rss_mb": _column(g, "peak_rss_mb").median(),
+            "median_expanded": _column(g, "expanded").median(),
         })
     return pd.DataFrame(out, columns=AGG_COLUMNS)
 
