@@ -17,6 +17,8 @@ import numpy as np
 from planbench.core.gridmap import GridMap
 from planbench.core.model import Path, Problem
 
+BUILTIN_PACKAGES = frozenset({"planbench", "planbench_search", "planbench_aco", "planbench_smooth", "planbench_kinematic",
+                              "planbench_ompl", "planbench_metrics"})  # what `make warm` warms (the plugins/ folder)
 WARM_BUDGET = 0.2  # s: the budget a default warm-up plans with (anytime planners need one; the compiled code is the same)
 
 
@@ -88,7 +90,7 @@ def warm_referee(problem: Problem) -> None:
 
 def _builtin(obj) -> bool:
     mod = getattr(type(obj) if not isinstance(obj, type) else obj, "__module__", "") or ""
-    return mod.split(".")[0].startswith("planbench")
+    return mod.split(".")[0] in BUILTIN_PACKAGES
 
 
 def warm_builtins(stream=None) -> list[str]:
