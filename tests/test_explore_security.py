@@ -79,6 +79,7 @@ def _poison(src: Path, dst: Path, kind: str) -> Path:
     with sqlite3.connect(dst) as db:
         sets = ", ".join(f"{c} = {c} || ?" if c not in ("reason", "smoothed_reason") else f"{c} = coalesce({c}, '') || ?"
                          for c in TEXT_FIELDS)
+        db.execute("UPDATE runs SET valid = 0, status = 'error', reason = 'planner raised' WHERE rowid = (SELECT max(rowid) FROM runs)")
         db.execute(f"UPDATE runs SET {sets}", [f" {c}{p}" for c in TEXT_FIELDS])
         db.execute("UPDATE maps SET campaign = campaign || ?, name = name || ?", [" campaign" + p, " grid" + p])
         db.execute("UPDATE campaigns SET name = name || ?", [" campaign" + p])

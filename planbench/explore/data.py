@@ -22,7 +22,10 @@ from planbench.harness.store import Store
 # Everything but the JSON columns (paths, histories, info): what the overview, experiment and failures views read.
 LIGHT_COLUMNS = ["key", "campaign", "experiment", "map", "grid", "problem", "corner", "start_x", "start_y", "goal_x",
                  "goal_y", "optimum", "planner", "label", "smoother", "seed", "status", "valid", "reason", "length",
-                 "turns", "time_s", "iterations", "convergence_generation", "smoothed_valid", "smoothed_length"]
+                 "turns", "time_s", "iterations", "convergence_generation", "smoothed_valid", "smoothed_length",
+                 "smoothed_time_s", "cpu_s", "smooth_cpu_s", "peak_rss_mb"]  # the last three: NULL in older stores
+NUMERIC = ("optimum", "length", "turns", "time_s", "iterations", "convergence_generation", "smoothed_length",
+           "smoothed_time_s", "cpu_s", "smooth_cpu_s", "peak_rss_mb")
 HEAVY_COLUMNS = ["key", "path", "smoothed_path", "history", "history_time"]
 
 
@@ -50,6 +53,7 @@ class ExploreData:
     path: FsPath
     runs: pd.DataFrame
     problems: dict[str, list[ProblemRef]]  # experiment -> its problems in store order
+    stored: int = 0  # rows of the store's runs table when it was read (a campaign still writing adds more)
     _maps: dict = field(default_factory=dict, repr=False)
     _cache: dict = field(default_factory=dict, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
@@ -82,6 +86,25 @@ class ExploreData:
                 f"AND key IN ({', '.join('?' * len(keys))})", db, params=(ref.campaign, ref.raw_experiment, *keys))
         return light.merge(heavy, on="key", how="left")
 
+    def stored_now(self) -> int:
+        """How many runs the store holds now (one indexed count): more than ``stored`` means a campaign is still
+        writing it and the views show what was read at start."""
+        try:
+            with _connect(self.path) as db:
+                return int(db.execute("SELECT COUNT(*) FROM runs").fetchone()[0])
+        except sqlite3.DatabaseError:
+            return self.stored
+
+    def map_image(self, campaign: str, grid: str) -> bytes | None:
+        """The stored map as a PNG (planbench.explore.mapimage), made once per map; None for a map the store lacks."""
+        from planbench.explore.mapimage import map_png
+
+        k = ("png", campaign, grid)
+        if k not in self._maps:
+            ref = next((p for ps in self.problems.values() for p in ps if (p.campaign, p.grid) == (campaign, grid)), None)
+            self._maps[k] = None if ref is None else map_png(self.grid(ref).occupied)
+        return self._maps[k]
+
     def grid(self, ref: ProblemRef):
         """The stored GridMap the problem is on (read once per map)."""
         k = (ref.campaign, ref.grid)
@@ -103,6 +126,10 @@ def _connect(path: FsPath) -> sqlite3.Connection:
 def open_store(path: str | FsPath) -> ExploreData:
     """Read a store's light columns (runs the latest spec of each campaign asks for, as planbench.harness.load_runs does)."""
     path = FsPath(path)
+    if path.is_dir():
+        found = sorted(p.name for p in path.glob("*.sqlite"))[:3]
+        hint = f" (it holds {', '.join(found)})" if found else ""
+        raise StoreError(f"{path}: is a folder, not a result store; give the .sqlite file a campaign wrote{hint}")
     store = Store(path, create=False)  # refuses a missing, foreign or unreadable file with one actionable line
     try:
         store.db.execute("PRAGMA mmap_size = 1073741824")  # one scan of a store's pages: map them, don't copy them
@@ -116,6 +143,7 @@ def open_store(path: str | FsPath) -> ExploreData:
         else:
             q = f"SELECT {cols} FROM runs r ORDER BY r.campaign, r.rowid"
         runs = pd.read_sql_query(q, store.db)
+        stored = int(store.db.execute("SELECT COUNT(*) FROM runs").fetchone()[0])
     except (sqlite3.DatabaseError, pd.errors.DatabaseError) as exc:
         raise StoreError(f"{path}: cannot read runs ({exc})") from None
     finally:
@@ -124,7 +152,7 @@ def open_store(path: str | FsPath) -> ExploreData:
         raise StoreError(f"{path}: the store holds no runs yet (run a campaign into it: planbench run SPEC --store {path})")
     runs["grid"] = runs["grid"].fillna(runs["map"])
     runs["valid"] = runs["valid"].fillna(0).astype(bool)
-    for c in ("optimum", "length", "turns", "time_s", "iterations", "convergence_generation", "smoothed_length"):
+    for c in NUMERIC:
         runs[c] = pd.to_numeric(runs[c], errors="coerce").astype(float)
     runs["raw_experiment"] = runs["experiment"]
     if runs["campaign"].nunique() > 1:  # two campaigns may both have an experiment "comparison"
@@ -135,7 +163,7 @@ def open_store(path: str | FsPath) -> ExploreData:
     pids = pd.Series(problem_ids(distinct).to_numpy(), index=pd.MultiIndex.from_frame(distinct))
     runs["pid"] = pids.reindex(pd.MultiIndex.from_frame(runs[key])).to_numpy()
     runs["gap_pct"] = run_gaps(runs)
-    return ExploreData(path, runs, _index_problems(runs))
+    return ExploreData(path, runs, _index_problems(runs), stored)
 
 
 def _index_problems(runs: pd.DataFrame) -> dict[str, list[ProblemRef]]:

@@ -1,13 +1,22 @@
 """The offline explorer: static pages (overview, one per experiment, one per problem, failures) linking to each other.
 
-Plotly's own script is written once beside the pages (plotly.min.js, loaded by a relative ``<script src>``), and the
-only style is inline, so the folder works from ``file://`` with the network off. Legends toggle planners as in the
-app; a heat-map cell opens its problem through Plotly's ``post_script`` hook (the framework's way to attach a click).
+Plotly's own script is written once beside the pages (plotly.min.js, loaded by a relative ``<script src>``), each
+map once as ``maps/ID.png`` (shared by its problems' pages, cached by the browser), and the only style is inline, so
+the folder works from ``file://`` with the network off. Legends toggle planners as in the app; a heat-map cell opens
+its problem through Plotly's ``post_script`` hook (the framework's way to attach a click).
+
+The folder is handled by the report's own rule (planbench.report.output.ReportFolder with the explorer's manifest):
+a foreign folder, a manifest that is not one, a symbolic link among the pages are refused before any page is
+written, and a manifest entry is believed only for a file of the shape the export writes. Every page is written to a
+staging folder first and moved into place only when all of them were written, so a full disk leaves the old site.
 """
 from __future__ import annotations
 
 import html
-import json
+import os
+import re
+import shutil
+import tempfile
 from pathlib import Path as FsPath
 from typing import Callable
 
@@ -17,18 +26,24 @@ import plotly.io as pio
 from planbench.errors import ReportError
 from planbench.explore import tables
 from planbench.explore.data import ExploreData, ProblemRef
+from planbench.explore.mapimage import map_id
 from planbench.explore.views import ViewContent, experiment_view, problem_view
+from planbench.report.output import FolderRule, ReportFolder
 
 MANIFEST = ".planbench-explore.json"
+RULE = FolderRule(MANIFEST, "planbench-explore",
+                  re.compile(r"(index\.html|failures\.html|plotly\.min\.js|(experiment|problem)-[0-9][A-Za-z0-9_-]*\.html|"
+                             r"maps/[0-9a-f]{16}\.png)"), ("maps",), "planbench explore --export")
 CSS = """body{font-family:system-ui,sans-serif;max-width:1400px;margin:0 auto;padding:0 16px}
 nav{padding:10px 0;border-bottom:1px solid #ccc}table{border-collapse:collapse;font-size:13px;margin:6px 0 18px}
-th,td{border:1px solid #ddd;padding:3px 8px;text-align:left}th{background:#f3f3f3}.note{color:#555}"""
+th,td{border:1px solid #ddd;padding:3px 8px;text-align:left;overflow-wrap:anywhere}th{background:#f3f3f3}.note{color:#555}
+.layer-below image{image-rendering:pixelated}"""
 CLICK = ("document.getElementById('{plot_id}').on('plotly_click',function(d){var u=d.points[0].customdata;"
          "if(u){window.location.href=u;}});")
 
 
 def _slug(text: str) -> str:
-    return "".join(c if c.isalnum() or c in "-_" else "_" for c in text)[:60]
+    return "".join(c if (c.isascii() and c.isalnum()) or c in "-_" else "_" for c in text)[:60]
 
 
 class _Names:
@@ -42,15 +57,20 @@ class _Names:
     def problem(self, ref: ProblemRef) -> str:
         return self.pr[(ref.experiment, ref.slug)]
 
+    @staticmethod
+    def image(ref: ProblemRef) -> str:
+        return f"maps/{map_id(ref.campaign, ref.grid)}.png"
+
 
 def _table_html(df: pd.DataFrame, links: dict[str, list[str]] | None = None, table_id: str = "") -> str:
     """An HTML table; ``links`` gives an href per row for some columns (their text is escaped, their links too)."""
     df = df.copy()
+    for col in df.columns:  # every text value, whatever the column's dtype (pandas 3 gives text columns dtype str)
+        if col not in (links or {}):
+            df[col] = df[col].map(lambda v: html.escape(v) if isinstance(v, str) else v).astype(object)
     for col, hrefs in (links or {}).items():
         df[col] = [f'<a href="{html.escape(h)}">{html.escape(str(t))}</a>' for t, h in zip(df[col], hrefs)]
-    for col in df.columns:
-        if col not in (links or {}) and df[col].dtype == object:
-            df[col] = df[col].map(lambda v: html.escape(str(v)) if isinstance(v, str) else v)
+    df.columns = [html.escape(str(c)) for c in df.columns]
     return df.to_html(index=False, escape=False, na_rep="-", table_id=table_id or None, border=0)
 
 
@@ -68,29 +88,61 @@ def _figures(v: ViewContent) -> list[str]:
     return out
 
 
+def _write_bytes(path: FsPath, data: bytes) -> None:
+    """Write one staged file (every byte of the export goes through here)."""
+    with open(path, "wb") as fh:
+        fh.write(data)
+
+
 def export_site(data: ExploreData, out: str | FsPath, progress: Callable[[str], None] | None = None) -> FsPath:
     """Write every view as static pages into ``out``; returns the overview page. A non-empty folder that an earlier
-    export did not write is refused (nothing of the user's is overwritten)."""
+    export did not write is refused (nothing of the user's is overwritten), and nothing is written unless all is."""
+    out = FsPath(out)
+    try:
+        return _export(data, out, progress)
+    except OSError as exc:
+        raise ReportError(f"{out}: cannot write the export ({exc.strerror or exc}); nothing was replaced; "
+                          "free some space or choose another folder") from None
+
+
+def _export(data: ExploreData, out: FsPath, progress: Callable[[str], None] | None) -> FsPath:
     import plotly.offline
 
-    out = FsPath(out)
-    if out.exists() and not out.is_dir():
-        raise ReportError(f"{out}: is a file; give a folder for the exported explorer")
-    if out.is_dir() and any(out.iterdir()) and not (out / MANIFEST).is_file():
-        raise ReportError(f"{out}: folder is not empty and holds no earlier export; give an empty or new folder")
-    out.mkdir(parents=True, exist_ok=True)
+    folder = ReportFolder.open(out, rule=RULE)  # a foreign folder, a bad manifest, a linked part: refused here
     names = _Names(data)
-    written: list[str] = ["plotly.min.js"]
-    (out / "plotly.min.js").write_text(plotly.offline.get_plotlyjs(), encoding="utf-8")
+    images = {names.image(r): r for ex in data.experiments for r in data.problems[ex]}
+    rels = ["plotly.min.js", "index.html", *names.ex.values(), *names.pr.values(), *images, "failures.html"]
+    targets = {rel: folder.claim(rel) for rel in rels}  # every page checked (no link, not the user's) before any write
+    stage = FsPath(tempfile.mkdtemp(prefix=".planbench-explore-", dir=out))
+    try:
+        (stage / "maps").mkdir()
+        _stage(data, names, images, stage, progress, plotly.offline.get_plotlyjs())
+        for rel in rels:  # renames within one file system: all pages appear, none half-written
+            os.replace(stage / rel, targets[rel])
+    except BaseException:
+        try:
+            folder.abort()
+        except OSError:
+            pass
+        raise
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    folder.finish()
+    return out / "index.html"
+
+
+def _stage(data: ExploreData, names: _Names, images: dict, stage: FsPath, progress, plotly_js: str) -> None:
+    def write(name: str, text: str) -> None:
+        _write_bytes(stage / name, text.encode("utf-8"))
+
+    write("plotly.min.js", plotly_js)
     n_failed = int((~data.runs["valid"]).sum())
     nav = ("<nav><b>" + html.escape(f"planbench explore: {data.path.name} ({len(data.runs)} runs)") + "</b><br>"
            "<a href='index.html'>Overview</a> · "
            + " · ".join(f"<a href='{names.ex[ex]}'>experiment {html.escape(ex)}</a>" for ex in data.experiments)
            + f" · <a href='failures.html'>Failures ({n_failed})</a></nav>")
-
-    def write(name: str, text: str) -> None:
-        (out / name).write_text(text, encoding="utf-8")
-        written.append(name)
+    for rel, ref in images.items():
+        _write_bytes(stage / rel, data.map_image(ref.campaign, ref.grid))
 
     ex_t = tables.experiments_table(data)
     write("index.html", _page("Campaign overview", nav, [
@@ -110,7 +162,7 @@ def export_site(data: ExploreData, out: str | FsPath, progress: Callable[[str], 
             _table_html(v.tables["planners"]), *_figures(v), "<h3>Problems</h3>",
             _table_html(problems, {"problem": [names.problem(r) for r in refs]}, "problems-table")]))
         for ref in refs:
-            pv = problem_view(data, ref, None)
+            pv = problem_view(data, ref, None, image=names.image(ref))
             others = " · ".join(f"<a href='{names.problem(r)}'>{html.escape(r.slug)}</a>" if r != ref else
                                 f"<b>{html.escape(r.slug)}</b>" for r in refs)
             write(names.problem(ref), _page(pv.title, nav, [
@@ -120,8 +172,3 @@ def export_site(data: ExploreData, out: str | FsPath, progress: Callable[[str], 
     t, refs = tables.failures_table(data)
     write("failures.html", _page(f"Failures: {len(t)} runs failed or were rejected by the referee", nav,
                                  [_table_html(t, {"problem": [names.problem(r) for r in refs]}, "failures-table")]))
-    old = json.loads((out / MANIFEST).read_text()) if (out / MANIFEST).is_file() else []
-    for stale in set(old) - set(written):  # pages of problems a store no longer holds
-        (out / stale).unlink(missing_ok=True)
-    (out / MANIFEST).write_text(json.dumps(sorted(written), indent=0))
-    return out / "index.html"

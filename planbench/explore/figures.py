@@ -52,69 +52,130 @@ def _scatter(x, y, **kw) -> dict:
             "y": [None if v is None else float(v) for v in y], **kw}
 
 
-def map_figure(grid, ref: ProblemRef, runs: pd.DataFrame, labels: list[str], shown: set[str] | None,
-               optimum: np.ndarray | None) -> dict:
-    """The map with every planner's best, median and all paths, the best run's smoothed path, start, goal and optimum.
+def lean(pts: np.ndarray) -> np.ndarray:
+    """A polyline without its interior points that lie on the segment between their neighbours: the same drawing with
+    a fraction of the points (a grid path across a 512x512 map is mostly straight runs of cells)."""
+    if len(pts) < 3:
+        return pts
+    d1, d2 = pts[1:-1] - pts[:-2], pts[2:] - pts[1:-1]
+    straight = (np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) <= 1e-9) & ((d1 * d2).sum(axis=1) > 0)
+    return pts[np.concatenate([[True], ~straight, [True]])]
 
-    One legend group per planner, one item per kind; planners not in ``shown`` start hidden (``legendonly``)."""
-    occ = np.asarray(grid.occupied, dtype=np.uint8)
-    h, w = occ.shape
-    data: list[dict] = [{"type": "heatmap", "z": occ.tolist(), "x0": 0.5, "dx": 1, "y0": 0.5, "dy": 1,
-                         "colorscale": [[0, FREE], [1, WALL]], "zmin": 0, "zmax": 1, "showscale": False,
-                         "hoverinfo": "skip", "name": "map", "meta": ["", "map"]}]
+
+def _xy(pts: np.ndarray) -> tuple[list, list]:
+    pts = lean(pts)
+    return pts[:, 0].round(4).tolist(), pts[:, 1].round(4).tolist()
+
+
+PATH_KINDS = ("best", "median", "smoothed")  # one legend group per planner: a click shows or hides all three
+
+
+def focus_box(ref: ProblemRef, paths: list[np.ndarray], shape: tuple[int, int]) -> tuple[list[float], list[float]]:
+    """Axis ranges around the start, goal and every drawn path, with a margin, square enough to read; the whole map
+    when the problem spans most of it."""
+    h, w = shape
+    pts = np.vstack([np.array([[ref.start[0] + 0.5, ref.start[1] + 0.5], [ref.goal[0] + 0.5, ref.goal[1] + 0.5]]),
+                     *[p for p in paths if p is not None and len(p)]])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    side = max(float((hi - lo).max()) * 1.15, 12.0)
+    mid = (lo + hi) / 2
+    x0, y0 = max(0.0, mid[0] - side / 2), max(0.0, mid[1] - side / 2)
+    x1, y1 = min(float(w), mid[0] + side / 2), min(float(h), mid[1] + side / 2)
+    return [round(x0, 3), round(x1, 3)], [round(y1, 3), round(y0, 3)]
+
+
+def visibility(label: str, kind: str, shown: set[str] | None, runs_shown: set[str]) -> bool | str:
+    """A trace's visibility under a view state: a planner's paths and curves follow ``shown``, its every-run trace
+    ``runs_shown`` (so the legend and the URL say the same)."""
+    if kind == "all":
+        return True if label in runs_shown else "legendonly"
+    return True if shown is None or label in shown else "legendonly"
+
+
+def map_figure(grid, ref: ProblemRef, runs: pd.DataFrame, labels: list[str], shown: set[str] | None,
+               optimum: np.ndarray | None, image: str | None = None, runs_shown: set[str] = frozenset()) -> dict:
+    """The map (one PNG, ``image`` a URL or data URI) with every planner's best, median and all paths, the best run's
+    smoothed path, start, goal and optimum, zoomed to the paths (a button shows the whole map).
+
+    One legend group per planner (best, median, smoothed toggle together), its every-run trace on its own;
+    planners not in ``shown`` start hidden (``legendonly``)."""
+    from planbench.explore.mapimage import data_uri, map_png
+
+    h, w = grid.occupied.shape
+    data: list[dict] = []
+    drawn: list[np.ndarray] = []
     col = colours(labels)
     for label in labels:
         g = runs[runs["label"] == label]
         ok = g[g["valid"]]
         if ok.empty:
             continue
-        visible = True if shown is None or label in shown else "legendonly"
+        visible = visibility(label, "best", shown, runs_shown)
         common = dict(legendgroup=label, legendgrouptitle={"text": label}, mode="lines")
         best = ok.sort_values(["length", "seed"], kind="stable").iloc[0]
         pts = path_points(best["path"])
         if pts is not None:
-            data.append(_scatter(pts[:, 0], pts[:, 1], name="best", line=dict(color=col[label], width=3), visible=visible,
-                                 meta=[label, "best"],
-                                 hovertemplate=f"{label} best: length {best['length']:.3f} (seed {best['seed']})<extra></extra>",
-                                 **common))
+            drawn.append(pts)
+            x, y = _xy(pts)
+            data.append(dict(type="scatter", x=x, y=y, name="best", line=dict(color=col[label], width=3), visible=visible,
+                             meta=[label, "best"],
+                             hovertemplate=f"{label} best: length {best['length']:.3f} (seed {best['seed']})<extra></extra>",
+                             **common))
         if len(ok) > 1:
             med = _median_run(ok)
             pts = path_points(med["path"])
             if pts is not None:
-                data.append(_scatter(pts[:, 0], pts[:, 1], name="median", line=dict(color=col[label], width=2, dash="dash"),
-                                     visible=visible, meta=[label, "median"],
-                                     hovertemplate=f"{label} median: length {med['length']:.3f} (seed {med['seed']})<extra></extra>",
-                                     **common))
+                x, y = _xy(pts)
+                data.append(dict(type="scatter", x=x, y=y, name="median", line=dict(color=col[label], width=2, dash="dash"),
+                                 visible=visible, meta=[label, "median"],
+                                 hovertemplate=f"{label} median: length {med['length']:.3f} (seed {med['seed']})<extra></extra>",
+                                 **common))
+        sm = path_points(best.get("smoothed_path"))
+        if sm is not None:
+            x, y = _xy(sm)
+            data.append(dict(type="scatter", x=x, y=y, name="smoothed", visible=visible,
+                             line=dict(color=col[label], width=2, dash="dot"), meta=[label, "smoothed"],
+                             hovertemplate=f"{label} smoothed: length {best['smoothed_length']:.3f}<extra></extra>",
+                             **common))
+        if len(ok) > 1:
             xs: list = []
             ys: list = []
             for p in ok["path"]:
                 pts = path_points(p)
                 if pts is not None:
-                    xs += [*pts[:, 0], None]
-                    ys += [*pts[:, 1], None]
-            data.append(_scatter(xs, ys, name=f"all {len(ok)} runs", opacity=0.35, line=dict(color=col[label], width=1),
-                                 visible="legendonly", meta=[label, "all"], hoverinfo="skip", **common))
-        sm = path_points(best.get("smoothed_path"))
-        if sm is not None:
-            data.append(_scatter(sm[:, 0], sm[:, 1], name="smoothed", visible=visible,
-                                 line=dict(color=col[label], width=2, dash="dot"), meta=[label, "smoothed"],
-                                 hovertemplate=f"{label} smoothed: length {best['smoothed_length']:.3f}<extra></extra>",
-                                 **common))
+                    drawn.append(pts)
+                    x, y = _xy(pts)
+                    xs += [*x, None]
+                    ys += [*y, None]
+            data.append(dict(type="scatter", x=xs, y=ys, name=f"{label}: all {len(ok)} runs", opacity=0.35, mode="lines",
+                             line=dict(color=col[label], width=1), visible=visibility(label, "all", shown, runs_shown),
+                             meta=[label, "all"], hoverinfo="skip", legendgroup=f"{label}\x00all"))
     problem = dict(legendgroup="problem", legendgrouptitle={"text": "problem"})
     if optimum is not None:
-        data.append(_scatter(optimum[:, 0], optimum[:, 1], mode="lines", name=f"optimum ({ref.optimum:.3f})",
-                             line=dict(color="black", width=1.5, dash="longdash"), meta=["", "optimum"], **problem))
+        x, y = _xy(optimum)
+        data.append(dict(type="scatter", x=x, y=y, mode="lines", name=f"optimum ({ref.optimum:.3f})",
+                         line=dict(color="black", width=1.5, dash="longdash"), meta=["", "optimum"], **problem))
     data.append(_scatter([ref.start[0] + 0.5], [ref.start[1] + 0.5], mode="markers", name="start", meta=["", "start"],
                          marker=dict(color="#2ca02c", size=13, symbol="circle", line=dict(color="black", width=1)), **problem))
     data.append(_scatter([ref.goal[0] + 0.5], [ref.goal[1] + 0.5], mode="markers", name="goal", meta=["", "goal"],
                          marker=dict(color="#d62728", size=16, symbol="star", line=dict(color="black", width=1)), **problem))
+    xr, yr = focus_box(ref, drawn + ([optimum] if optimum is not None else []), (h, w))
+    whole = {"xaxis.range": [0, w], "yaxis.range": [h, 0]}
+    paths = {"xaxis.range": xr, "yaxis.range": yr}
+    image = image or data_uri(map_png(grid.occupied))
     layout = {"title": {"text": f"{ref.slug}: {ref.grid} ({w}x{h}, {ref.corner}), {ref.start} -> {ref.goal}"},
-              "xaxis": {"range": [0, w], "constrain": "domain", "showgrid": False, "zeroline": False,
+              "xaxis": {"range": xr, "constrain": "domain", "showgrid": False, "zeroline": False,
                         "title": {"text": "x (column)"}},
-              "yaxis": {"range": [h, 0], "scaleanchor": "x", "scaleratio": 1, "showgrid": False, "zeroline": False,
+              "yaxis": {"range": yr, "scaleanchor": "x", "scaleratio": 1, "showgrid": False, "zeroline": False,
                         "title": {"text": "y (row)"}},
-              "legend": {"groupclick": "toggleitem", "itemsizing": "constant"}, "uirevision": f"{ref.experiment}|{ref.slug}",
-              "height": max(480, min(820, 40 + 12 * h)), "margin": {"l": 50, "r": 10, "t": 50, "b": 40},
+              "images": [{"source": image, "xref": "x", "yref": "y", "x": 0, "y": 0, "sizex": w, "sizey": h,
+                          "xanchor": "left", "yanchor": "top", "sizing": "stretch", "layer": "below", "name": "map"}],
+              "updatemenus": [{"type": "buttons", "direction": "left", "x": 0, "y": 1.0, "xanchor": "left", "yanchor": "bottom",
+                               "showactive": False, "pad": {"b": 4}, "name": "zoom",
+                               "buttons": [{"label": "paths", "method": "relayout", "args": [paths]},
+                                           {"label": "whole map", "method": "relayout", "args": [whole]}]}],
+              "legend": {"groupclick": "togglegroup", "itemsizing": "constant"}, "uirevision": f"{ref.experiment}|{ref.slug}",
+              "height": 720, "margin": {"l": 50, "r": 10, "t": 80, "b": 40},
               "plot_bgcolor": FREE, "template": _template()}
     return {"data": data, "layout": layout}
 

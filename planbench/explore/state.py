@@ -18,6 +18,7 @@ class ViewState:
     experiment: str | None = None
     problem: str | None = None
     planners: tuple[str, ...] | None = None
+    runs: tuple[str, ...] = ()  # planners whose every-run trace is shown on the map (hidden by default)
 
     def query(self) -> str:
         """The URL query of this state ('' for the overview), with only the keys that are set."""
@@ -30,6 +31,8 @@ class ViewState:
             q["problem"] = self.problem
         if self.planners is not None:
             q["planner"] = list(self.planners) or [""]
+        if self.runs:
+            q["runs"] = list(self.runs)
         return "?" + urlencode(q, doseq=True) if q else ""
 
     def with_(self, **changes) -> "ViewState":
@@ -41,10 +44,14 @@ class ViewState:
 
 
 def parse(search: str | None) -> ViewState:
-    """The state a URL query asks for; unknown views fall back to the overview, a problem alone implies its view."""
+    """The state a URL query asks for; unknown views fall back to the overview, a problem alone implies its view.
+    Anything but a string (a hand-made request) is a ValueError."""
+    if search is not None and not isinstance(search, str):
+        raise ValueError(f"a URL query is text, got {type(search).__name__}")
     q = parse_qs((search or "").lstrip("?"), keep_blank_values=True)
     first = lambda k: (q.get(k) or [None])[0] or None  # noqa: E731
     view = first("view") or ("problem" if first("problem") else "experiment" if first("experiment") else "overview")
     planners = q.get("planner")
     shown = tuple(p for p in planners if p) if planners is not None else None
-    return ViewState(view if view in VIEWS else "overview", first("experiment"), first("problem"), shown)
+    runs = tuple(dict.fromkeys(r for r in q.get("runs", []) if r))
+    return ViewState(view if view in VIEWS else "overview", first("experiment"), first("problem"), shown, runs)

@@ -8,6 +8,7 @@ import pandas as pd
 import plotly.graph_objects as go
 
 from planbench.explore import figures, tables
+from planbench.explore.attributes import attribute_figure
 from planbench.explore.data import ExploreData, ProblemRef, optimal_path
 
 
@@ -21,14 +22,18 @@ class ViewContent:
     notes: list[str] = field(default_factory=list)
 
 
-def problem_view(data: ExploreData, ref: ProblemRef, shown: set[str] | None) -> ViewContent:
-    """Map with paths, convergence and runs table of one problem; its paths are read from the store now."""
+def problem_view(data: ExploreData, ref: ProblemRef, shown: set[str] | None, runs_shown: set[str] = frozenset(),
+                 image: str | None = None) -> ViewContent:
+    """Map with paths, convergence, the attribute picker and runs table of one problem; its paths are read from the
+    store now. ``image``: where the browser finds the map's PNG (a data URI when None)."""
     runs = data.problem_runs(ref)
     labels = data.labels(ref.experiment)
     grid = data.grid(ref)
     v = ViewContent(f"{ref.experiment} / {ref.slug}")
-    v.figures.append(("map-graph", figures.map_figure(grid, ref, runs, labels, shown, optimal_path(grid, ref))))
+    v.figures.append(("map-graph", figures.map_figure(grid, ref, runs, labels, shown, optimal_path(grid, ref), image,
+                                                      runs_shown)))
     v.figures.append(("convergence-graph", figures.convergence_figure(runs, labels, shown, ref.optimum)))
+    v.figures.append(("attribute-graph", attribute_figure(runs, labels, figures.colours(labels), across=False)))
     v.tables["runs"] = tables.runs_table(runs)
     v.notes.append(f"optimum {ref.optimum:.4f}; {int(runs['valid'].sum())} of {len(runs)} runs valid")
     return v
@@ -56,5 +61,6 @@ def experiment_view(data: ExploreData, ex: str, link: Callable[[ProblemRef], str
         v.figures.append(("bucket-graph", figures.bucket_figure(buckets, labels)))
     else:
         v.notes.append("by-bucket curves: no problem has a finite optimum")
+    v.figures.append(("attribute-graph", attribute_figure(runs, labels, figures.colours(labels), across=True)))
     v.figures.append(("heatmap-graph", figures.gap_heatmap(runs, refs, labels, link)))
     return v

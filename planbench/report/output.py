@@ -32,6 +32,21 @@ OWNED = re.compile(r"(report\.md|index\.html|figures/[A-Za-z0-9][A-Za-z0-9._-]*\
                    r"tables/[A-Za-z0-9][A-Za-z0-9._-]*\.(csv|tex))")
 
 
+@dataclass(frozen=True)
+class FolderRule:
+    """What a tool's output folder holds: its manifest's name and kind, the shape of the files it owns, its
+    subfolders; the report's and the explorer's export share one folder-handling code under two rules."""
+
+    manifest: str
+    kind: str
+    owned: re.Pattern
+    subfolders: tuple[str, ...]
+    tool: str
+
+
+REPORT = FolderRule(MANIFEST, MANIFEST_KIND, OWNED, SUBFOLDERS, "planbench report")
+
+
 def slug(text: str) -> str:
     """Lower-case ASCII words joined by '-': the readable part of a file name."""
     return re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-")
@@ -88,36 +103,36 @@ def parse_formats(text: str) -> tuple[str, ...]:
     return tuple(p for p in text.replace(",", " ").split() if p)
 
 
-def read_manifest(out: FsPath) -> list[str] | None:
+def read_manifest(out: FsPath, rule: FolderRule = REPORT) -> list[str] | None:
     """The files an earlier report wrote into ``out`` (relative paths), or None when it holds no manifest."""
-    f = out / MANIFEST
+    f = out / rule.manifest
     if not f.is_file():
         return None
     try:
         doc = json.loads(f.read_text(encoding="utf-8"))
         files = doc["files"]
-        if doc.get("kind") != MANIFEST_KIND or not all(isinstance(x, str) for x in files):
+        if doc.get("kind") != rule.kind or not all(isinstance(x, str) for x in files):
             raise ValueError
     except (ValueError, KeyError, TypeError, OSError):
-        raise ReportError(f"{f}: not a planbench report manifest; remove it or choose another folder") from None
-    return [x for x in files if _inside(out, x)]
+        raise ReportError(f"{f}: not a {rule.tool} manifest; remove it or choose another folder") from None
+    return [x for x in files if _inside(out, x, rule)]
 
 
-def _inside(out: FsPath, rel: str) -> bool:
+def _inside(out: FsPath, rel: str, rule: FolderRule = REPORT) -> bool:
     """A manifest entry is believed only for a file of the shape a report writes (a tampered '../x', 'tables/../../x' or
     an entry below another folder is ignored); whether it is a regular file here is checked where it is used."""
-    return bool(OWNED.fullmatch(rel))
+    return bool(rule.owned.fullmatch(rel))
 
 
-def _no_links(root: FsPath) -> None:
+def _no_links(root: FsPath, rule: FolderRule = REPORT) -> None:
     """The report folder's own parts must not be symbolic links: writing or removing through one reaches outside."""
-    for sub in (MANIFEST, *SUBFOLDERS):
+    for sub in (rule.manifest, *rule.subfolders):
         if (root / sub).is_symlink():
-            raise ReportError(f"{root / sub}: is a symbolic link; planbench report never writes or removes through a "
-                              "link (it could reach outside the report folder); remove the link or choose another folder")
-    for sub in SUBFOLDERS:
+            raise ReportError(f"{root / sub}: is a symbolic link; {rule.tool} never writes or removes through a "
+                              "link (it could reach outside its folder); remove the link or choose another folder")
+    for sub in rule.subfolders:
         if (root / sub).exists() and not (root / sub).is_dir():
-            raise ReportError(f"{root / sub}: exists and is not a folder; the report writes its {sub} there")
+            raise ReportError(f"{root / sub}: exists and is not a folder; {rule.tool} writes its {sub} there")
 
 
 @dataclass
@@ -129,24 +144,25 @@ class ReportFolder:
     previous: set[str] = field(default_factory=set)
     written: list[str] = field(default_factory=list)
     stems: dict = field(default_factory=dict)
+    rule: FolderRule = REPORT
 
     @classmethod
-    def open(cls, out: str | FsPath, force: bool = False) -> "ReportFolder":
+    def open(cls, out: str | FsPath, force: bool = False, rule: FolderRule = REPORT) -> "ReportFolder":
         root = FsPath(out)
         if root.exists() and not root.is_dir():
             raise ReportError(f"{root}: exists and is not a folder")
         if root.is_dir():
-            _no_links(root)
-        previous = read_manifest(root) if root.is_dir() else None
+            _no_links(root, rule)
+        previous = read_manifest(root, rule) if root.is_dir() else None
         if previous is None and root.is_dir() and any(root.iterdir()) and not force:
-            raise ReportError(f"{root}: folder is not empty and holds no earlier planbench report "
-                              f"({MANIFEST}); choose a new folder, or pass --force to write beside its files")
+            raise ReportError(f"{root}: folder is not empty and holds no earlier {rule.tool} output "
+                              f"({rule.manifest}); choose a new folder, or pass --force to write beside its files")
         try:
-            for sub in SUBFOLDERS:
+            for sub in rule.subfolders:
                 (root / sub).mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise ReportError(f"{root}: cannot create the report folder ({exc.strerror or exc}); choose one you can write") from None
-        folder = cls(root, force, set(previous or ()))
+            raise ReportError(f"{root}: cannot create the folder ({exc.strerror or exc}); choose one you can write") from None
+        folder = cls(root, force, set(previous or ()), rule=rule)
         folder._write(folder.previous)  # from now on the folder is a report's: a killed report's rerun needs no --force
         return folder
 
@@ -166,10 +182,10 @@ class ReportFolder:
         """The path to write ``rel`` to; refuses to overwrite a file that an earlier report did not write."""
         path = self.root / rel
         if path.is_symlink():
-            raise ReportError(f"{path}: is a symbolic link; planbench report never writes through a link (it could reach "
-                              "outside the report folder); remove it")
+            raise ReportError(f"{path}: is a symbolic link; {self.rule.tool} never writes through a link (it could reach "
+                              "outside its folder); remove it")
         if path.exists() and rel not in self.previous and rel not in self.written and not self.force:
-            raise ReportError(f"{path}: exists and was not written by planbench report; move it or pass --force")
+            raise ReportError(f"{path}: exists and was not written by {self.rule.tool}; move it or pass --force")
         if rel not in self.written:
             self.written.append(rel)
             self._write(set(self.written) | self.previous)
@@ -180,7 +196,7 @@ class ReportFolder:
         removed = []
         for rel in sorted(self.previous - set(self.written)):
             p = self.root / rel
-            if _inside(self.root, rel) and not p.is_symlink() and not p.parent.is_symlink() and p.is_file():
+            if _inside(self.root, rel, self.rule) and not p.is_symlink() and not p.parent.is_symlink() and p.is_file():
                 p.unlink()
                 removed.append(rel)
         self._write(self.written)
@@ -191,13 +207,13 @@ class ReportFolder:
         self._write(set(self.written) | self.previous)
 
     def _write(self, files) -> None:
-        doc = {"kind": MANIFEST_KIND, "note": "files written by `planbench report`; it replaces or removes only these",
+        doc = {"kind": self.rule.kind, "note": f"files written by `{self.rule.tool}`; it replaces or removes only these",
                "files": sorted(files)}
-        fd, tmp = tempfile.mkstemp(prefix=".planbench-report-", suffix=".tmp", dir=self.root)
+        fd, tmp = tempfile.mkstemp(prefix=f".{self.rule.kind}-", suffix=".tmp", dir=self.root)
         try:
             with os.fdopen(fd, "w", encoding="utf-8") as fh:
                 fh.write(json.dumps(doc, indent=1) + "\n")
-            os.replace(tmp, self.root / MANIFEST)  # atomic: a killed report leaves the old manifest or the new one
+            os.replace(tmp, self.root / self.rule.manifest)  # atomic: a killed report leaves the old manifest or the new one
         except BaseException:
             if os.path.exists(tmp):
                 os.unlink(tmp)
