@@ -331,7 +331,7 @@ def test_hand_made_callbacks_are_4xx_and_one_log_line(live, case):
         status, _ = _post(port, "/_dash-update-component", body)
     else:
         status, _ = _callback(port, output, inputs, state)
-    assert status in (204, 400)  # nothing to update, or a bad request; never a server error
+    assert status == 400  # a bad request, never a server error (nor a silent 204)
     lines = _log_lines(err, n)
     assert len(lines) <= 1 and not any("Traceback" in l for l in lines), lines
 
