@@ -191,6 +191,11 @@ def _text(value: Any, what: str) -> str | None:
     return value
 
 
+def reraise(err: Exception) -> None:
+    """Dash's callback error hook: hand the error to the server's one-line handler (Dash alone would also print it)."""
+    raise err
+
+
 class Live:
     """The opened store, read again when a page is (re)loaded after a campaign added runs to it."""
 
@@ -209,7 +214,7 @@ def build_app(data: ExploreData) -> Dash:
     """The Dash app over one opened store (its scripts served from the installed package, never from a CDN)."""
     live = Live(data)
     app = Dash(__name__, title=html_text.escape(f"planbench explore: {data.path.name}"), suppress_callback_exceptions=True,
-               serve_locally=True, update_title=None)
+               serve_locally=True, update_title=None, on_error=reraise)
     install(app.server)
     app.index_string = app.index_string.replace("{%css%}", "{%css%}<style>.layer-below image{image-rendering:pixelated}</style>")
 
