@@ -6,10 +6,19 @@ and ACS with 50 iterations, so its histories are as long as the suite's) runs se
 SQL: ACS's runs under eight more labels (the suite's nine ACO entries) and every map and its runs under 18 more
 names (760 problems, as the suite's two corner rules over its scenario set). Prints the figures; a second argument
 keeps the store (``python benchmarks/explore_scale.py STORE``; an existing STORE is reused).
+
+City scale (``--city``, also run by default after the above): a 512x512 and a 1024x1024 city-like map
+(benchmarks/suite_scale.city_map), 10 problems each, A*, Theta* + shortcut and ACS runs (110 per store, as the
+NewYork_1_512 store of issue 30); prints each view's payload (the bytes the page callback sends) and server time,
+the map PNG served once per map, and the ``--export`` pages' sizes. Targets: a problem view of a 512x512 map at
+most 300 KB and 0.5 s, of a 1024x1024 map at most 600 KB; an exported problem page at most 300 KB plus one image
+per map.
 """
 from __future__ import annotations
 
+import json
 import pathlib
+import shutil
 import sqlite3
 import statistics
 import subprocess
@@ -18,6 +27,9 @@ import tempfile
 import time
 
 OPEN_TARGET_S, VIEW_TARGET_S = 5.0, 0.5
+CITY_TARGET_KB = {512: 300, 1024: 600}
+EXPORT_PAGE_KB = 300
+CITY_PROBLEMS, ACS_RUNS, THETA_COPIES = 10, 5, 4
 ACO_COPIES, MAP_COPIES, VIEWS = 8, 18, 30
 
 SPEC = """
@@ -83,9 +95,131 @@ def build(store: pathlib.Path) -> None:
     db.close()
 
 
+CITY_SPEC = """
+[campaign]
+name = "city-{size}"
+seed = 0
+time_limit = 300
+[[experiments]]
+name = "city"
+runs = 1
+  [[experiments.maps]]
+  scen = "city.scen"
+  name = "city-{size}"
+  [[experiments.planners]]
+  name = "astar"
+  label = "A*"
+  [[experiments.planners]]
+  name = "thetastar"
+  label = "Theta*"
+  smoother = "shortcut"
+  [[experiments.planners]]
+  name = "acs"
+  label = "ACS"
+  runs = {acs_runs}
+  params = {{ ants = 4, iterations = 3 }}
+"""
+
+
+def build_city(folder: pathlib.Path, size: int) -> pathlib.Path:
+    """A city store: CITY_PROBLEMS city-crossing problems on one size x size map, real runs of three planners, plus
+    Theta*'s runs copied under THETA_COPIES more labels (11 runs a problem, as the NewYork_1_512 store)."""
+    import numpy as np
+
+    from planbench import registry
+    from planbench.harness import SerialExecutor, load_spec, run_campaign
+    from suite_scale import city_map
+
+    occ = city_map(size)
+    rows = ["".join("@" if c else "." for c in row) for row in occ]
+    (folder / "city.map").write_text(f"type octile\nheight {size}\nwidth {size}\nmap\n" + "\n".join(rows) + "\n")
+    rng = np.random.default_rng(size)
+    free = np.argwhere(~occ)
+    pairs = []
+    while len(pairs) < CITY_PROBLEMS:  # start and goal apart by at least a third of the map, any corner of it
+        s, g = free[rng.integers(len(free))], free[rng.integers(len(free))]
+        if np.hypot(*(s - g)) >= size / 3:
+            pairs.append(((int(s[1]), int(s[0])), (int(g[1]), int(g[0]))))
+    lines = ["version 1"] + [f"0\tcity.map\t{size}\t{size}\t{s[0]}\t{s[1]}\t{g[0]}\t{g[1]}\t0" for s, g in pairs]
+    (folder / "city.scen").write_text("\n".join(lines) + "\n")
+    spec = folder / "city.toml"
+    spec.write_text(CITY_SPEC.format(size=size, acs_runs=ACS_RUNS))
+    store = folder / f"city-{size}.sqlite"
+    reg = registry()
+    t = time.perf_counter()
+    run_campaign(load_spec(spec, reg), store, SerialExecutor(), reg, quiet=True)
+    db = sqlite3.connect(store)
+    cols = [r[1] for r in db.execute("PRAGMA table_info(runs)")]
+    with db:
+        for i in range(1, THETA_COPIES + 1):
+            sel = ", ".join({"key": f"key || '-t{i}'", "label": f"'Theta* {i}'"}.get(c, c) for c in cols)
+            db.execute(f"INSERT INTO runs ({', '.join(cols)}) SELECT {sel} FROM runs WHERE label = 'Theta*'")
+        db.execute("DELETE FROM current")
+    db.close()
+    print(f"city {size}x{size}: {CITY_PROBLEMS} problems, campaign {time.perf_counter() - t:.1f} s")
+    return store
+
+
+def city(folder: pathlib.Path) -> bool:
+    """Payload and server time of every view of the 512 and 1024 city stores, and their export's sizes."""
+    from planbench.explore.app import build_app, map_url, view_payload
+    from planbench.explore.data import open_store
+    from planbench.explore.export import export_site
+    from planbench.explore.state import ViewState
+
+    ok = True
+    for size in (512, 1024):
+        sub = folder / f"city-{size}"
+        sub.mkdir(exist_ok=True)
+        store = sub / f"city-{size}.sqlite"
+        if not store.is_file():
+            store = build_city(sub, size)
+        data = open_store(store)
+        app = build_app(data)
+        ex = data.experiments[0]
+        view_payload(app, ViewState("problem", ex, data.problems[ex][0].slug).query())  # warm: plugins, oracle
+        sizes, times = [], []
+        for ref in data.problems[ex]:
+            t = time.perf_counter()
+            body = view_payload(app, ViewState("problem", ex, ref.slug).query())
+            times.append(time.perf_counter() - t)
+            sizes.append(len(body))
+        png = app.server.test_client().get(map_url(data.problems[ex][0])).data
+        kb = max(sizes) / 1e3
+        print(f"  problem view {size}x{size}: payload median {statistics.median(sizes) / 1e3:.1f} KB, max {kb:.1f} KB "
+              f"(target <= {CITY_TARGET_KB[size]} KB); server time median {statistics.median(times):.3f} s, "
+              f"max {max(times):.3f} s (target <= {VIEW_TARGET_S} s); map PNG {len(png) / 1e3:.1f} KB once per map")
+        ok &= kb <= CITY_TARGET_KB[size] and (size != 512 or statistics.median(times) <= VIEW_TARGET_S)
+        for name, st in (("overview", ViewState()), ("experiment", ViewState("experiment", ex)),
+                         ("failures", ViewState("failures"))):
+            t = time.perf_counter()
+            body = view_payload(app, st.query())
+            print(f"  {name} view: payload {len(body) / 1e3:.1f} KB, server time {time.perf_counter() - t:.3f} s")
+        site = sub / "site"
+        shutil.rmtree(site, ignore_errors=True)
+        t = time.perf_counter()
+        export_site(data, site)
+        took = time.perf_counter() - t
+        pages = sorted(site.glob("problem-*.html"), key=lambda p: p.stat().st_size)
+        images = list((site / "maps").glob("*.png"))
+        total = sum(p.stat().st_size for p in site.rglob("*") if p.is_file())
+        big = pages[-1].stat().st_size / 1e3
+        print(f"  --export: {took:.1f} s, {total / 1e6:.1f} MB in all (plotly.min.js "
+              f"{(site / 'plotly.min.js').stat().st_size / 1e6:.1f} MB), problem pages median "
+              f"{pages[len(pages) // 2].stat().st_size / 1e3:.1f} KB, max {big:.1f} KB (target <= {EXPORT_PAGE_KB} KB), "
+              f"{len(images)} map image(s) of {sum(p.stat().st_size for p in images) / 1e3:.1f} KB")
+        ok &= big <= EXPORT_PAGE_KB and len(images) == 1
+    return ok
+
+
 def main() -> int:
     tmp = tempfile.TemporaryDirectory()
-    store = pathlib.Path(sys.argv[1]) if len(sys.argv) > 1 else pathlib.Path(tmp.name) / "explore-scale.sqlite"
+    args = [a for a in sys.argv[1:] if a != "--city"]
+    if "--city" in sys.argv:
+        ok = city(pathlib.Path(args[0]) if args else pathlib.Path(tmp.name))
+        print("targets met" if ok else "TARGETS MISSED")
+        return 0 if ok else 1
+    store = pathlib.Path(args[0]) if args else pathlib.Path(tmp.name) / "explore-scale.sqlite"
     if not store.is_file():
         build(store)
     with sqlite3.connect(store) as db:
@@ -134,6 +268,8 @@ def main() -> int:
     proc.terminate()
     proc.wait(timeout=30)
     ok = opened <= OPEN_TARGET_S and statistics.median(times) <= VIEW_TARGET_S
+    print("city scale:")
+    ok &= city(store.parent)
     print("targets met" if ok else "TARGETS MISSED")
     return 0 if ok else 1
 

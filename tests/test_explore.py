@@ -173,8 +173,16 @@ def test_problem_map_draws_every_planner_start_goal_and_optimum(store):
     assert np.sum(np.hypot(np.diff(opt["x"]), np.diff(opt["y"]))) == pytest.approx(ref.optimum, abs=1e-9)
     astar = traces[("A*", "best")]
     assert np.sum(np.hypot(np.diff(astar["x"]), np.diff(astar["y"]))) == pytest.approx(ref.optimum, abs=1e-9)
-    occ = np.asarray(fig["data"][0]["z"])
-    assert occ.shape == (20, 20) and occ.sum() == int(data.grid(ref).occupied.sum())
+    import base64
+    import io
+
+    from PIL import Image
+
+    image = fig["layout"]["images"][0]  # the map is one PNG, a pixel per cell, under the paths
+    png = Image.open(io.BytesIO(base64.b64decode(image["source"].split(",", 1)[1])))
+    occ = np.asarray(png.convert("L")) < 128
+    assert (image["sizex"], image["sizey"]) == (20, 20)
+    assert np.array_equal(occ, data.grid(ref).occupied)
 
 
 def test_url_state_round_trips_and_legend_clicks_update_it():
@@ -187,10 +195,11 @@ def test_url_state_round_trips_and_legend_clicks_update_it():
     assert parse("?view=nonsense") == ViewState()
     fig = {"data": [{"meta": ["", "map"]}, {"meta": ["A*", "best"]}, {"meta": ["A*", "median"]}, {"meta": ["B", "best"]}]}
     st = ViewState("problem", "e", "p")
-    assert planners_after_legend([{"visible": ["legendonly"]}, [1]], fig, st, ["A*", "B"]) == ("B",)
-    assert planners_after_legend([{"visible": ["legendonly"]}, [2]], fig, st, ["A*", "B"]) is None  # a median only
-    assert planners_after_legend([{"visible": [True]}, [1]], fig, st.with_(planners=("B",)), ["A*", "B"]) is None
-    assert planners_after_legend([{"visible": ["legendonly", "legendonly"]}, [1, 3]], fig, st, ["A*", "B"]) == ()
+    after = lambda r, s=st: planners_after_legend(r, fig, s, ["A*", "B"]).planners  # noqa: E731
+    assert after([{"visible": ["legendonly"]}, [1]]) == ("B",)
+    assert after([{"visible": ["legendonly", "legendonly"]}, [1, 2]]) == ("B",)  # a planner's group toggles as one
+    assert after([{"visible": [True]}, [1]], st.with_(planners=("B",))) is None
+    assert after([{"visible": ["legendonly", "legendonly"]}, [1, 3]]) == ()
 
 
 @pytest.mark.parametrize("kind", ["missing", "foreign", "empty file", "no runs"])
@@ -367,15 +376,15 @@ def test_choosing_a_problem_changes_the_map(server, browser):
 
     browser.get(f"{server}?view=problem&experiment=families&problem=rnd-0%230")
     _wait(browser, lambda: (_map_title(browser) or "").startswith("rnd-0#0"), what="rnd-0#0")
-    size = "const l = document.querySelector('#map-graph .js-plotly-plot').layout; return [l.xaxis.range, l.yaxis.range];"
-    assert browser.execute_script(size) == [[0, 20], [20, 0]]  # the 20x20 random map
+    size = "const l = document.querySelector('#map-graph .js-plotly-plot').layout; return [l.images[0].sizex, l.images[0].sizey];"
+    assert browser.execute_script(size) == [20, 20]  # the 20x20 random map
     browser.find_element(By.ID, "problem-select").click()
     option = _wait(browser, lambda: next(o for o in browser.find_elements(By.CSS_SELECTOR, "[role=option]")
                                          if o.find_element(By.TAG_NAME, "input").get_attribute("value") == "maze-0#0"),
                    what="the problem list")
     option.click()
     _wait(browser, lambda: (_map_title(browser) or "").startswith("maze-0#0"), what="the maze's map")
-    assert browser.execute_script(size) == [[0, 21], [21, 0]]  # now the 21x21 maze
+    assert browser.execute_script(size) == [21, 21]  # now the 21x21 maze
     assert "problem=maze-0%230" in browser.current_url
 
 

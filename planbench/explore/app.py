@@ -312,3 +312,16 @@ def build_app(data: ExploreData) -> Dash:
             return no_update if new == st else new.query()
 
     return app
+
+
+def view_payload(app: Dash, search: str) -> bytes:
+    """The bytes a browser receives for the view a URL query asks for (the page callback's response), through the
+    app's own request handling: what the scale benchmark and tests weigh and time."""
+    body = {"output": "..page.children...page-state.data..",
+            "outputs": [{"id": "page", "property": "children"}, {"id": "page-state", "property": "data"}],
+            "inputs": [{"id": "url", "property": "search", "value": search}],
+            "state": [{"id": "page-state", "property": "data", "value": None}], "changedPropIds": ["url.search"]}
+    r = app.server.test_client().post("/_dash-update-component", json=body)
+    if r.status_code != 200:
+        raise RuntimeError(f"view {search!r}: HTTP {r.status_code}")
+    return r.data

@@ -65,6 +65,7 @@ def attribute_figure(runs: pd.DataFrame, labels: list[str], colour: dict[str, st
     """Box plots per planner of every available attribute (the first shown), with menus for the attribute and for
     box or violin. ``across``: one point per problem (the planner's median there), lengths over the optimum."""
     attrs = available(runs)
+    rows = {} if across else runs.groupby("label", sort=False).indices  # each planner's run positions, found once
     data: list[dict] = []
     spans: list[tuple[int, int]] = []
     for k, a in enumerate(attrs):
@@ -72,7 +73,8 @@ def attribute_figure(runs: pd.DataFrame, labels: list[str], colour: dict[str, st
         m = problem_matrix(runs, v, "median") if across else None  # problems x planners: the median on each
         first = len(data)
         for label in labels:
-            ys = v[runs["label"] == label] if m is None else m[label] if label in m else []
+            ys = (v.to_numpy(dtype=float)[rows[label]] if label in rows else []) if m is None else \
+                (m[label].to_numpy(dtype=float) if label in m else [])
             ys = [float(y) for y in ys if np.isfinite(y)]
             data.append({"type": "box", "y": ys, "name": label, "marker": {"color": colour.get(label)},
                          "boxpoints": "all", "jitter": 0.4, "pointpos": 0, "visible": k == 0, "showlegend": False,

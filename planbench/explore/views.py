@@ -30,9 +30,12 @@ def problem_view(data: ExploreData, ref: ProblemRef, shown: set[str] | None, run
     labels = data.labels(ref.experiment)
     grid = data.grid(ref)
     v = ViewContent(f"{ref.experiment} / {ref.slug}")
-    v.figures.append(("map-graph", figures.map_figure(grid, ref, runs, labels, shown, optimal_path(grid, ref), image,
+    # each figure gets only the columns it reads: selecting a planner's rows of 40 columns cost most of a view's time
+    paths = runs[["label", "valid", "length", "seed", "path", "smoothed_path", "smoothed_length"]]
+    v.figures.append(("map-graph", figures.map_figure(grid, ref, paths, labels, shown, optimal_path(grid, ref), image,
                                                       runs_shown)))
-    v.figures.append(("convergence-graph", figures.convergence_figure(runs, labels, shown, ref.optimum)))
+    curves = runs[["label", "history", "history_time", "time_s"]]
+    v.figures.append(("convergence-graph", figures.convergence_figure(curves, labels, shown, ref.optimum)))
     v.figures.append(("attribute-graph", attribute_figure(runs, labels, figures.colours(labels), across=False)))
     v.tables["runs"] = tables.runs_table(runs)
     v.notes.append(f"optimum {ref.optimum:.4f}; {int(runs['valid'].sum())} of {len(runs)} runs valid")
