@@ -381,8 +381,9 @@ def test_browser_map_image_loads_and_the_whole_map_button_zooms_out(server, brow
     xr, yr = browser.execute_script(rng)
     assert xr[1] - xr[0] < SIZE / 4
     ok = _wait(browser, lambda: browser.execute_script(
-        "const i = document.querySelector('#map-graph .layer-below image'); if (!i) return null;"
-        "const im = new Image(); im.src = i.getAttribute('href'); return im.decode().then(() => im.naturalWidth);"),
+        "const i = document.querySelector('#map-graph .imagelayer image'); if (!i) return null;"
+        "const im = new Image(); im.src = i.getAttribute('xlink:href') || i.getAttribute('href');"
+        "return im.decode().then(() => im.naturalWidth);"),
         what="the map image")
     assert ok == SIZE
     button = next(b for b in browser.find_elements(By.CSS_SELECTOR, "#map-graph .updatemenu-button") if "whole map" in b.text)

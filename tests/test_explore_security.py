@@ -343,3 +343,65 @@ def test_garbage_callback_body_is_400(live):
     assert status == 400
     lines = _log_lines(err, n)
     assert len(lines) <= 1 and not any("Traceback" in l for l in lines)
+
+
+# ---------------------------------------------------------------- in Chromium: nothing of the store runs as markup
+
+CHROMIUM = __import__("shutil").which("chromium") or __import__("shutil").which("chromium-browser")
+DRIVER = __import__("shutil").which("chromedriver")
+JS_PWNED = ("return [window.pwned === undefined, document.querySelectorAll('img[src=x], svg[onload]').length + "
+            "[...document.scripts].filter(s => s.text.trim() === 'window.pwned=1').length, document.body.innerText.length];")
+
+
+@pytest.fixture(scope="module")
+def browser():
+    if CHROMIUM is None or DRIVER is None:
+        pytest.skip("Chromium and chromedriver are not installed (.ci/run installs them)")
+    webdriver = pytest.importorskip("selenium.webdriver")
+    from selenium.webdriver.chrome.service import Service
+
+    opts = webdriver.ChromeOptions()
+    for a in ["--headless=new", "--no-sandbox", "--disable-gpu", "--no-first-run", "--window-size=1400,1600",
+              "--proxy-server=127.0.0.1:9", "--allow-file-access-from-files"]:
+        opts.add_argument(a)
+    opts.binary_location = CHROMIUM
+    drv = webdriver.Chrome(service=Service(DRIVER), options=opts)
+    drv.set_page_load_timeout(180)
+    yield drv
+    drv.quit()
+
+
+def _settled(drv, needle: str, timeout: float = 60.0) -> list:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if needle in drv.execute_script("return document.body.innerText"):
+            time.sleep(1.0)  # let every figure draw
+            return drv.execute_script(JS_PWNED)
+        time.sleep(0.2)
+    raise AssertionError(f"page never showed {needle!r}")
+
+
+def test_browser_live_views_show_payloads_as_text(live, browser):
+    from urllib.parse import quote
+
+    kind, port, _ = live
+    base = f"http://127.0.0.1:{port}/"
+    ex = " experiment" + PAYLOADS[kind]
+    data_ex = f"e{ex}"
+    for query, needle in (("", "Maps"), ("?view=failures", "planner raised"),
+                          (f"?view=experiment&experiment={quote(data_ex)}", "Planners across problems"),
+                          (f"?view=problem&experiment={quote(data_ex)}&problem={quote('rnd-0#0 problem' + PAYLOADS[kind])}",
+                           "Runs")):
+        browser.get(base + query)
+        not_run, injected, _ = _settled(browser, needle)
+        assert not_run and injected == 0, query
+
+
+def test_browser_exported_pages_show_payloads_as_text(poisoned, tmp_path, browser):
+    kind, store = poisoned
+    out = tmp_path / "site"
+    assert main(["explore", str(store), "--export", str(out)]) == 0
+    for page in sorted(out.glob("*.html")):
+        browser.get(page.as_uri())
+        not_run, injected, _ = _settled(browser, "planbench explore")
+        assert not_run and injected == 0, page.name

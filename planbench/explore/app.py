@@ -39,7 +39,7 @@ def _table(df: pd.DataFrame, table_id: str, markdown: tuple[str, ...] = (), page
     cols = [{"name": c, "id": c, **({"presentation": "markdown"} if c in markdown else {}),
              "type": "numeric" if pd.api.types.is_numeric_dtype(df[c]) else "text"} for c in df.columns]
     wrap = [{"if": {"column_id": c}, "whiteSpace": "normal", "height": "auto", "minWidth": "240px", "maxWidth": "560px",
-             "overflowWrap": "anywhere"} for c in df.columns if c == "reason"]  # a long reason wraps, never scrolls
+             "wordBreak": "break-all"} for c in df.columns if c == "reason"]  # a long reason wraps, never scrolls
     return dash_table.DataTable(id=table_id, columns=cols, data=df.to_dict("records"), sort_action="native",
                                 filter_action="native", page_size=page_size, sort_mode="multi",
                                 style_table={"overflowX": "auto"}, markdown_options={"link_target": "_self"},
@@ -216,7 +216,7 @@ def build_app(data: ExploreData) -> Dash:
     app = Dash(__name__, title=html_text.escape(f"planbench explore: {data.path.name}"), suppress_callback_exceptions=True,
                serve_locally=True, update_title=None, on_error=reraise)
     install(app.server)
-    app.index_string = app.index_string.replace("{%css%}", "{%css%}<style>.layer-below image{image-rendering:pixelated}</style>")
+    app.index_string = app.index_string.replace("{%css%}", "{%css%}<style>.imagelayer image{image-rendering:pixelated}</style>")
 
     def layout() -> html.Div:
         d = live.refresh()

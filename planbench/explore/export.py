@@ -37,7 +37,7 @@ RULE = FolderRule(MANIFEST, "planbench-explore",
 CSS = """body{font-family:system-ui,sans-serif;max-width:1400px;margin:0 auto;padding:0 16px}
 nav{padding:10px 0;border-bottom:1px solid #ccc}table{border-collapse:collapse;font-size:13px;margin:6px 0 18px}
 th,td{border:1px solid #ddd;padding:3px 8px;text-align:left;overflow-wrap:anywhere}th{background:#f3f3f3}.note{color:#555}
-.layer-below image{image-rendering:pixelated}"""
+.imagelayer image{image-rendering:pixelated}"""
 CLICK = ("document.getElementById('{plot_id}').on('plotly_click',function(d){var u=d.points[0].customdata;"
          "if(u){window.location.href=u;}});")
 
