@@ -292,7 +292,7 @@ def browser():
         opts.add_argument(a)
     opts.binary_location = CHROMIUM
     drv = webdriver.Chrome(service=Service(DRIVER), options=opts)
-    drv.set_page_load_timeout(60)
+    drv.set_page_load_timeout(180)  # a loaded CI machine
     yield drv
     drv.quit()
 

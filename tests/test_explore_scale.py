@@ -265,26 +265,7 @@ def test_export_writes_one_image_per_map_and_small_pages(city, tmp_path):
 
 # ---------------------------------------------------------------- in Chromium
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-DRIVER = shutil.which("chromedriver")
-
-
-@pytest.fixture(scope="module")
-def browser():
-    if CHROMIUM is None or DRIVER is None:
-        pytest.skip("Chromium and chromedriver are not installed (.ci/run installs them)")
-    webdriver = pytest.importorskip("selenium.webdriver")
-    from selenium.webdriver.chrome.service import Service
-
-    opts = webdriver.ChromeOptions()
-    for a in ["--headless=new", "--no-sandbox", "--disable-gpu", "--no-first-run", "--window-size=1400,1600",
-              "--proxy-server=127.0.0.1:9", "--allow-file-access-from-files"]:
-        opts.add_argument(a)
-    opts.binary_location = CHROMIUM
-    drv = webdriver.Chrome(service=Service(DRIVER), options=opts)
-    drv.set_page_load_timeout(60)
-    yield drv
-    drv.quit()
+from test_explore import _click_legend, _wait, browser  # noqa: E402,F401  (the one headless Chromium fixture)
 
 
 @pytest.fixture(scope="module")
@@ -316,21 +297,6 @@ def server(city, tmp_path_factory):
     proc.wait(timeout=30)
 
 
-def _wait(drv, cond, timeout=60.0, what="condition"):
-    import time
-
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        try:
-            v = cond()
-            if v:
-                return v
-        except Exception:  # the page is still being rendered
-            pass
-        time.sleep(0.2)
-    raise AssertionError(f"timed out waiting for {what}")
-
-
 JS_VIS = """const g = document.querySelector('#%s .js-plotly-plot') || document.getElementById('%s');
 return g && g.data ? g.data.map(t => [t.meta ? t.meta[0] : '', t.meta ? t.meta[1] : '', t.visible === undefined ? true : t.visible, t.type]) : null;"""
 
@@ -339,17 +305,7 @@ def _vis(drv, gid="map-graph"):
     return {(l, k): v for l, k, v, _ in drv.execute_script(JS_VIS % (gid, gid)) or []}
 
 
-def _click_legend(drv, label, kind, gid="map-graph"):
-    from selenium.webdriver.common.by import By
-
-    for item in drv.find_elements(By.CSS_SELECTOR, f"#{gid} g.traces"):
-        meta = drv.execute_script("const d = arguments[0].__data__; return d && d[0] && d[0].trace ? d[0].trace.meta : null;", item)
-        if meta == [label, kind]:
-            item.find_element(By.CSS_SELECTOR, "rect.legendtoggle").click()
-            return
-    raise AssertionError(f"no legend item for {label} {kind}")
-
-
+@pytest.mark.slow  # a dozen page loads in Chromium: 50-100 s on a loaded 2-core machine
 def test_browser_legend_click_hides_the_whole_planner_in_both_figures_and_the_url(server, browser):
     url, _ = server
     browser.get(f"{url}?view=problem&experiment=city&problem=city%230")

@@ -53,6 +53,7 @@ PAYLOADS = {"script": "<script>window.pwned=1</script>",
             "img": "<img src=x onerror=\"window.pwned=1\">",
             "svg": "<svg onload=\"window.pwned=1\">"}
 RAW = {"script": "<script>window.pwned", "img": "<img src=x", "svg": "<svg onload"}
+PAYLOADS["all"] = "".join(PAYLOADS[k] for k in sorted(PAYLOADS))  # one store for the live and browser checks
 # Every text field of a store the explorer shows (the JSON columns are data, never shown as text).
 TEXT_FIELDS = ("campaign", "experiment", "map", "grid", "problem", "planner", "label", "smoother", "reason",
                "smoothed_reason", "key")
@@ -107,7 +108,7 @@ def test_export_escapes_every_text_field(poisoned, tmp_path):
     assert len(pages) == 5  # index, failures, one experiment, two problems
     for page in pages:
         text = page.read_text()
-        assert RAW[kind] not in _outside_scripts(text), page.name
+        assert not any(RAW[k] in _outside_scripts(text) for k in RAW if kind in (k, "all")), page.name
         # inside the figures' JSON a payload cannot close the script element
         for body in re.findall(r"<script[^>]*>(.*?)</script>", text, flags=re.S):
             assert "</script" not in body and "<script" not in body.replace("<\\/", "")
@@ -235,8 +236,13 @@ def _serve(store: Path, err_file: Path):
 
 
 @pytest.fixture(scope="module")
-def live(poisoned, tmp_path_factory):
-    kind, store = poisoned
+def poisoned_all(clean_store, tmp_path_factory):
+    return "all", _poison(clean_store, tmp_path_factory.mktemp("poison-all") / "x<script>.sqlite", "all")
+
+
+@pytest.fixture(scope="module")
+def live(poisoned_all, tmp_path_factory):
+    kind, store = poisoned_all
     err = tmp_path_factory.mktemp("live") / "stderr.txt"
     proc, port = _serve(store, err)
     yield kind, port, err
@@ -269,7 +275,7 @@ def test_live_title_is_escaped(live):
     status, body = _get(port, "/")
     assert status == 200
     title = re.search(rb"<title>(.*?)</title>", body, flags=re.S).group(1).decode()
-    assert RAW[kind] not in title and "&lt;" in title
+    assert not any(r in title for r in RAW.values()) and "&lt;" in title
 
 
 @pytest.mark.parametrize("path", ["/_dash-component-suites/../../../../../etc/passwd",
@@ -347,28 +353,9 @@ def test_garbage_callback_body_is_400(live):
 
 # ---------------------------------------------------------------- in Chromium: nothing of the store runs as markup
 
-CHROMIUM = __import__("shutil").which("chromium") or __import__("shutil").which("chromium-browser")
-DRIVER = __import__("shutil").which("chromedriver")
 JS_PWNED = ("return [window.pwned === undefined, document.querySelectorAll('img[src=x], svg[onload]').length + "
             "[...document.scripts].filter(s => s.text.trim() === 'window.pwned=1').length, document.body.innerText.length];")
-
-
-@pytest.fixture(scope="module")
-def browser():
-    if CHROMIUM is None or DRIVER is None:
-        pytest.skip("Chromium and chromedriver are not installed (.ci/run installs them)")
-    webdriver = pytest.importorskip("selenium.webdriver")
-    from selenium.webdriver.chrome.service import Service
-
-    opts = webdriver.ChromeOptions()
-    for a in ["--headless=new", "--no-sandbox", "--disable-gpu", "--no-first-run", "--window-size=1400,1600",
-              "--proxy-server=127.0.0.1:9", "--allow-file-access-from-files"]:
-        opts.add_argument(a)
-    opts.binary_location = CHROMIUM
-    drv = webdriver.Chrome(service=Service(DRIVER), options=opts)
-    drv.set_page_load_timeout(180)
-    yield drv
-    drv.quit()
+from test_explore import browser  # noqa: E402,F401  (the one headless Chromium fixture)
 
 
 def _settled(drv, needle: str, timeout: float = 60.0) -> list:
@@ -381,6 +368,7 @@ def _settled(drv, needle: str, timeout: float = 60.0) -> list:
     raise AssertionError(f"page never showed {needle!r}")
 
 
+@pytest.mark.slow  # a dozen page loads in Chromium: 50-100 s on a loaded 2-core machine
 def test_browser_live_views_show_payloads_as_text(live, browser):
     from urllib.parse import quote
 
@@ -397,8 +385,9 @@ def test_browser_live_views_show_payloads_as_text(live, browser):
         assert not_run and injected == 0, query
 
 
-def test_browser_exported_pages_show_payloads_as_text(poisoned, tmp_path, browser):
-    kind, store = poisoned
+@pytest.mark.slow  # a dozen page loads in Chromium: 50-100 s on a loaded 2-core machine
+def test_browser_exported_pages_show_payloads_as_text(poisoned_all, tmp_path, browser):
+    kind, store = poisoned_all
     out = tmp_path / "site"
     assert main(["explore", str(store), "--export", str(out)]) == 0
     for page in sorted(out.glob("*.html")):
