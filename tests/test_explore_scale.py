@@ -157,7 +157,9 @@ def test_attribute_picker_draws_the_runs_numbers(app_of, city, tmp_path):
     ref = data.problems["city"][0]
     fig = views.problem_view(data, ref, None).figures[2][1]
     names = [b["label"] for b in fig["layout"]["updatemenus"][0]["buttons"]]
-    assert names == ["length", "final length", "time", "turns", "gap"]  # no CPU time or memory recorded here
+    recorded = {c for c in ("cpu_s", "peak_rss_mb") if data.runs[c].notna().any()}  # stores from before i26b: none
+    assert names == ["length", "final length", "time", *(["CPU time"] if "cpu_s" in recorded else []),
+                     *(["memory"] if "peak_rss_mb" in recorded else []), "turns", "gap"]
     kinds = [b["args"][0]["type"] for b in fig["layout"]["updatemenus"][1]["buttons"]]
     assert kinds == ["box", "violin"]
     runs = data.problem_runs(ref)
@@ -183,8 +185,10 @@ def test_attribute_picker_draws_the_runs_numbers(app_of, city, tmp_path):
     store = tmp_path / "cpu.sqlite"
     shutil.copy(city, store)
     with sqlite3.connect(store) as db:
+        have = {r[1] for r in db.execute("PRAGMA table_info(runs)")}
         for c in ("cpu_s", "smooth_cpu_s", "peak_rss_mb"):
-            db.execute(f"ALTER TABLE runs ADD COLUMN {c} REAL")
+            if c not in have:
+                db.execute(f"ALTER TABLE runs ADD COLUMN {c} REAL")
         db.execute("UPDATE runs SET cpu_s = 0.25, smooth_cpu_s = CASE WHEN smoother != '' THEN 0.5 END, peak_rss_mb = 80")
     d2 = open_store(store)
     fig = views.problem_view(d2, d2.problems["city"][0], None).figures[2][1]
