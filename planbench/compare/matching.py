@@ -102,10 +102,31 @@ def final_view(runs: pd.DataFrame) -> tuple[pd.DataFrame, str, str]:
     return out, reference, clock
 
 
+# The run columns compare reads (identity, matching, final-path values, the explorer's path lookup by key): never
+# the paths, histories or info, which are most of a store's bytes. Columns an older store lacks read as missing.
+COLUMNS = ("key", "campaign", "experiment", "map", "grid", "problem", "corner", "start_x", "start_y", "goal_x",
+           "goal_y", "optimum", "continuous_optimum", "planner", "planner_version", "label", "smoother", "seed",
+           "status", "valid", "length", "turns", "time_s", "cpu_s", "expanded", "peak_rss_mb", "smoothed_valid",
+           "smoothed_length", "smoothed_turns", "smoothed_time_s", "smooth_cpu_s")
+
+
+def load_runs(path: FsPath, campaign: str | None = None) -> pd.DataFrame:
+    """planbench.harness.results.load_runs (the runs the campaigns' latest specs ask for, in spec order), reading
+    only COLUMNS."""
+    from planbench.harness.results import load_runs as load_all_columns
+    from planbench.harness.store import Store
+
+    with Store(path, create=False) as store:
+        have = {r[1] for r in store.db.execute("PRAGMA table_info(runs)")}
+    if not have:
+        return load_all_columns(path, campaign)  # no runs table: its own one-line error
+    cols = [c for c in COLUMNS if c in have]
+    return load_all_columns(path, campaign, columns=cols)
+
+
 def load_side(path: str | FsPath, campaign: str | None = None) -> Side:
     """A store's current runs (every campaign, or one), each with its problem identity and final-path values."""
     from planbench.harness.provenance import sessions as recorded_sessions
-    from planbench.harness.results import load_runs
     from planbench.harness.store import Store
 
     path = FsPath(path)

@@ -41,9 +41,30 @@ class PairedShift:
 
 def walsh_averages(d: np.ndarray) -> np.ndarray:
     """All (d_i + d_j) / 2 for i <= j, sorted."""
+    return np.sort(_walsh(d))
+
+
+def _walsh(d: np.ndarray) -> np.ndarray:
+    """The Walsh averages unsorted, row by row: no n^2 index arrays (a 6,000-problem store has 18 million)."""
     d = np.asarray(d, dtype=float)
-    i, j = np.triu_indices(len(d))
-    return np.sort((d[i] + d[j]) / 2.0)
+    return np.concatenate([(d[i] + d[i:]) / 2.0 for i in range(len(d))]) if len(d) else np.zeros(0)
+
+
+def walsh_order(d: np.ndarray, ks: list[int]) -> dict[int, float]:
+    """The Walsh averages' order statistics at 0-based ranks ``ks``: over distinct values with multiplicities when
+    differences repeat (paths of a deterministic planner: few distinct changes), else by in-place selection."""
+    d = np.asarray(d, dtype=float)
+    u, c = np.unique(d, return_counts=True)
+    if 2 * len(u) <= len(d):
+        i, j = np.triu_indices(len(u))
+        w = (u[i] + u[j]) / 2.0
+        weight = np.where(i == j, c[i] * (c[i] + 1) // 2, c[i] * c[j])
+        order = np.argsort(w, kind="stable")
+        ends = np.cumsum(weight[order])  # rank r (0-based) falls in the first value whose cumulative count > r
+        return {k: float(w[order[np.searchsorted(ends, k, side="right")]]) for k in set(ks)}
+    w = _walsh(d)
+    w.partition(sorted(set(ks)))
+    return {k: float(w[k]) for k in set(ks)}
 
 
 def signed_rank_null(n: int) -> np.ndarray:
@@ -77,22 +98,30 @@ def hodges_lehmann(d, confidence: float = 0.95) -> tuple[float, float, float, st
     d = np.asarray(d, dtype=float)
     if len(d) == 0:
         return (math.nan, math.nan, math.nan, "")
-    w = walsh_averages(d)
+    m = len(d) * (len(d) + 1) // 2
     c, method = interval_depth(len(d), confidence)
+    mid = [(m - 1) // 2, m // 2]  # the median: the middle one, or the mean of the middle two (as np.median)
+    q = walsh_order(d, mid + ([c - 1, m - c] if c else []))
+    est = (q[mid[0]] + q[mid[1]]) / 2.0
     if c == 0:
-        return (float(np.median(w)), -math.inf, math.inf, method)
-    return (float(np.median(w)), float(w[c - 1]), float(w[len(w) - c]), method)
+        return (est, -math.inf, math.inf, method)
+    return (est, q[c - 1], q[m - c], method)
 
 
 def paired_shift(d, confidence: float = 0.95) -> PairedShift:
     """The signed-rank test of new - base differences (scipy's, zeros dropped) with the Hodges-Lehmann shift."""
-    from planbench.report.suite_stats import signed_ranks, wilcoxon
+    from scipy.stats import rankdata
+
+    from planbench.report.suite_stats import SignedRanks, wilcoxon
 
     d = np.asarray(d, dtype=float)
     d = d[np.isfinite(d)]
-    ranks = signed_ranks(d)
-    w, p = wilcoxon(d, ranks) if len(d) else (math.nan, math.nan)
     est, lo, hi, method = hodges_lehmann(d, confidence)
+    nz = d[d != 0]  # the reports' signed ranks, without their own O(n^2) shift estimate (we have ours)
+    r = rankdata(np.abs(nz)) if len(nz) else np.zeros(0)
+    signed = np.sort(np.sign(nz) * r)
+    ranks = SignedRanks(len(nz), float(r[nz > 0].sum()), float(r[nz < 0].sum()), est, tuple(signed.tolist()))
+    w, p = wilcoxon(d, ranks) if len(d) else (math.nan, math.nan)
     return PairedShift(len(d), ranks.n, ranks.r_plus, ranks.r_minus, float(w), float(p), est, lo, hi, method)
 
 

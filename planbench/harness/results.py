@@ -5,6 +5,7 @@ import functools
 import json
 import sqlite3
 from pathlib import Path as FsPath
+from typing import Sequence
 
 import numpy as np
 import pandas as pd
@@ -24,14 +25,15 @@ AGG_COLUMNS = ["experiment", "map", "planner", "label", "runs", "success_rate", 
 PROBLEM_KEY = ["grid", "corner", "start_x", "start_y", "goal_x", "goal_y"]
 
 
-def load_runs(path: str | FsPath, campaign: str | None = None) -> pd.DataFrame:
-    """One row per run the campaign's latest spec asks for, in spec order (tidy); JSON columns stay strings."""
+def load_runs(path: str | FsPath, campaign: str | None = None, columns: Sequence[str] | None = None) -> pd.DataFrame:
+    """One row per run the campaign's latest spec asks for, in spec order (tidy); JSON columns stay strings.
+    ``columns``: only these (existing) run columns, e.g. without the paths and histories."""
     store = Store(path, create=False)
     try:
         # Only the runs the campaign's latest spec asks for, in the spec's order (`current` is written in
         # task order; the runs table is in the order runs finished, which differs between executors).
         # Stores from before `current` existed: all runs, as stored.
-        q = ("SELECT r.* FROM runs r LEFT JOIN current c ON c.campaign = r.campaign AND c.experiment = r.experiment "
+        q = ("SELECT " + (", ".join(f"r.{c}" for c in columns) if columns else "r.*") + " FROM runs r LEFT JOIN current c ON c.campaign = r.campaign AND c.experiment = r.experiment "
              "AND c.key = r.key WHERE (c.key IS NOT NULL OR NOT EXISTS (SELECT 1 FROM current o WHERE o.campaign = r.campaign))"
              + (" AND r.campaign = ?" if campaign else "") + " ORDER BY r.campaign, c.rowid, r.rowid")
         df = pd.read_sql_query(q, store.db, params=(campaign,) if campaign else None)
