@@ -170,6 +170,7 @@ class Pair:
 class Matching:
     pairs: list[Pair]
     notes: list[str]  # entries or experiments on one side only
+    caveats: list[str] = field(default_factory=list)  # what was matched though it may not be meant to be
 
 
 def _names(items, most: int = 5) -> str:
@@ -232,6 +233,11 @@ def match(base: Side, new: Side, metrics: list[str], experiment: str | None = No
           planners: tuple[str, ...] = ()) -> Matching:
     """Every (experiment, entry) both stores hold, with its matched problems; the rest is listed in ``notes``."""
     notes: list[str] = []
+    caveats: list[str] = []
+    camps_b, camps_n = list(dict.fromkeys(base.runs["campaign"])), list(dict.fromkeys(new.runs["campaign"]))
+    if set(camps_b) != set(camps_n):
+        caveats.append(f"the stores hold different campaigns (base {_names(camps_b)}, new {_names(camps_n)}): "
+                     "experiments are matched by name")
     exps_b, exps_n = list(dict.fromkeys(base.runs["experiment"])), list(dict.fromkeys(new.runs["experiment"]))
     if experiment is not None:
         if experiment not in exps_b or experiment not in exps_n:
@@ -264,11 +270,13 @@ def match(base: Side, new: Side, metrics: list[str], experiment: str | None = No
             base.runs.loc[base.runs["label"] == x.base_label, "planner"].iloc[0] == p for x in pairs)]
         if missing:
             raise StoreError(f"--planner {missing[0]!r}: no entry of that label or planner in both stores")
-    return Matching(pairs, notes)
+    return Matching(pairs, notes, caveats)
 
 
 def match_entries(side: Side, a: str, b: str, metrics: list[str], experiment: str | None = None) -> Matching:
     """Two entries of one store, A as the base and B as the new, in every experiment (or one) holding both."""
+    if a == b:
+        raise StoreError(f"--a and --b both name {a!r}: an entry compared with itself cannot change; name two entries")
     runs = side.runs
     exps = [e for e in dict.fromkeys(runs["experiment"]) if experiment in (None, e)]
     if experiment is not None and not exps:

@@ -141,9 +141,9 @@ def terminal(results: list[MetricResult], matching: Matching, base: Side, new: S
     notes = matching.notes + [f"{p.experiment} {p.base_label}: {n}" for p in matching.pairs for n in p.notes]
     versions = [f"{p.experiment} {p.base_label}: planner version {p.base_version} -> {p.new_version}"
                 for p in matching.pairs if p.base_version != p.new_version]
-    if versions or notes:
+    if versions or notes or matching.caveats:
         out.append("")
-        out += versions + [f"not matched: {n}" for n in notes]
+        out += matching.caveats + versions + [f"not matched: {n}" for n in notes]
     if _times_compared(results):
         out += ["", "where the times were measured:"] + provenance_lines(base, new)
     return "\n".join(out)
@@ -154,7 +154,7 @@ def markdown(results: list[MetricResult], matching: Matching, base: Side, new: S
     out = [f"**{verdict_line(results)}**", "", "| " + " | ".join(HEAD) + " |", "|" + "---|" * len(HEAD)]
     out += ["| " + " | ".join(c.replace("|", "/") for c in r) + " |" for r in rows(results)]
     unmatched = len(matching.notes) + sum(len(p.notes) for p in matching.pairs)
-    tail = []
+    tail = list(matching.caveats)
     if unmatched:
         tail.append(f"{unmatched} things not matched (see `planbench compare` in a terminal)")
     if _times_compared(results) and any(l.startswith("WARNING") for l in provenance_lines(base, new)):
