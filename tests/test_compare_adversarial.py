@@ -13,7 +13,7 @@ from planbench.cli import main
 from planbench.compare import matching
 from planbench.compare.matching import available_metrics, load_side, match
 from planbench.compare.output import to_csv
-from planbench.compare.stats import hodges_lehmann, walsh_averages, walsh_order
+from planbench.compare.stats import hodges_lehmann, walsh_averages
 from planbench.compare.synthetic import SynthRun, SynthSpec, build_store
 from planbench.compare.verdicts import compare_matching
 from planbench.report.stats import holm
@@ -78,6 +78,8 @@ def test_load_side_skips_paths_and_histories_with_equal_results(tmp_path, monkey
 
 @pytest.mark.parametrize("seed", range(4))
 def test_walsh_order_statistics_equal_the_sorted_walsh_averages(seed):
+    from planbench.compare.stats import walsh_order
+
     rng = np.random.default_rng(seed)
     for d in (rng.normal(size=37), rng.integers(-3, 4, size=41).astype(float), np.r_[np.zeros(20), rng.normal(size=3)]):
         w = walsh_averages(d)
