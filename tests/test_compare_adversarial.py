@@ -46,6 +46,12 @@ def test_an_entry_against_itself_is_refused(base, capsys):
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and "both name 'A*'" in err
 
 
+def test_the_same_store_twice_is_no_change_and_said_so(base, capsys):
+    code, out, _ = _compare(capsys, base, base, "--fail-on-regression")
+    assert code == 0 and out.startswith("planbench compare: no significant change (10 tests, 2 entries)")
+    assert f"base and new are the same store ({base}): every difference is zero" in out
+
+
 def test_different_campaigns_are_matched_by_experiment_and_said_so(base, tmp_path, capsys):
     other = _store(tmp_path, "other", lambda l, i, s: SynthRun(12.0 + i, 0.001 * (1 + i)), campaign="other")
     code, out, _ = _compare(capsys, base, other, "--metric", "final_length")

@@ -142,12 +142,15 @@ def load_side(path: str | FsPath, campaign: str | None = None) -> Side:
     many = len(camps) > 1
     runs["experiment"] = (runs["campaign"] + "/" + runs["experiment"]) if many else runs["experiment"]
     raw_ex = runs["experiment"].str.split("/", n=1).str[-1] if many else runs["experiment"]
-    map_hash = [hashes.get((c, g), f"unstored:{g}") for c, g in zip(runs["campaign"], runs["grid"])]
-    robot = [robots[c].get(e, "r=0") for c, e in zip(runs["campaign"], raw_ex)]
+    camp = runs["campaign"].astype(str) + "\x1f"  # vectorised lookups: a 36,000-run store has as many rows
+    map_hash = (camp + runs["grid"].astype(str)).map({f"{c}\x1f{g}": v for (c, g), v in hashes.items()})
+    map_hash = map_hash.fillna("unstored:" + runs["grid"].astype(str))
+    robot = (camp + raw_ex.astype(str)).map({f"{c}\x1f{e}": v for c, r in robots.items() for e, v in r.items()})
+    robot = robot.fillna("r=0")
     runs["map_hash"] = map_hash
-    runs["identity"] = (pd.Series(map_hash, index=runs.index) + "|" + runs["corner"].astype(str) + "|"
+    runs["identity"] = (map_hash + "|" + runs["corner"].astype(str) + "|"
                         + runs["start_x"].astype(str) + "," + runs["start_y"].astype(str) + "|"
-                        + runs["goal_x"].astype(str) + "," + runs["goal_y"].astype(str) + "|" + pd.Series(robot, index=runs.index))
+                        + runs["goal_x"].astype(str) + "," + runs["goal_y"].astype(str) + "|" + robot)
     runs["problem"] = runs["problem"].fillna(runs["map"])
     values, reference, clock = final_view(runs)
     return Side(path, pd.concat([runs, values.add_prefix(VALUE)], axis=1), sessions, reference, clock)
@@ -234,6 +237,8 @@ def match(base: Side, new: Side, metrics: list[str], experiment: str | None = No
     """Every (experiment, entry) both stores hold, with its matched problems; the rest is listed in ``notes``."""
     notes: list[str] = []
     caveats: list[str] = []
+    if base.path.resolve() == new.path.resolve():
+        caveats.append(f"base and new are the same store ({base.path}): every difference is zero")
     camps_b, camps_n = list(dict.fromkeys(base.runs["campaign"])), list(dict.fromkeys(new.runs["campaign"]))
     if set(camps_b) != set(camps_n):
         caveats.append(f"the stores hold different campaigns (base {_names(camps_b)}, new {_names(camps_n)}): "
