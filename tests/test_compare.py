@@ -240,7 +240,7 @@ def test_what_is_on_one_side_only_is_listed(stores, tmp_path, capsys):
     (["A.sqlite"], "one store with both --a LABEL and --b LABEL"),
     (["A.sqlite", "B.sqlite", "--a", "x"], "give two stores"),
     (["V1", "V2", "--metric", "colour"], "--metric 'colour' is not one of"),
-    (["V1", "V2", "--metric", "memory"], "--metric 'memory': the stores do not record it"),
+    (["V1", "V2", "--metric", "expanded"], "--metric 'expanded': the stores do not record it"),
     (["V1", "V2", "--experiment", "nope"], "--experiment 'nope': the base store has no such experiment"),
     (["V1", "V2", "--planner", "nope"], "--planner 'nope'"),
     (["V1", "missing.sqlite"], "no such result store"),
@@ -303,8 +303,10 @@ def _with_columns(src: Path, dst: Path, cpu: float, rss: float, expanded: int) -
     """A copy of a store with the columns newer stores record (CPU seconds, peak memory, expansions, continuous optimum)."""
     dst.write_bytes(src.read_bytes())
     with sqlite3.connect(dst) as db:
+        have = {r[1] for r in db.execute("PRAGMA table_info(runs)")}  # stores written since record some already
         for col in ("cpu_s REAL", "smooth_cpu_s REAL", "peak_rss_mb REAL", "expanded INTEGER", "continuous_optimum REAL"):
-            db.execute(f"ALTER TABLE runs ADD COLUMN {col}")
+            if col.split()[0] not in have:
+                db.execute(f"ALTER TABLE runs ADD COLUMN {col}")
         db.execute("UPDATE runs SET cpu_s = ?, smooth_cpu_s = 5.0, peak_rss_mb = ? + start_x, expanded = ? + goal_x, "
                    "continuous_optimum = optimum * 0.9", (cpu, rss, expanded))
     return dst
@@ -323,7 +325,13 @@ def test_newer_columns_are_used_when_both_stores_have_them(stores, tmp_path, cap
     code, out = _compare(capsys, base, new)
     assert "gap to the continuous optimum" in out and "the final path's CPU time in ms" in out
     # one side without them: they are left out, and the gap falls back to the grid optimum
-    code, out = _compare(capsys, base, stores["v2"], "--csv")
+    older = tmp_path / "older.sqlite"
+    older.write_bytes(stores["v2"].read_bytes())
+    with sqlite3.connect(older) as db:
+        have = {r[1] for r in db.execute("PRAGMA table_info(runs)")}
+        cols = [c for c in ("cpu_s", "smooth_cpu_s", "peak_rss_mb", "expanded", "continuous_optimum") if c in have]
+        db.execute("UPDATE runs SET " + ", ".join(f"{c} = NULL" for c in cols))
+    code, out = _compare(capsys, base, older, "--csv")
     assert set(_rows(out)) == {"final_length", "gap", "success", "turns", "cpu_time"}
 
 
