@@ -102,10 +102,31 @@ def final_view(runs: pd.DataFrame) -> tuple[pd.DataFrame, str, str]:
     return out, reference, clock
 
 
+# The run columns compare reads (identity, matching, final-path values, the explorer's path lookup by key): never
+# the paths, histories or info, which are most of a store's bytes. Columns an older store lacks read as missing.
+COLUMNS = ("key", "campaign", "experiment", "map", "grid", "problem", "corner", "start_x", "start_y", "goal_x",
+           "goal_y", "optimum", "continuous_optimum", "planner", "planner_version", "label", "smoother", "seed",
+           "status", "valid", "length", "turns", "time_s", "cpu_s", "expanded", "peak_rss_mb", "smoothed_valid",
+           "smoothed_length", "smoothed_turns", "smoothed_time_s", "smooth_cpu_s")
+
+
+def load_runs(path: FsPath, campaign: str | None = None) -> pd.DataFrame:
+    """planbench.harness.results.load_runs (the runs the campaigns' latest specs ask for, in spec order), reading
+    only COLUMNS."""
+    from planbench.harness.results import load_runs as load_all_columns
+    from planbench.harness.store import Store
+
+    with Store(path, create=False) as store:
+        have = {r[1] for r in store.db.execute("PRAGMA table_info(runs)")}
+    if not have:
+        return load_all_columns(path, campaign)  # no runs table: its own one-line error
+    cols = [c for c in COLUMNS if c in have]
+    return load_all_columns(path, campaign, columns=cols)
+
+
 def load_side(path: str | FsPath, campaign: str | None = None) -> Side:
     """A store's current runs (every campaign, or one), each with its problem identity and final-path values."""
     from planbench.harness.provenance import sessions as recorded_sessions
-    from planbench.harness.results import load_runs
     from planbench.harness.store import Store
 
     path = FsPath(path)
@@ -121,12 +142,15 @@ def load_side(path: str | FsPath, campaign: str | None = None) -> Side:
     many = len(camps) > 1
     runs["experiment"] = (runs["campaign"] + "/" + runs["experiment"]) if many else runs["experiment"]
     raw_ex = runs["experiment"].str.split("/", n=1).str[-1] if many else runs["experiment"]
-    map_hash = [hashes.get((c, g), f"unstored:{g}") for c, g in zip(runs["campaign"], runs["grid"])]
-    robot = [robots[c].get(e, "r=0") for c, e in zip(runs["campaign"], raw_ex)]
+    camp = runs["campaign"].astype(str) + "\x1f"  # vectorised lookups: a 36,000-run store has as many rows
+    map_hash = (camp + runs["grid"].astype(str)).map({f"{c}\x1f{g}": v for (c, g), v in hashes.items()})
+    map_hash = map_hash.fillna("unstored:" + runs["grid"].astype(str))
+    robot = (camp + raw_ex.astype(str)).map({f"{c}\x1f{e}": v for c, r in robots.items() for e, v in r.items()})
+    robot = robot.fillna("r=0")
     runs["map_hash"] = map_hash
-    runs["identity"] = (pd.Series(map_hash, index=runs.index) + "|" + runs["corner"].astype(str) + "|"
+    runs["identity"] = (map_hash + "|" + runs["corner"].astype(str) + "|"
                         + runs["start_x"].astype(str) + "," + runs["start_y"].astype(str) + "|"
-                        + runs["goal_x"].astype(str) + "," + runs["goal_y"].astype(str) + "|" + pd.Series(robot, index=runs.index))
+                        + runs["goal_x"].astype(str) + "," + runs["goal_y"].astype(str) + "|" + robot)
     runs["problem"] = runs["problem"].fillna(runs["map"])
     values, reference, clock = final_view(runs)
     return Side(path, pd.concat([runs, values.add_prefix(VALUE)], axis=1), sessions, reference, clock)
@@ -149,6 +173,7 @@ class Pair:
 class Matching:
     pairs: list[Pair]
     notes: list[str]  # entries or experiments on one side only
+    caveats: list[str] = field(default_factory=list)  # what was matched though it may not be meant to be
 
 
 def _names(items, most: int = 5) -> str:
@@ -211,6 +236,13 @@ def match(base: Side, new: Side, metrics: list[str], experiment: str | None = No
           planners: tuple[str, ...] = ()) -> Matching:
     """Every (experiment, entry) both stores hold, with its matched problems; the rest is listed in ``notes``."""
     notes: list[str] = []
+    caveats: list[str] = []
+    if base.path.resolve() == new.path.resolve():
+        caveats.append(f"base and new are the same store ({base.path}): every difference is zero")
+    camps_b, camps_n = list(dict.fromkeys(base.runs["campaign"])), list(dict.fromkeys(new.runs["campaign"]))
+    if set(camps_b) != set(camps_n):
+        caveats.append(f"the stores hold different campaigns (base {_names(camps_b)}, new {_names(camps_n)}): "
+                     "experiments are matched by name")
     exps_b, exps_n = list(dict.fromkeys(base.runs["experiment"])), list(dict.fromkeys(new.runs["experiment"]))
     if experiment is not None:
         if experiment not in exps_b or experiment not in exps_n:
@@ -243,11 +275,13 @@ def match(base: Side, new: Side, metrics: list[str], experiment: str | None = No
             base.runs.loc[base.runs["label"] == x.base_label, "planner"].iloc[0] == p for x in pairs)]
         if missing:
             raise StoreError(f"--planner {missing[0]!r}: no entry of that label or planner in both stores")
-    return Matching(pairs, notes)
+    return Matching(pairs, notes, caveats)
 
 
 def match_entries(side: Side, a: str, b: str, metrics: list[str], experiment: str | None = None) -> Matching:
     """Two entries of one store, A as the base and B as the new, in every experiment (or one) holding both."""
+    if a == b:
+        raise StoreError(f"--a and --b both name {a!r}: an entry compared with itself cannot change; name two entries")
     runs = side.runs
     exps = [e for e in dict.fromkeys(runs["experiment"]) if experiment in (None, e)]
     if experiment is not None and not exps:
