@@ -180,8 +180,14 @@ def build_compare_app(data: CompareData):
     from dash import Dash, Input, Output, State, dash_table, dcc, html
     from dash.exceptions import PreventUpdate
 
-    app = Dash(__name__, title=f"planbench explore: {data.base.path.name} vs {data.new.path.name}",
-               suppress_callback_exceptions=True, serve_locally=True, update_title=None)
+    import html as html_text
+
+    from planbench.explore.app import reraise
+    from planbench.explore.guard import install
+
+    app = Dash(__name__, title=html_text.escape(f"planbench explore: {data.base.path.name} vs {data.new.path.name}"),
+               suppress_callback_exceptions=True, serve_locally=True, update_title=None, on_error=reraise)
+    install(app.server)  # the same 4xx-and-one-line rule as the single-store explorer
     table = results_table(data)
     app.layout = html.Div([
         dcc.Location(id="url", refresh=False),
