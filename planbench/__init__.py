@@ -42,7 +42,7 @@ _LAZY: dict[str, str] = {
     # campaigns, reports and export pull in pandas, SQLite and matplotlib
     "load_spec": "planbench.harness", "run_campaign": "planbench.harness", "make_executor": "planbench.harness",
     "load_runs": "planbench.harness", "aggregate_table": "planbench.harness", "build_report": "planbench.report",
-    "write_ompl_logs": "planbench.export_ompl", "check_planner": "planbench.testing",
+    "write_ompl_logs": "planbench.export_ompl", "check_planner": "planbench.testing", "check_smoother": "planbench.testing",
     "tune_spec": "planbench.tune", "read_tuned": "planbench.tune",
 }
 

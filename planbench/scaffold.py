@@ -111,19 +111,24 @@ class $cls(pb.Planner):
         """Nothing to compile (the harness calls this once per worker before timing)."""
 
     def prepare(self, grid: pb.GridMap) -> None:
-        """Per-map set-up, off the clock: the harness calls it once per map and worker before any run on it starts
-        timing. Here: every cell's legal moves; a wrapper of another library would build that library's grid."""
+        """Per-map set-up, off the clock: the harness calls it with ``problem.free_map`` (the map as the robot sees it)
+        once per map and worker before any run on it starts timing. Here: every cell's legal moves for the robot;
+        a wrapper of another library would build that library's grid."""
         moves = {(x, y): grid.neighbours(x, y) for y in range(grid.height) for x in range(grid.width) if grid.is_free(x, y)}
         self._moves[id(grid)] = (grid, moves)  # the grid is kept too, so its id is not reused meanwhile
 
     def plan(self, problem: pb.Problem, *, seed: int = 0, budget: float | None = None) -> pb.PlanResult:
         t0, deadline = time.perf_counter(), pb.Deadline(budget)  # the budget on the run's clock (CPU s by default)
         rng = np.random.default_rng(seed)  # every random number comes from the seed: same seed, same path
-        p, grid = self.params, problem.map
+        # Plan on the map as the robot sees it: free space shrunk by problem.robot_radius (the bare map for a point).
+        p, grid = self.params, problem.free_map
         if id(grid) not in self._moves:  # not prepared (e.g. `planbench plan`): do it now, on the clock
             self.prepare(grid)
         moves = self._moves[id(grid)][1]
         start, goal = problem.start, problem.goal
+        if start not in moves or goal not in moves:
+            return pb.PlanResult(None, "failed", history=[math.nan], time_s=time.perf_counter() - t0,
+                                 info={"reason": f"the robot (radius {problem.robot_radius:g}) does not fit at the start or goal"})
         g = {start: 0.0}
         parent: dict[tuple[int, int], tuple[int, int] | None] = {start: None}
         heap = [(p.weight * _octile(start, goal), 0.0, start)]
@@ -139,7 +144,7 @@ class $cls(pb.Planner):
             if expanded > p.max_expansions:
                 return pb.PlanResult(None, "failed", history=[math.nan], iterations=expanded,
                                      time_s=time.perf_counter() - t0, info={"reason": "max_expansions reached"})
-            for nxt in moves[cell]:  # legal moves under the map's corner rule (from prepare)
+            for nxt in moves[cell]:  # the robot's legal moves under the map's corner rule (from prepare)
                 cost = g[cell] + math.hypot(nxt[0] - cell[0], nxt[1] - cell[1])
                 if cost < g.get(nxt, math.inf) - 1e-12:
                     g[nxt] = cost
@@ -211,10 +216,12 @@ Rules the checks enforce (`planbench.testing.check_planner`):
 - parameters live on the frozen `Params` dataclass; planbench refuses unknown and ill-typed ones for you,
   and `__post_init__` refuses values outside their domain;
 - an unreachable goal returns `PlanResult(None, "failed")`, never an exception;
+- plan on `problem.free_map`, the map as the robot sees it (free space shrunk by `problem.robot_radius`;
+  the bare `problem.map` only for a point robot): the referee holds every path to the robot's disc;
 - `budget` (seconds) is honoured: check `pb.Deadline(budget).expired()` between iterations (CPU seconds of
   the planner's process unless the experiment counts wall-clock seconds);
-- per-map set-up (a distance field, another library's grid) goes in `prepare(grid)`: the harness calls it once
-  per map and worker before any run's clock starts, so it is not counted in `time_s`; keep what it builds keyed
+- per-map set-up (a distance field, another library's grid) goes in `prepare(grid)`: the harness calls it with
+  `problem.free_map` once per map and worker before any run's clock starts, so it is not counted in `time_s`; keep what it builds keyed
   by the map (several maps may be prepared before the first plan) and let `plan()` work without it;
 - every path you return must pass the referee (start, goal, legal moves, no obstacle): return grid
   paths with `Path.from_cells(cells)`; claim headings or a turning radius only when you mean them.

@@ -4,7 +4,9 @@
 on: every returned path passes the referee, ``prepare(grid)`` for several maps before planning (as the harness
 calls it) changes no path, the same seed gives the same path, unknown and
 ill-typed parameters are refused, an unreachable goal gives ``failed`` (not an exception), and
-``budget`` is honoured. It raises PlannerCheckError (an AssertionError, so a pytest test that calls
+``budget`` is honoured. It poses the whole task an experiment poses: disc robots where the point path and the disc
+path differ (a planner must plan on ``problem.free_map``), start and goal headings for planners that claim headings,
+and budgets judged in CPU seconds. It raises PlannerCheckError (an AssertionError, so a pytest test that calls
 it fails with the reasons) or returns a CheckReport of what passed::
 
     from planbench.testing import check_planner
@@ -23,6 +25,7 @@ same-seed check: pass ``params={"max_iterations": 500}``, as sklearn's checks sh
 from __future__ import annotations
 
 import dataclasses
+import math
 import random
 import time
 import typing
@@ -34,10 +37,11 @@ import numpy as np
 from planbench.core.gridmap import GridMap
 from planbench.core.interfaces import Planner
 from planbench.core.model import STATUSES, PlanResult, Problem
-from planbench.errors import ParameterError, PlannerCheckError
+from planbench.errors import ParameterError, PlannerCheckError, PluginError
 from planbench.referee import check_path
 
-__all__ = ["CheckReport", "check_planner", "check_problems", "planner_checks", "unreachable_problem"]
+__all__ = ["CheckReport", "check_planner", "check_problems", "check_smoother", "disc_problems", "field_problem",
+           "heading_problem", "planner_checks", "smoother_checks", "unreachable_problem"]
 
 # '#' = obstacle. Small enough that every built-in planner plans them in milliseconds to a second.
 _WALL = """\
@@ -98,6 +102,35 @@ def check_problems() -> list[Problem]:
     ]
 
 
+# The issue's field: one obstacle beside the straight line, so a point goes straight (9) and a disc of radius 0.7
+# must step round it (7 + 2 * sqrt(2) = 9.83 on the 8-connected grid).
+FIELD_RADIUS = 0.7
+# Cut rule, a diagonal wall whose gaps are corner points: a point slips through (4.24), a disc of 0.3 goes round (8.83).
+WALL_RADIUS = 0.3
+
+
+def field_problem(robot_radius: float = FIELD_RADIUS) -> Problem:
+    """The 12x9 field with one obstacle at (5,3), start (1,4), goal (10,4), for a disc robot."""
+    occ = np.zeros((9, 12), dtype=bool)
+    occ[3, 5] = True
+    return Problem(GridMap(occ, name="check-field", diagonal="no-cut"), (1, 4), (10, 4), name="check-field",
+                   robot_radius=robot_radius)
+
+
+def disc_problems() -> list[Problem]:
+    """Problems whose disc-robot optimum differs from the point's: a planner ignoring the radius is refereed invalid."""
+    occ = np.zeros((8, 8), dtype=bool)
+    occ[7 - np.arange(6), np.arange(6)] = True  # (x, 7 - x) for x = 0..5: the gap is at the top right
+    wall = GridMap(occ, name="check-diagonal-wall", diagonal="cut")
+    return [field_problem(), Problem(wall, (2, 2), (5, 5), name="check-diagonal-wall", robot_radius=WALL_RADIUS)]
+
+
+def heading_problem() -> Problem:
+    """An open room whose start pose faces east and whose goal pose faces south (y down), not each other."""
+    return Problem(GridMap(np.zeros((8, 8), dtype=bool), name="check-headings"), (1, 1), (6, 6),
+                   start_heading=0.0, goal_heading=math.pi / 2, name="check-headings")
+
+
 def unreachable_problem() -> Problem:
     """A goal cell walled in on every side (8-connected moves cannot reach it under either corner rule)."""
     return Problem(_grid(_WALLED_GOAL, "check-walled-goal", "no-cut"), (0, 0), (6, 6), name="check-unreachable")
@@ -111,12 +144,13 @@ class CheckReport:
     passed: list[str] = field(default_factory=list)
     failures: dict[str, str] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    kind: str = "planner"  # or "smoother" (check_smoother)
 
     def __bool__(self) -> bool:
         return not self.failures
 
     def summary(self) -> str:
-        lines = [f"planner {self.planner!r}: {len(self.passed)} checks passed, {len(self.failures)} failed"]
+        lines = [f"{self.kind} {self.planner!r}: {len(self.passed)} checks passed, {len(self.failures)} failed"]
         lines += [f"  FAILED {name}: {why}" for name, why in self.failures.items()]
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
@@ -126,10 +160,13 @@ class _Failed(PlannerCheckError):
     """One check's failure reason: collected into the report, or raised as is by a check run alone (planner_checks)."""
 
 
-def _plan(planner: Planner, problem: Problem, seed: int, budget: float | None) -> PlanResult:
-    """One plan call; an exception or a non-PlanResult becomes a check failure naming the problem."""
+def _plan(planner: Planner, problem: Problem, seed: int, budget: float | None, declines: tuple = ()) -> PlanResult:
+    """One plan call; an exception (other than one of ``declines``) or a non-PlanResult becomes a check failure
+    naming the problem."""
     try:
         res = planner.plan(problem, seed=seed, budget=budget)
+    except declines:
+        raise
     except Exception as exc:  # the point of the check: say which problem made the planner raise
         raise _Failed(f"plan() raised {type(exc).__name__}: {exc} on {problem.label} (seed {seed})") from None
     if not isinstance(res, PlanResult):
@@ -137,6 +174,17 @@ def _plan(planner: Planner, problem: Problem, seed: int, budget: float | None) -
     if res.status not in STATUSES:
         raise _Failed(f"status {res.status!r} on {problem.label} is not one of {STATUSES}")
     return res
+
+
+WALL_FACTOR = 10.0  # a plan may take this many times its budget plus slack of wall clock (a loaded machine) before failing
+
+
+def cpu_seconds() -> float:
+    """CPU seconds of this process and its finished children (a planner's own child processes count to its budget)."""
+    import resource
+
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
 
 
 def _bad_value(tp: Any) -> Any | None:
@@ -284,15 +332,70 @@ def planner_checks(planner_cls: type, *, params: dict[str, Any] | None = None, b
             notes.append("unreachable goal gave 'timeout' (accepted; 'failed' says more when the planner knows)")
 
     def budget_honoured(notes: list[str]) -> None:
+        # Budgets are CPU seconds: judged by the CPU the plan spent (this process and its waited-for children) or the
+        # planner's own `cpu_s`, whichever is larger; a wall clock far beyond it (a sleep, a wait) fails too.
         planner = configure()
         small = min(budget, 0.5)
         for prob in (check_problems()[2], unreachable_problem()):
-            t0 = time.perf_counter()
-            _plan(planner, prob, seed, small)
-            took = time.perf_counter() - t0
+            cpu0, t0 = cpu_seconds(), time.perf_counter()
+            res = _plan(planner, prob, seed, small)
+            took, wall = cpu_seconds() - cpu0, time.perf_counter() - t0
+            claimed = res.info.get("cpu_s")
+            if isinstance(claimed, (int, float)) and not isinstance(claimed, bool) and claimed > took:
+                took = float(claimed)
             if took > small + budget_slack:
-                raise _Failed(f"plan(budget={small:g}) took {took:.1f} s on {prob.label}, more than the budget plus "
-                              f"{budget_slack:g} s of slack: check the clock between iterations and stop when it is spent")
+                raise _Failed(f"plan(budget={small:g}) spent {took:.1f} CPU s on {prob.label}, more than the budget plus "
+                              f"{budget_slack:g} s of slack: the budget is CPU seconds; check time.process_time() between "
+                              "iterations and stop when it is spent")
+            if wall > WALL_FACTOR * (small + budget_slack):
+                raise _Failed(f"plan(budget={small:g}) took {wall:.1f} s of wall clock on {prob.label} (more than "
+                              f"{WALL_FACTOR:g}x the budget plus slack): do not sleep or wait past the budget")
+
+    def robot_radius_kept(notes: list[str]) -> None:
+        planner = configure()
+        solved = 0
+        for prob in disc_problems():
+            try:
+                res = _plan(planner, prob, seed, budget, declines=(PluginError,))
+            except PluginError as exc:  # a planner may decline a robot it cannot check, saying why
+                notes.append(f"{prob.label} (robot radius {prob.robot_radius:g}) declined: {exc}")
+                continue
+            if res.path is not None:
+                verdict = check_path(res.path, prob)
+                if not verdict.valid:
+                    raise _Failed(f"the referee rejected the path on {prob.label} for a robot of radius "
+                                  f"{prob.robot_radius:g}: {verdict.reason}. Plan on problem.free_map (the map shrunk by "
+                                  "problem.robot_radius, the grid prepare(grid) is given), not on the bare problem.map")
+            if res.status == "solved" and res.path is not None:
+                solved += 1
+            else:
+                notes.append(f"{prob.label} (robot radius {prob.robot_radius:g}): status {res.status} "
+                             f"({res.info.get('reason', 'no reason given')})")
+        if not solved:
+            raise _Failed("no disc-robot problem solved (check-field at radius 0.7, check-diagonal-wall at 0.3, both "
+                          "solvable): search problem.free_map, whose cells and moves keep the robot's radius")
+
+    def headings_kept(notes: list[str]) -> None:
+        # Only planners that claim headings are held to a pose; a geometric planner's path has none to check.
+        planner = configure()
+        free = Problem(GridMap(np.zeros((8, 8), dtype=bool), name="check-headings"), (1, 1), (6, 6), name="check-headings")
+        probe = _plan(planner, free, seed, budget)
+        if probe.path is None or probe.path.headings is None:
+            notes.append("no headings claimed (a geometric planner): start and goal headings not checked")
+            return
+        prob = heading_problem()
+        res = _plan(planner, prob, seed, budget)
+        if res.path is None:
+            raise _Failed(f"no path on {prob.label} (start heading 0, goal heading pi/2 in an open room): a kinematic "
+                          f"planner must plan from problem.start_heading to problem.goal_heading "
+                          f"({res.status}: {res.info.get('reason', 'no reason given')})")
+        if res.path.headings is None:
+            raise _Failed(f"the path on {prob.label} claims no headings although the planner claims them without a pose: "
+                          "return the headings from problem.start_heading to problem.goal_heading")
+        verdict = check_path(res.path, prob)
+        if not verdict.valid:
+            raise _Failed(f"the referee rejected the path on {prob.label}: {verdict.reason}. Start at "
+                          "problem.start_heading and end at problem.goal_heading when they are set")
 
     return [
         ("interface", interface),
@@ -303,6 +406,8 @@ def planner_checks(planner_cls: type, *, params: dict[str, Any] | None = None, b
         ("same-seed-same-path", same_seed_same_path),
         ("unreachable-goal-fails", unreachable_goal),
         ("budget-honoured", budget_honoured),
+        ("robot-radius-kept", robot_radius_kept),
+        ("headings-kept", headings_kept),
     ]
 
 
@@ -310,8 +415,10 @@ def check_planner(planner_cls: type, *, params: dict[str, Any] | None = None, bu
                   budget_slack: float = 5.0, seed: int = 7, raise_on_failure: bool = True) -> CheckReport:
     """Run every check on ``planner_cls`` (configured with ``params``); raise PlannerCheckError listing the failures.
 
-    ``budget`` is handed to every plan call (seconds); a plan with a budget may overrun it by at most
-    ``budget_slack`` seconds (start-up of a child process, one last iteration).
+    ``budget`` is handed to every plan call (CPU seconds); a plan with a budget may overrun it by at most
+    ``budget_slack`` CPU seconds (start-up of a child process, one last iteration), and by at most ``WALL_FACTOR``
+    times budget plus slack of wall clock. A radius the planner cannot handle may be declined with a PluginError
+    (noted), but at least one disc-robot problem must be solved with a path the referee accepts.
     """
     report = CheckReport(getattr(planner_cls, "name", repr(planner_cls)))
     for name, check in planner_checks(planner_cls, params=params, budget=budget, budget_slack=budget_slack, seed=seed):
@@ -326,3 +433,12 @@ def check_planner(planner_cls: type, *, params: dict[str, Any] | None = None, bu
     if report.failures and raise_on_failure:
         raise PlannerCheckError(report.summary())
     return report
+
+
+def __getattr__(name: str) -> Any:
+    """``check_smoother`` and ``smoother_checks`` live in planbench.smoother_checks (loaded on first use)."""
+    if name in ("check_smoother", "smoother_checks", "smoother_inputs"):
+        from planbench import smoother_checks
+
+        return getattr(smoother_checks, name)
+    raise AttributeError(f"module 'planbench.testing' has no attribute {name!r}")

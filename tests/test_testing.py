@@ -13,14 +13,14 @@ from planbench.testing import check_planner, check_problems, planner_checks, unr
 
 
 def _bfs(problem):
-    """Shortest-by-moves grid path, or None (a tiny correct planner to break in the tests below)."""
+    """Shortest-by-moves grid path on the robot's map, or None (a tiny correct planner to break in the tests below)."""
     from collections import deque
 
     prev = {problem.start: None}
     queue = deque([problem.start])
     while queue:
         c = queue.popleft()
-        for n in problem.map.neighbours(*c):
+        for n in problem.free_map.neighbours(*c):
             if n not in prev:
                 prev[n] = c
                 queue.append(n)
@@ -72,7 +72,7 @@ class IgnoresSeed(Good):
         for _ in range(20000):
             if c == problem.goal:
                 return pb.PlanResult(pb.Path.from_cells(cells), "solved", history=[1.0], iterations=1)
-            c = random.choice(problem.map.neighbours(*c))
+            c = random.choice(problem.free_map.neighbours(*c))
             cells.append(c)
         return pb.PlanResult(None, "failed")
 
@@ -92,7 +92,9 @@ class IgnoresBudget(Good):
 
     def plan(self, problem, *, seed=0, budget=None):
         if budget is not None and budget < 1:
-            time.sleep(budget + 1.5)  # well past budget + the test's 0.5 s slack
+            t0 = time.process_time()
+            while time.process_time() - t0 < budget + 1.5:  # CPU well past budget + the test's 0.5 s slack
+                pass
         return super().plan(problem)
 
 
@@ -110,7 +112,8 @@ def test_a_correct_planner_passes_every_check():
     report = check_planner(Good)
     assert report and report.failures == {}
     assert report.passed == ["interface", "unknown-parameter-refused", "ill-typed-parameters-refused", "paths-pass-referee",
-                             "prepare-as-the-harness", "same-seed-same-path", "unreachable-goal-fails", "budget-honoured"]
+                             "prepare-as-the-harness", "same-seed-same-path", "unreachable-goal-fails", "budget-honoured",
+                             "robot-radius-kept", "headings-kept"]
 
 
 def test_a_path_through_an_obstacle_fails_with_the_referees_reason():
@@ -166,7 +169,7 @@ def test_every_built_in_planner_is_covered(reg):
 @pytest.mark.parametrize("name", GRID_PLANNERS)
 def test_built_in_grid_planners_pass(reg, name):
     report = check_planner(reg.planners[name], budget_slack=60.0)  # slack: only a hang fails, never a slow machine
-    assert len(report.passed) == 8
+    assert len(report.passed) == 10
 
 
 OMPL_CASES = [pytest.param(n, marks=pytest.mark.slow) if n not in ("ompl-rrtstar", "ompl-rrtconnect") else n
@@ -177,7 +180,7 @@ OMPL_CASES = [pytest.param(n, marks=pytest.mark.slow) if n not in ("ompl-rrtstar
 def test_built_in_ompl_planners_pass(reg, name):
     # budget 10 s: the iteration cap, not the clock, ends these plans (so a loaded machine gives the same answers)
     report = check_planner(reg.planners[name], params={"max_iterations": OMPL_PARAMS[name]}, budget=10.0, budget_slack=60.0)
-    assert len(report.passed) == 8
+    assert len(report.passed) == 10
 
 
 @pytest.mark.slow
@@ -191,7 +194,8 @@ def test_ompl_prmstar(reg):
 @pytest.mark.parametrize("name, check", planner_checks(ThroughWalls))
 def test_planner_checks_parametrize_one_test_per_check(name, check):
     """As documented: each check alone; a planner that cuts through walls fails the referee and the unreachable goal."""
-    failing = {"paths-pass-referee": "referee rejected", "unreachable-goal-fails": "status 'solved' on an unreachable goal"}
+    failing = {"paths-pass-referee": "referee rejected", "unreachable-goal-fails": "status 'solved' on an unreachable goal",
+               "robot-radius-kept": "referee rejected the path on check-field"}
     if name in failing:
         with pytest.raises(pb.PlannerCheckError, match=failing[name]):
             check([])

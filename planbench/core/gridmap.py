@@ -16,6 +16,7 @@ CORNER_RULES: tuple[str, ...] = ("no-cut", "cut")
 SQRT2 = math.sqrt(2.0)
 # The 8 moves, counter-clockwise from east in screen axes (x right, y down): index = direction code.
 MOVES = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)], dtype=np.int64)
+_CODE = {(int(dx), int(dy)): d for d, (dx, dy) in enumerate(MOVES)}
 MOVE_COST = np.array([1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2])
 
 
@@ -78,18 +79,18 @@ class GridMap:
         return self.in_bounds(x, y) and not bool(self.occupied[y, x])
 
     def move_allowed(self, x: int, y: int, dx: int, dy: int) -> bool:
-        """Whether the 8-connected move from (x, y) by (dx, dy) is legal under this map's rule."""
-        if max(abs(dx), abs(dy)) != 1:
+        """Whether the 8-connected move from (x, y) by (dx, dy) is legal: read from ``move_mask``, so on a disc
+        robot's map (``inflated``) it is the disc's move, not merely one between two free cells."""
+        if max(abs(dx), abs(dy)) != 1 or not self.is_free(x, y):
             return False
-        if not (self.is_free(x, y) and self.is_free(x + dx, y + dy)):
-            return False
-        if dx != 0 and dy != 0 and not self.cut:
-            return self.is_free(x + dx, y) and self.is_free(x, y + dy)
-        return True
+        return bool((int(self.move_mask[y * self.width + x]) >> _CODE[(dx, dy)]) & 1)
 
     def neighbours(self, x: int, y: int) -> list[tuple[int, int]]:
-        """Cells reachable in one legal move, in direction-code order."""
-        return [(x + int(dx), y + int(dy)) for dx, dy in MOVES if self.move_allowed(x, y, int(dx), int(dy))]
+        """Cells reachable in one legal move (``move_mask``: the disc's moves on an inflated map), in direction-code order."""
+        if not self.is_free(x, y):
+            return []
+        bits = int(self.move_mask[y * self.width + x])
+        return [(x + int(dx), y + int(dy)) for d, (dx, dy) in enumerate(MOVES) if bits >> d & 1]
 
     def segment_free(self, p, q) -> bool:
         """Exact check of the continuous segment p-q (map coordinates, cell centre = x + 0.5)."""

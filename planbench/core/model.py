@@ -54,6 +54,13 @@ class Problem:
                                f"map {self.map.name!r}: no point is more than {widest:g} cells from its edge")
 
     @property
+    def free_map(self) -> GridMap:
+        """The map this problem's robot plans on: free space shrunk by ``robot_radius`` under the map's corner rule
+        (``GridMap.inflated``, computed once per map and radius); the map itself for a point robot. The harness
+        hands this grid to ``Planner.prepare``, so a grid planner searches ``free_map`` and never inflates on the clock."""
+        return self.map.inflated(self.robot_radius)
+
+    @property
     def start_point(self) -> np.ndarray:
         return np.array([self.start[0] + 0.5, self.start[1] + 0.5])
 

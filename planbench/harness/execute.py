@@ -18,10 +18,11 @@ PREPARED_MAX = 256
 
 
 def prepare_for(planner, problem) -> None:
-    """Off every run's clock: ``planner.prepare(grid)`` once per map content and planner object in this process, and
-    the disc robot's inflated map (its move mask) once per map. A prepare that raises fails this run with its reason
-    and is tried again on the next run."""
-    grid = problem.map
+    """Off every run's clock: ``planner.prepare(problem.free_map)`` (the map as the robot sees it, inflated once per
+    map and radius, with its move mask) once per map content and planner object in this process. A prepare that
+    raises fails this run with its reason and is tried again on the next run."""
+    grid = problem.free_map
+    grid.move_mask
     key = (id(planner), id(grid))
     if key not in _prepared:
         try:
@@ -33,8 +34,6 @@ def prepare_for(planner, problem) -> None:
         if len(_prepared) >= PREPARED_MAX:
             _prepared.clear()
         _prepared[key] = (planner, grid)
-    if problem.robot_radius > 0:
-        grid.inflated(problem.robot_radius).move_mask
 
 
 def _cached(kind: str, name: str, params: dict, build):

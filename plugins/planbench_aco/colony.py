@@ -21,7 +21,7 @@ def goal_distances(problem: Problem, kind: str) -> np.ndarray:
     m = problem.map
     gx, gy = problem.goal
     if kind == "geodesic":
-        return np.ascontiguousarray(distances_to(m.inflated(problem.robot_radius), problem.goal).reshape(-1))
+        return np.ascontiguousarray(distances_to(problem.free_map, problem.goal).reshape(-1))
     ys, xs = np.mgrid[0 : m.height, 0 : m.width]
     dx, dy = np.abs(xs - gx), np.abs(ys - gy)
     if kind == "octile":
@@ -98,7 +98,7 @@ def run(problem: Problem, setup: EngineSetup, seed: int, deadline: Deadline | No
     kernel's stop flag once it is spent and the colony ends after the generation it is in; the history then covers
     the generations that ran; ``t0`` (perf_counter at the plan call's start) begins its ``time_s``."""
     t0 = time.perf_counter() if t0 is None else t0
-    m = problem.map.inflated(problem.robot_radius)  # a disc robot's moves (the map itself for a point)
+    m = problem.free_map  # a disc robot's moves (the map itself for a point)
     if setup.params.iters == 0 and (deadline is None or deadline.budget is None):
         raise ParameterError("ACO: iterations = 0 runs until the budget, and this run has none; give the experiment "
                              "a budget (seconds) or set iterations >= 1")

@@ -26,9 +26,9 @@ def _result(problem: Problem, length: float, parent: np.ndarray, expanded: int, 
 
 
 def search_map(problem: Problem) -> GridMap | PlanResult:
-    """The map a grid search runs on: the problem's, inflated by its robot radius; a failed result when the
+    """The map a grid search runs on: ``problem.free_map`` (the one ``prepare`` was given); a failed result when the
     disc does not fit at the start or goal."""
-    m = problem.map.inflated(problem.robot_radius)
+    m = problem.free_map
     for what, (x, y) in (("start", problem.start), ("goal", problem.goal)):
         if m.occupied[y, x]:
             reason = f"the robot (radius {problem.robot_radius:g}) does not fit at the {what} ({x},{y})"
@@ -42,7 +42,8 @@ class _GridSearch(Planner):
     Params = NoParams
 
     def prepare(self, grid: GridMap) -> None:
-        """Build the map's move mask once per map, outside every run's clock."""
+        """Build the move mask of the map as the robot sees it (the harness passes ``problem.free_map``) once per map,
+        outside every run's clock."""
         grid.move_mask
 
 

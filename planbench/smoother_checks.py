@@ -1,0 +1,164 @@
+"""Conformance checks for smoother plugins (``planbench.testing.check_smoother``), the twin of ``check_planner``.
+
+A smoother is handed the planner's refereed path; the harness keeps its result only when the referee accepts it.
+``check_smoother(MySmoother)`` smooths exact A* paths of small problems, point and disc robots alike, and checks
+what the harness relies on: the result is a ``planbench.Path`` that starts and ends where the input does, is
+refereed collision-free for the problem's robot, is the same for the same input (a run's seed fixes the planner's
+path, so a smoother must not draw from global generators), leaves its input unchanged and keeps to its budget
+(CPU seconds per call).
+"""
+from __future__ import annotations
+
+import dataclasses
+import random
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from planbench.core.interfaces import Smoother
+from planbench.core.model import Path, Problem
+from planbench.errors import ParameterError, PlannerCheckError
+from planbench.referee import ENDPOINT_TOL, check_path
+from planbench.testing import WALL_FACTOR, CheckReport, _Failed, check_problems, cpu_seconds, disc_problems
+
+__all__ = ["check_smoother", "smoother_inputs", "smoother_checks"]
+
+
+def smoother_inputs() -> list[tuple[Problem, Path]]:
+    """(problem, exact A* path on its ``free_map``) for the planner checks' problems and the disc-robot ones."""
+    from planbench.oracle import ORACLE
+    from planbench.registry import registry
+
+    astar = registry().planner(ORACLE)()
+    out = []
+    for prob in [*check_problems(), *disc_problems()]:
+        res = astar.plan(prob)
+        if res.path is not None:
+            out.append((prob, res.path))
+    return out
+
+
+def _smooth(smoother: Smoother, path: Path, problem: Problem) -> Path:
+    """One smooth call on a copy of ``path``; an exception or a result that is not a Path is the check's failure."""
+    given = Path(path.points.copy(), None if path.cells is None else path.cells.copy())
+    try:
+        out = smoother.smooth(given, problem)
+    except Exception as exc:
+        raise _Failed(f"smooth() raised {type(exc).__name__}: {exc} on {problem.label}") from None
+    if not isinstance(out, Path):
+        raise _Failed(f"smooth() returned {type(out).__name__}, not a planbench.Path, on {problem.label}: return "
+                      "pb.Path(points) (or raise planbench.PluginError saying why it cannot smooth)")
+    if not np.array_equal(given.points, path.points):
+        raise _Failed(f"smooth() changed its input path's points on {problem.label}: copy before editing")
+    return out
+
+
+def smoother_checks(smoother_cls: type, *, params: dict[str, Any] | None = None, budget: float = 1.0,
+                    budget_slack: float = 1.0) -> list[tuple[str, Callable[[list[str]], None]]]:
+    """The individual checks as (name, function(notes)) pairs, e.g. for ``pytest.mark.parametrize``."""
+    params = dict(params or {})
+    inputs: list[tuple[Problem, Path]] = []
+
+    def configure() -> Smoother:
+        try:
+            return smoother_cls.configure(params)
+        except ParameterError as exc:
+            raise _Failed(f"configure({params}) refused the check's own parameters: {exc}") from None
+
+    def cases() -> list[tuple[Problem, Path]]:
+        if not inputs:
+            inputs.extend(smoother_inputs())
+        return inputs
+
+    def interface(notes: list[str]) -> None:
+        if not (isinstance(smoother_cls, type) and issubclass(smoother_cls, Smoother)):
+            raise _Failed(f"{smoother_cls!r} is not a subclass of planbench.Smoother")
+        name = getattr(smoother_cls, "name", None)
+        if not isinstance(name, str) or not name:
+            raise _Failed("the class has no `name` (a non-empty string the registry lists it by)")
+        p = smoother_cls.Params
+        if not dataclasses.is_dataclass(p) or not p.__dataclass_params__.frozen:
+            raise _Failed("`Params` must be a frozen dataclass (@dataclass(frozen=True))")
+        configure()
+
+    def unknown_parameter(notes: list[str]) -> None:
+        try:
+            smoother_cls.configure({"no_such_parameter_xyz": 1})
+        except ParameterError:
+            return
+        except Exception as exc:
+            raise _Failed(f"an unknown parameter raised {type(exc).__name__} instead of ParameterError: {exc}") from None
+        raise _Failed("configure() accepted the unknown parameter 'no_such_parameter_xyz'")
+
+    def endpoints_kept(notes: list[str]) -> None:
+        smoother = configure()
+        for prob, path in cases():
+            out = _smooth(smoother, path, prob)
+            if len(out.points) == 0:
+                raise _Failed(f"smooth() returned an empty path on {prob.label}")
+            for what, got, want in (("starts", out.points[0], path.points[0]), ("ends", out.points[-1], path.points[-1])):
+                if np.abs(got - want).max() > ENDPOINT_TOL:
+                    raise _Failed(f"the smoothed path {what} at {np.round(got - 0.5, 6).tolist()} on {prob.label}, the "
+                                  f"input at {np.round(want - 0.5, 6).tolist()}: keep the first and last points")
+
+    def refereed_for_the_robot(notes: list[str]) -> None:
+        smoother = configure()
+        for prob, path in cases():
+            verdict = check_path(_smooth(smoother, path, prob), prob)
+            if not verdict.valid:
+                robot = f"a robot of radius {prob.robot_radius:g}" if prob.robot_radius > 0 else "a point robot"
+                raise _Failed(f"the referee rejected the smoothed path on {prob.label} for {robot}: {verdict.reason}. "
+                              "Check every new piece with planbench.fits(points, problem) (the referee's own rule, "
+                              "robot radius included) and keep the input's piece where it fails")
+
+    def deterministic(notes: list[str]) -> None:
+        prob, path = max(cases(), key=lambda c: len(c[1]))
+        runs = []
+        for i, s in enumerate((configure(), configure())):
+            random.seed(2000 + i)  # a smoother drawing from the global generators gives two answers here
+            np.random.seed(2000 + i)
+            runs.append(_smooth(s, path, prob).points)
+        if runs[0].shape != runs[1].shape or not np.array_equal(runs[0], runs[1]):
+            raise _Failed(f"the same input gave two different smoothed paths on {prob.label}: a run's seed fixes the "
+                          "planner's path, so the smoother must be a function of it (no global random generators)")
+
+    def budget_kept(notes: list[str]) -> None:
+        smoother = configure()
+        for prob, path in cases():
+            cpu0, t0 = cpu_seconds(), time.perf_counter()
+            _smooth(smoother, path, prob)
+            took, wall = cpu_seconds() - cpu0, time.perf_counter() - t0
+            if took > budget + budget_slack or wall > WALL_FACTOR * (budget + budget_slack):
+                raise _Failed(f"smooth() spent {took:.2f} CPU s ({wall:.2f} s wall) on {prob.label} ({len(path)} points), "
+                              f"more than the budget {budget:g} s plus {budget_slack:g} s of slack: bound the work per "
+                              "input point")
+
+    return [
+        ("interface", interface),
+        ("unknown-parameter-refused", unknown_parameter),
+        ("endpoints-kept", endpoints_kept),
+        ("refereed-for-the-robot", refereed_for_the_robot),
+        ("deterministic", deterministic),
+        ("budget-kept", budget_kept),
+    ]
+
+
+def check_smoother(smoother_cls: type, *, params: dict[str, Any] | None = None, budget: float = 1.0,
+                   budget_slack: float = 1.0, raise_on_failure: bool = True) -> CheckReport:
+    """Run every check on ``smoother_cls`` (configured with ``params``); raise PlannerCheckError listing the failures.
+
+    ``budget`` is the CPU seconds one smooth call of a check input may take, ``budget_slack`` what it may overrun."""
+    report = CheckReport(getattr(smoother_cls, "name", repr(smoother_cls)), kind="smoother")
+    for name, check in smoother_checks(smoother_cls, params=params, budget=budget, budget_slack=budget_slack):
+        try:
+            check(report.notes)
+        except Exception as exc:
+            report.failures[name] = str(exc) if isinstance(exc, _Failed) else f"{type(exc).__name__}: {exc}"
+            if name == "interface":
+                break
+        else:
+            report.passed.append(name)
+    if report.failures and raise_on_failure:
+        raise PlannerCheckError(report.summary())
+    return report
