@@ -82,9 +82,67 @@ def require_map_file(path: str | FsPath) -> FsPath:
     return p
 
 
+TRUSTED_FORMATS = ("planbench", "planbench_formats")  # packages whose formats read in the command's own process
+
+
+def _plugin_of(fmt: MapFormat) -> str:
+    return f"map format {fmt.name!r} (plugin {type(fmt).__module__.split('.')[0]})"
+
+
+def _read_forked(fmt: MapFormat, p: FsPath, time_limit: float | None, box: dict) -> None:
+    """``fmt.read(p)`` in a forked child whose result comes back pickled: a plugin that ends its process (``os._exit``,
+    a crash) or hangs past ``time_limit`` is a PluginError naming it, not the end of the command."""
+    import os
+    import pickle
+    import select
+    import signal
+    import time
+
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: read, send, leave without running the parent's clean-up
+        try:
+            os.close(r)
+            try:
+                reply = pickle.dumps(("grid", fmt.read(p)))
+            except BaseException as exc:
+                try:
+                    reply = pickle.dumps(("error", exc))
+                except Exception:
+                    reply = pickle.dumps(("error", PluginError(f"{type(exc).__name__}: {str(exc)[:300]}")))
+            view = memoryview(reply)
+            while view:
+                view = view[os.write(w, view):]
+        finally:
+            os._exit(0)
+    os.close(w)
+    chunks, deadline = [], None if time_limit is None else time.monotonic() + time_limit
+    try:
+        while True:
+            wait = None if deadline is None else max(0.0, deadline - time.monotonic())
+            if not select.select([r], [], [], wait)[0]:
+                os.kill(pid, signal.SIGKILL)
+                raise PluginError(f"{p}: {_plugin_of(fmt)} did not read the file within {time_limit:g} s; the format "
+                                  "plugin hangs (or the map is far too large)")
+            chunk = os.read(r, 1 << 20)
+            if not chunk:
+                break
+            chunks.append(chunk)
+    finally:
+        os.close(r)
+        _, status = os.waitpid(pid, 0)
+    if not chunks:
+        how = (f"was killed by signal {os.WTERMSIG(status)}" if os.WIFSIGNALED(status)
+               else f"ended its process (exit status {os.waitstatus_to_exitcode(status)})")
+        raise PluginError(f"{p}: {_plugin_of(fmt)} {how} while reading the file; fix or uninstall the plugin")
+    kind, value = pickle.loads(b"".join(chunks))
+    box[kind] = value
+
+
 def read_with(fmt: MapFormat, p: FsPath, time_limit: float | None = None) -> GridMap:
     """``fmt.read(p)`` with a plugin's own failure (any exception but a PlanbenchError) reported as the plugin's, and
-    with ``time_limit`` seconds at most (a format plugin that hangs must not hang the command)."""
+    with ``time_limit`` seconds at most (a format plugin that hangs must not hang the command). A format from outside
+    planbench reads in a forked child, so one that ends its process is one error line too."""
     box: dict = {}
 
     def call() -> None:
@@ -93,7 +151,9 @@ def read_with(fmt: MapFormat, p: FsPath, time_limit: float | None = None) -> Gri
         except BaseException as exc:  # handed to the caller's thread
             box["error"] = exc
 
-    if time_limit is None:
+    if type(fmt).__module__.split(".")[0] not in TRUSTED_FORMATS and hasattr(__import__("os"), "fork"):
+        _read_forked(fmt, p, time_limit, box)
+    elif time_limit is None:
         call()
     else:
         worker = threading.Thread(target=call, name=f"read-{fmt.name}", daemon=True)

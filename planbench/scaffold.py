@@ -3,6 +3,7 @@
 It writes a pyproject with the ``planbench`` entry point, a working planner (seeded weighted A*
 with a Params dataclass, budget and unreachable goals handled), a README and a test that runs
 planbench.testing.check_planner, so a plugin author starts from something that passes and edits.
+``--kind smoother`` writes a smoother distribution instead (templates in planbench.scaffold_smoother).
 """
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from string import Template
 
 from planbench.errors import PlanbenchError
 
+KINDS = {"planner": "Planner", "smoother": "Smoother"}  # what `new-plugin --kind` writes, and its class name's suffix
 NAME_RE = re.compile(r"[a-z][a-z0-9]*(-[a-z0-9]+)*")
 MAX_NAME = 64  # characters: the package folder name stays far below a file system's 255-byte limit
 
@@ -28,14 +30,15 @@ class PluginNames:
     cls: str
 
     @classmethod
-    def of(cls, name: str) -> "PluginNames":
+    def of(cls, name: str, kind: str = "planner") -> "PluginNames":
         if len(name) > MAX_NAME:
             raise PlanbenchError(f"plugin name {name[:40]!r}... is {len(name)} characters; keep it to {MAX_NAME} (it names "
                                  "the folder, the distribution and the package)")
         if not NAME_RE.fullmatch(name):
             raise PlanbenchError(f"plugin name {name!r} must be lower-case words joined by '-', e.g. my-planner")
         parts = name.split("-")
-        return cls(name, f"planbench-{name}", "planbench_" + "_".join(parts), "".join(p.capitalize() for p in parts) + "Planner")
+        suffix = KINDS[kind]
+        return cls(name, f"planbench-{name}", "planbench_" + "_".join(parts), "".join(p.capitalize() for p in parts) + suffix)
 
 
 PYPROJECT = Template('''\
@@ -230,19 +233,27 @@ In a campaign spec: `[[experiments.planners]]` with `name = "$planner"` and `par
 ''')
 
 
-def write_plugin(name: str, out: str | FsPath, taken: set[str] = frozenset()) -> list[FsPath]:
-    """Write the distribution into ``out`` (new or empty); refuses a planner name another plugin registers."""
-    names = PluginNames.of(name)
+def write_plugin(name: str, out: str | FsPath, taken: set[str] = frozenset(), kind: str = "planner") -> list[FsPath]:
+    """Write the distribution of a planner or smoother (``kind``) into ``out`` (new or empty); refuses a name another
+    plugin of that kind registers (``taken``)."""
+    if kind not in KINDS:
+        raise PlanbenchError(f"unknown plugin kind {kind!r}; use one of: {', '.join(KINDS)}")
+    names = PluginNames.of(name, kind)
     if name in taken:
-        raise PlanbenchError(f"a planner named {name!r} is already installed; choose another name")
+        raise PlanbenchError(f"a {kind} named {name!r} is already installed; choose another name")
     root = FsPath(out)
     if root.exists() and (not root.is_dir() or any(root.iterdir())):
         raise PlanbenchError(f"{root}: exists and is not an empty folder; choose a new one")
     subs = {"planner": names.planner, "distribution": names.distribution, "package": names.package, "cls": names.cls}
-    files = {
-        "pyproject.toml": PYPROJECT, "README.md": README,
-        f"{names.package}/__init__.py": PACKAGE, "tests/test_planner.py": TEST,
-    }
+    if kind == "smoother":
+        from planbench.scaffold_smoother import FILES
+
+        files = {rel.format(package=names.package): template for rel, template in FILES.items()}
+    else:
+        files = {
+            "pyproject.toml": PYPROJECT, "README.md": README,
+            f"{names.package}/__init__.py": PACKAGE, "tests/test_planner.py": TEST,
+        }
     fresh = not root.exists()
     written = []
     try:

@@ -18,7 +18,7 @@ import numpy as np
 
 from planbench.core.interfaces import Smoother
 from planbench.core.model import Path, Problem
-from planbench.errors import ParameterError, PlannerCheckError
+from planbench.errors import ParameterError, PlannerCheckError, PluginError
 from planbench.referee import ENDPOINT_TOL, check_path
 from planbench.testing import WALL_FACTOR, CheckReport, _Failed, check_problems, cpu_seconds, disc_problems
 
@@ -39,11 +39,18 @@ def smoother_inputs() -> list[tuple[Problem, Path]]:
     return out
 
 
-def _smooth(smoother: Smoother, path: Path, problem: Problem) -> Path:
-    """One smooth call on a copy of ``path``; an exception or a result that is not a Path is the check's failure."""
+def _smooth(smoother: Smoother, path: Path, problem: Problem, notes: list[str]) -> Path | None:
+    """One smooth call on a copy of ``path``; None when the smoother declines with a PluginError (as the interface
+    allows: the harness then keeps the planner's path). Any other exception or a result that is not a Path is the
+    check's failure."""
     given = Path(path.points.copy(), None if path.cells is None else path.cells.copy())
     try:
         out = smoother.smooth(given, problem)
+    except PluginError as exc:
+        note = f"{problem.label} declined: {exc}"
+        if note not in notes:
+            notes.append(note)
+        return None
     except Exception as exc:
         raise _Failed(f"smooth() raised {type(exc).__name__}: {exc} on {problem.label}") from None
     if not isinstance(out, Path):
@@ -71,6 +78,13 @@ def smoother_checks(smoother_cls: type, *, params: dict[str, Any] | None = None,
             inputs.extend(smoother_inputs())
         return inputs
 
+    def smoothed(smoother: Smoother, notes: list[str]) -> list[tuple[Problem, Path, Path]]:
+        """(problem, input, result) for every input the smoother did not decline; at least one must remain."""
+        out = [(prob, path, got) for prob, path in cases() if (got := _smooth(smoother, path, prob, notes)) is not None]
+        if not out:
+            raise _Failed("smooth() declined every check input (PluginError): it must smooth the plain point problems")
+        return out
+
     def interface(notes: list[str]) -> None:
         if not (isinstance(smoother_cls, type) and issubclass(smoother_cls, Smoother)):
             raise _Failed(f"{smoother_cls!r} is not a subclass of planbench.Smoother")
@@ -92,9 +106,7 @@ def smoother_checks(smoother_cls: type, *, params: dict[str, Any] | None = None,
         raise _Failed("configure() accepted the unknown parameter 'no_such_parameter_xyz'")
 
     def endpoints_kept(notes: list[str]) -> None:
-        smoother = configure()
-        for prob, path in cases():
-            out = _smooth(smoother, path, prob)
+        for prob, path, out in smoothed(configure(), notes):
             if len(out.points) == 0:
                 raise _Failed(f"smooth() returned an empty path on {prob.label}")
             for what, got, want in (("starts", out.points[0], path.points[0]), ("ends", out.points[-1], path.points[-1])):
@@ -103,9 +115,8 @@ def smoother_checks(smoother_cls: type, *, params: dict[str, Any] | None = None,
                                   f"input at {np.round(want - 0.5, 6).tolist()}: keep the first and last points")
 
     def refereed_for_the_robot(notes: list[str]) -> None:
-        smoother = configure()
-        for prob, path in cases():
-            verdict = check_path(_smooth(smoother, path, prob), prob)
+        for prob, path, out in smoothed(configure(), notes):
+            verdict = check_path(out, prob)
             if not verdict.valid:
                 robot = f"a robot of radius {prob.robot_radius:g}" if prob.robot_radius > 0 else "a point robot"
                 raise _Failed(f"the referee rejected the smoothed path on {prob.label} for {robot}: {verdict.reason}. "
@@ -113,12 +124,13 @@ def smoother_checks(smoother_cls: type, *, params: dict[str, Any] | None = None,
                               "robot radius included) and keep the input's piece where it fails")
 
     def deterministic(notes: list[str]) -> None:
-        prob, path = max(cases(), key=lambda c: len(c[1]))
+        prob, path, _ = max(smoothed(configure(), notes), key=lambda c: len(c[1]))
         runs = []
         for i, s in enumerate((configure(), configure())):
             random.seed(2000 + i)  # a smoother drawing from the global generators gives two answers here
             np.random.seed(2000 + i)
-            runs.append(_smooth(s, path, prob).points)
+            got = _smooth(s, path, prob, notes)
+            runs.append(np.zeros((0, 2)) if got is None else got.points)
         if runs[0].shape != runs[1].shape or not np.array_equal(runs[0], runs[1]):
             raise _Failed(f"the same input gave two different smoothed paths on {prob.label}: a run's seed fixes the "
                           "planner's path, so the smoother must be a function of it (no global random generators)")
@@ -127,7 +139,7 @@ def smoother_checks(smoother_cls: type, *, params: dict[str, Any] | None = None,
         smoother = configure()
         for prob, path in cases():
             cpu0, t0 = cpu_seconds(), time.perf_counter()
-            _smooth(smoother, path, prob)
+            _smooth(smoother, path, prob, notes)
             took, wall = cpu_seconds() - cpu0, time.perf_counter() - t0
             if took > budget + budget_slack or wall > WALL_FACTOR * (budget + budget_slack):
                 raise _Failed(f"smooth() spent {took:.2f} CPU s ({wall:.2f} s wall) on {prob.label} ({len(path)} points), "

@@ -51,8 +51,10 @@ def _cmd_results(args) -> int:
     from planbench.harness import aggregate_table, load_runs
     from planbench.harness.results import suite_table
 
+    from planbench.harness.plugin_metrics import with_plugin_metrics
+
     runs = load_runs(args.store, args.campaign)
-    table = suite_table(runs) if args.suite else aggregate_table(runs)
+    table = suite_table(runs) if args.suite else with_plugin_metrics(aggregate_table(runs), runs)
     table["median_time_ms"] = table["median_time_s"] * 1e3  # one unit for planning time everywhere: ms
     if not args.suite:  # the final path's time includes its smoother's; the smoother's share on its own
         table["median_smoother_ms"] = table["median_smoother_time_s"] * 1e3

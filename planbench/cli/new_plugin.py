@@ -11,10 +11,11 @@ def cmd_new_plugin(args: argparse.Namespace) -> int:
 
     from planbench.writable import require_writable_dir
 
-    names = PluginNames.of(args.name)
+    names = PluginNames.of(args.name, args.kind)
     out = args.output or names.distribution
     require_writable_dir(out, "-o")
-    files = write_plugin(args.name, out, set(registry().planners))
+    taken = registry().planners if args.kind == "planner" else registry().smoothers
+    files = write_plugin(args.name, out, set(taken), kind=args.kind)
     shown = str(FsPath(out))  # 'x/' and 'x' alike: no 'x//' in what we print
     print(f"wrote {names.distribution} to {shown}/: " + ", ".join(str(f.relative_to(out)) for f in files))
     print(f"next: pip install -e {out} && planbench plugins {args.name} && pytest {out}")
@@ -23,7 +24,9 @@ def cmd_new_plugin(args: argparse.Namespace) -> int:
 
 def add_command(sub) -> None:
     """Register `new-plugin` on the ``planbench`` parser."""
-    s = sub.add_parser("new-plugin", help="write a ready planner plugin distribution (pyproject, planner, README, test)")
-    s.add_argument("name", help="planner name, lower-case words joined by '-', e.g. my-planner")
+    s = sub.add_parser("new-plugin", help="write a ready planner or smoother plugin distribution (pyproject, code, README, test)")
+    s.add_argument("name", help="plugin name, lower-case words joined by '-', e.g. my-planner")
+    s.add_argument("--kind", choices=("planner", "smoother"), default="planner",
+                   help="what the plugin registers (default: planner)")
     s.add_argument("-o", "--output", help="folder to create (default: planbench-NAME)")
     s.set_defaults(func=cmd_new_plugin)

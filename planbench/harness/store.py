@@ -19,6 +19,7 @@ from typing import Any, Iterable
 
 from planbench.errors import StoreError
 from planbench.seeds import INT64_MAX
+from planbench.harness.plugin_metrics import stored_metrics
 from planbench.harness.provenance import SCHEMA as PROVENANCE_SCHEMA
 from planbench.harness.tasks import Task
 
@@ -55,17 +56,19 @@ KINEMATIC_COLUMNS = ("min_turn_radius", "heading_change", "aol", "smoothed_turns
                      "smoothed_heading_change")
 # Added with generated map families: the stored map a run was on (a family entry holds several); older stores gain
 # it on open, and readers take the entry's name where it is missing (one map per entry then).
+# metrics: plugin metrics (register_metrics) without a column of their own, as JSON (planbench.harness.plugin_metrics).
 # Added with the per-run measures (planbench.usage): planning and smoothing CPU seconds, peak memory, the planner's work.
 MEASURE_COLUMNS = ("cpu_s", "smooth_cpu_s", "peak_rss_mb", "expanded")
 ADDED_COLUMNS = {**{c: "REAL" for c in KINEMATIC_COLUMNS}, "grid": "TEXT", "smoothed_time_s": "REAL",
-                 "continuous_optimum": "REAL", **{c: "REAL" for c in MEASURE_COLUMNS[:3]}, "expanded": "INTEGER"}
+                 "continuous_optimum": "REAL", **{c: "REAL" for c in MEASURE_COLUMNS[:3]}, "expanded": "INTEGER",
+                 "metrics": "TEXT"}
 COLUMNS = (
     "key", "campaign", "experiment", "map", "problem", "corner", "start_x", "start_y", "goal_x", "goal_y", "optimum",
     "planner", "planner_version", "label", "params", "smoother", "seed", "budget", "status", "valid", "reason",
     "length", "turns", "max_curvature", "min_clearance", "convergence_generation", "iterations", "time_s",
     "wall_s", "smoothed_valid", "smoothed_length", "smoothed_max_curvature", "smoothed_min_clearance",
     "smoothed_reason", "path", "smoothed_path", "history", "history_time", "info", "worker", "finished",
-    *KINEMATIC_COLUMNS, "grid", "smoothed_time_s", "continuous_optimum", *MEASURE_COLUMNS,
+    *KINEMATIC_COLUMNS, "grid", "smoothed_time_s", "continuous_optimum", *MEASURE_COLUMNS, "metrics",
 )
 
 
@@ -279,7 +282,7 @@ class Store:
             path=json.dumps(out.path) if out.path is not None else None,
             history=json.dumps([_num(v) for v in out.history]),
             history_time=json.dumps(out.history_time) if out.history_time is not None else None,
-            info=json.dumps(out.info, sort_keys=True), cpu_s=_num(getattr(out, "cpu_s", None)),
+            info=json.dumps(out.info, sort_keys=True), metrics=stored_metrics(m, COLUMNS), cpu_s=_num(getattr(out, "cpu_s", None)),
             peak_rss_mb=_num(getattr(out, "peak_rss_mb", None)),
             expanded=out.expanded if isinstance(getattr(out, "expanded", None), int) and 0 <= out.expanded <= INT64_MAX else None,
         )

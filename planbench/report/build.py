@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 
 from planbench.errors import ReportError, StoreError
+from planbench.harness.plugin_metrics import with_plugin_metrics
 from planbench.harness.results import aggregate_table, load_histories, load_runs, run_gaps, suite_table
 from planbench.harness.provenance import sessions as recorded_sessions
 from planbench.harness.store import Store
@@ -112,7 +113,7 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
         meta = _experiments_meta(spec_text)
         camp_doc = tomllib.loads(spec_text).get("campaign", {}) if spec_text else {}
         hist = load_histories(runs)
-        agg = aggregate_table(runs)
+        agg = with_plugin_metrics(aggregate_table(runs), runs)  # plugin metrics' means as metric:NAME columns
         style = figures.FigureStyle(options.formats, options.dpi, figures.make_palette(runs["label"]))
         records, _ = provenance.entry_records(sessions, runs)
         sections = [_overview(campaign, camp_doc, runs, intro)]

@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from planbench.harness.plugin_metrics import PREFIX
 from planbench.harness.results import median_first_solution_s
 from planbench.metrics import DRIVABLE_SLACK, gap_pct, gap_summary, tied
 from planbench.report import paper_numbers as PN
@@ -34,7 +35,8 @@ def main_table(agg: pd.DataFrame) -> pd.DataFrame:
     t["median_time_ms"] = t["median_time_s"] * 1e3
     t["median_smoother_ms"] = t["median_smoother_time_s"] * 1e3 if "median_smoother_time_s" in t else np.nan
     columns = SUITE_MAIN_COLUMNS if (t["problems"] > 1).any() else MAIN_COLUMNS
-    t = t[list(columns)].rename(columns=columns)
+    plugin = {c: c[len(PREFIX):] for c in t.columns if c.startswith(PREFIX) and t[c].notna().any()}  # plugin metrics
+    t = t[[*columns, *plugin]].rename(columns={**columns, **plugin})
     if t["smoothed length"].isna().all():
         t = t.drop(columns=["smoothed length", "max curvature"])
     if t["smoother ms"].isna().all():
