@@ -21,6 +21,7 @@ class ScenarioLine:
     optimum: float | None = None
     bucket: int = 0
     index: int = 0
+    line: int = 0  # its line number in the file (1 = the first line), for messages; 0 when the format does not say
 
 
 class MapFormat(ABC):

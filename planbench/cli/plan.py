@@ -169,6 +169,13 @@ def _cmd_check_map(args) -> int:
     if (args.start is None) != (args.goal is None):
         raise ProblemError("give both --start X,Y and --goal X,Y, or neither")
     if args.start is None:
+        from planbench.formats import format_for
+        from planbench.scenario_reach import reach_lines, scenario_reach
+
+        lines = format_for(FsPath(args.map), registry().formats).scenarios(FsPath(args.map))
+        if lines:  # a scenario file: which of its problems the robot can do
+            reach = scenario_reach(grid, lines, args.robot_radius)
+            print("\n".join(reach_lines(FsPath(args.map).name, grid, reach, args.robot_radius)))
         return 0
     start, goal = parse_cell(args.start, "start"), parse_cell(args.goal, "goal")
     robot = f" (robot radius {args.robot_radius:g})" if args.robot_radius > 0 else ""

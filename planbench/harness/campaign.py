@@ -42,6 +42,7 @@ class CampaignSummary:
     stored_failures: int = 0  # failed runs of the campaign left in the store after this call
     stored_invalid: dict[str, int] = field(default_factory=dict)  # status -> current runs stored without a valid path
     metric_failures: dict[str, list] = field(default_factory=dict)  # plugin metric -> [runs it failed on, example]
+    unreachable: list = field(default_factory=list)  # tasks.Skipped: scenario problems skip_unreachable left out
 
     def lines(self, name: str, spec_file: str | None = None) -> list[str]:
         """The closing lines of `planbench run`: totals, one line per kind of failure, and how to retry."""
@@ -53,6 +54,10 @@ class CampaignSummary:
         if held and held != self.failed:  # a rerun computes nothing, yet the store may hold failures: say so
             out.append(f"  the store holds {held} failed or invalid runs of it ("
                        + ", ".join(f"{n} {st}" for st, n in sorted(self.stored_invalid.items(), key=lambda kv: -kv[1])) + ")")
+        if self.unreachable:
+            first = self.unreachable[0]
+            out.append(f"  {len(self.unreachable)} scenario problems left out as unreachable for the robot (skip_unreachable), "
+                       f"first: map {first.map!r} scenario line {first.line}")
         for name, (count, example) in sorted(self.metric_failures.items()):
             out.append(f"  metric {name!r} failed on {count} runs (stored as null, the runs kept): {example}")
         if self.stored_failures:
@@ -312,21 +317,23 @@ def run_campaign(spec: CampaignSpec, store_path: str | FsPath, executor, registr
     from planbench.processes import check_limits
 
     check_limits(spec.time_limit, spec.memory_limit, str(spec.path or spec.name))
-    tasks = expand(spec, registry, optimum)
+    skipped: list = []
+    tasks = expand(spec, registry, optimum, skipped)
     with store_lock(store_path):  # a second campaign on this store is told it is busy, before any run
         if hasattr(executor, "prepare"):
             executor.prepare()  # a worker that cannot load the plugins, or no scheduler: refused before the store is touched
         try:
             with writer_claim(store_path):  # the store's own record of its writer: the lock file may be deleted
-                return _run(spec, tasks, store_path, executor, registry, quiet, retry_failed)
+                return _run(spec, tasks, store_path, executor, registry, quiet, retry_failed, skipped)
         finally:
             close_metric_sandbox()
 
 
 def _run(spec: CampaignSpec, tasks: list[Task], store_path, executor, registry, quiet: bool,
-         retry_failed: bool) -> CampaignSummary:
+         retry_failed: bool, skipped: list = ()) -> CampaignSummary:
     with Store(store_path) as store:
         store.save_spec(spec.name, spec.source, str(spec.path or ""))
+        store.save_skipped(spec.name, skipped)  # skip_unreachable: what the report counts as left out
         store.set_current(spec.name, [(t.experiment, t.key) for t in tasks])
         for t in {t.grid: t for t in tasks}.values():
             store.save_map(spec.name, t.grid, t.shape, t.diagonal, t.occupied)
@@ -343,7 +350,7 @@ def _run(spec: CampaignSpec, tasks: list[Task], store_path, executor, registry, 
         load = provenance.Load(provenance.load_average(), os.cpu_count() or 1)
         session = provenance.record(store.db, spec.name, todo, executor, registry, load) if todo else None
         summary = CampaignSummary(total=len(tasks), skipped=len(tasks) - len(todo), ran=len(todo), failed=0,
-                                  store=FsPath(store_path), retried=retried)
+                                  store=FsPath(store_path), retried=retried, unreachable=list(skipped))
         _warm_parent(todo, registry.metrics)
         progress = Progress(len(todo), label=spec.name, quiet=quiet)
         try:

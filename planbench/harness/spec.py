@@ -25,7 +25,7 @@ CAMPAIGN_KEYS = {"name": str, "runs": int, "seed": int, "budget": (int, float), 
                  "time_limit": (int, float), "description": str,
                  "memory_limit": (int, float), "tuned": str, "robot_radius": (int, float), "start_heading": (int, float)}
 MAP_KEYS = {"file": str, "scen": str, "name": str, "corner": str, "start": list, "goal": list, "buckets": list,
-            "every": int, "lines": list, "limit": int, "start_heading": (int, float), "goal_heading": (int, float),
+            "every": int, "lines": list, "limit": int, "skip_unreachable": bool, "start_heading": (int, float), "goal_heading": (int, float),
             "generate": str, "size": list, "density": (int, float), "corridor": int, "room": int, "count": int,
             "problems": int, "seed": int}
 # Keys of a generated family (planbench.generate); the others select problems from files.
@@ -61,6 +61,7 @@ class MapEntry:
     start_heading: float | None = None
     goal_heading: float | None = None
     family: Family | None = None
+    skip_unreachable: bool = False  # a .scen entry: drop the problems the experiment's robot cannot reach (counted)
 
 
 @dataclass(frozen=True)
@@ -237,7 +238,7 @@ def _map_entry(file: FsPath, i: int, t: dict, within: str = "") -> MapEntry:
         for k in ("start", "goal"):
             if k not in t:
                 raise SpecError(f"{file}: {where}: missing key {k!r} ([x, y]) for map {rel!r}")
-        for k in ("buckets", "every", "lines", "limit"):
+        for k in ("buckets", "every", "lines", "limit", "skip_unreachable"):
             if k in t:
                 raise SpecError(f"{file}: {where}: {k} selects scenario lines; it needs 'scen', not 'file'")
     if t.get("every", 1) < 1 or t.get("limit", 1) < 1:
@@ -255,6 +256,7 @@ def _map_entry(file: FsPath, i: int, t: dict, within: str = "") -> MapEntry:
         limit=t.get("limit"),
         start_heading=_heading(file, where, t, "start_heading"),
         goal_heading=_heading(file, where, t, "goal_heading"),
+        skip_unreachable=bool(t.get("skip_unreachable", False)),
     )
 
 

@@ -46,6 +46,10 @@ CREATE TABLE IF NOT EXISTS maps (
     PRIMARY KEY (campaign, name)
 );
 CREATE INDEX IF NOT EXISTS runs_campaign ON runs (campaign, experiment, map, label);
+CREATE TABLE IF NOT EXISTS skipped (
+    campaign TEXT NOT NULL, experiment TEXT NOT NULL, map TEXT NOT NULL, problem TEXT NOT NULL, line INTEGER, reason TEXT,
+    PRIMARY KEY (campaign, experiment, map, problem)
+);
 CREATE TABLE IF NOT EXISTS current (
     campaign TEXT NOT NULL, experiment TEXT NOT NULL, key TEXT NOT NULL, PRIMARY KEY (campaign, experiment, key)
 );
@@ -296,6 +300,22 @@ class Store:
                 smoothed_time_s=_num(s.get("time_s")), smooth_cpu_s=_num(s.get("cpu_s")),
             )
         return row
+
+    def save_skipped(self, campaign: str, skipped) -> None:
+        """The scenario problems the campaign's latest spec left out as unreachable (``tasks.Skipped``), replacing any
+        earlier spec's, for the report to count."""
+        with self.db:
+            self.db.execute("DELETE FROM skipped WHERE campaign = ?", (campaign,))
+            self.db.executemany("INSERT OR IGNORE INTO skipped VALUES (?, ?, ?, ?, ?, ?)",
+                                [(campaign, s.experiment, s.map, s.problem, s.line, s.reason) for s in skipped])
+
+    def skipped(self, campaign: str) -> list[tuple[str, str, str, int, str]]:
+        """(experiment, map entry, problem, scenario line, reason) of each problem left out; none in older stores."""
+        try:
+            return self.db.execute("SELECT experiment, map, problem, line, reason FROM skipped WHERE campaign = ? "
+                                   "ORDER BY experiment, map, line", (campaign,)).fetchall()
+        except sqlite3.OperationalError:  # a store from before skip_unreachable, opened read-only
+            return []
 
     def save_map(self, campaign: str, name: str, shape: tuple[int, int], corner: str, packed: bytes) -> None:
         """Keep the map itself, so a report can draw it without the original files."""

@@ -102,21 +102,32 @@ def run_key(payload: dict) -> str:
     return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:32]
 
 
-def problems_of(entry: MapEntry, registry) -> list[tuple[GridMap, str, tuple, tuple]]:
-    """The (map, problem name, start, goal) of one spec map entry: its one problem, its .scen lines filtered by the
-    selection, or every problem of its generated family (map i is NAME-i, its problem j NAME-i#j)."""
+def problems_of(entry: MapEntry, registry) -> list[tuple[GridMap, str, tuple, tuple, int]]:
+    """The (map, problem name, start, goal, scenario line number or 0) of one spec map entry: its one problem, its .scen
+    lines filtered by the selection, or every problem of its generated family (map i is NAME-i, its problem j NAME-i#j)."""
     if entry.family is not None:
         from planbench.generate import generate_family
 
-        return [(gm.grid, f"{gm.grid.name}#{j}", start, goal)
+        return [(gm.grid, f"{gm.grid.name}#{j}", start, goal, 0)
                 for gm in generate_family(entry.family) for j, (start, goal) in enumerate(gm.problems)]
     grid = read_map(entry.path, registry.formats, diagonal=entry.corner)
     grid = GridMap(grid.occupied, name=entry.name, diagonal=grid.diagonal, resolution=grid.resolution, origin=grid.origin)
     if not entry.scen:
-        return [(grid, entry.name, entry.start, entry.goal)]
+        return [(grid, entry.name, entry.start, entry.goal, 0)]
     lines = format_for(entry.path, registry.formats).scenarios(entry.path)
     chosen = select_lines(entry, lines)
-    return [(grid, f"{entry.name}#{s.index}", s.start, s.goal) for s in chosen]
+    return [(grid, f"{entry.name}#{s.index}", s.start, s.goal, s.line) for s in chosen]
+
+
+@dataclass(frozen=True)
+class Skipped:
+    """A scenario problem a ``skip_unreachable`` map entry dropped: the experiment's robot cannot reach its goal."""
+
+    experiment: str
+    map: str
+    problem: str
+    line: int
+    reason: str
 
 
 def select_lines(entry: MapEntry, lines: list) -> list:
@@ -158,11 +169,13 @@ def start_heading_of(entry: MapEntry, ex: Experiment, start: tuple, goal: tuple)
     return math.atan2(goal[1] - start[1], goal[0] - start[0]) if tuple(goal) != tuple(start) else 0.0
 
 
-def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
+def expand(spec: CampaignSpec, registry, optimum_of, skipped: list[Skipped] | None = None) -> list[Task]:
     """All tasks of a campaign, in a stable order (map, problem, planner, seed).
 
     ``optimum_of(problem)`` gives the exact optimum recorded with each run (the oracle's job), and beside it each
-    run records the problem's continuous optimum (planbench.visibility, pruned by the grid optimum).
+    run records the problem's continuous optimum (planbench.visibility, pruned by the grid optimum). A problem the
+    robot cannot reach is refused, naming its scenario line, unless its entry says ``skip_unreachable``: then it is
+    left out and appended to ``skipped``.
     """
     tasks: list[Task] = []
     optima: dict[tuple, float] = {}
@@ -176,12 +189,13 @@ def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
             except SpecError as exc:  # a family that cannot be drawn: say which spec and experiment asked for it
                 raise SpecError(f"{spec.path}: experiment {ex.name!r}: {exc}") from None
             packs: dict[int, tuple[GridMap, bytes, str]] = {}  # the grid is kept too, so its id stays its own
-            for grid, pname, start, goal in held_problems:
+            for grid, pname, start, goal, lineno in held_problems:
+                at = f" (scenario line {lineno}, problem {pname})" if lineno else ""
                 try:
                     problem = Problem(grid, start, goal, start_heading_of(entry, ex, start, goal), entry.goal_heading,
                                       name=pname, robot_radius=ex.robot_radius)
                 except PlanbenchError as exc:
-                    raise SpecError(f"{spec.path}: experiment {ex.name!r}, map {entry.name!r}: {exc}") from None
+                    raise SpecError(f"{spec.path}: experiment {ex.name!r}, map {entry.name!r}{at}: {exc}") from None
                 if id(grid) not in packs:  # an entry's problems share their map object: pack and hash it once
                     packed = pack(grid)
                     packs[id(grid)] = (grid, packed, hashlib.sha256(packed + str(grid.occupied.shape).encode()).hexdigest()[:16])
@@ -200,11 +214,19 @@ def expand(spec: CampaignSpec, registry, optimum_of) -> list[Task]:
                 where = (map_hash, grid.diagonal, problem.start, problem.goal, ex.robot_radius)
                 if where not in optima:
                     optima[where] = float(optimum_of(problem))
-                    if not math.isfinite(optima[where]):
-                        robot = f" for a robot of radius {ex.robot_radius:g}" if ex.robot_radius > 0 else ""
-                        raise SpecError(f"{spec.path}: experiment {ex.name!r}, map {entry.name!r}: goal {problem.goal} is "
-                                        f"unreachable from start {problem.start}{robot} under the {grid.diagonal} corner "
-                                        "rule; pick other cells, the other corner rule or a smaller robot_radius")
+                if not math.isfinite(optima[where]):
+                    robot = f" for a robot of radius {ex.robot_radius:g}" if ex.robot_radius > 0 else ""
+                    why = (f"goal {problem.goal} is unreachable from start {problem.start}{robot} under the {grid.diagonal} "
+                           "corner rule")
+                    if entry.skip_unreachable and lineno:
+                        if skipped is not None:
+                            skipped.append(Skipped(ex.name, entry.name, pname, lineno, why))
+                        continue
+                    fix = ("; pick other cells, the other corner rule or a smaller robot_radius" if not lineno else
+                           "; set skip_unreachable = true on the map entry to leave such problems out, or narrow the "
+                           "selection (lines, buckets)")
+                    raise SpecError(f"{spec.path}: experiment {ex.name!r}, map {entry.name!r}{at}: {why}{fix}")
+                if where not in continuous:
                     continuous[where] = continuous_optimum(problem, optima[where])
                 for pe in ex.planners:
                     tasks.extend(_planner_tasks(spec, ex, registry, pe, entry, grid, pname, problem, optima[where],

@@ -107,6 +107,7 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
         runs = load_runs(store_path, campaign)
         grids = {m: store.load_map(campaign, m) for m in dict.fromkeys(runs["grid"])}
         sessions = recorded_sessions(store.db, campaign)
+        left_out = store.skipped(campaign)  # skip_unreachable: scenario problems the robot could not reach
     folder = ReportFolder.open(out_dir, force=options.force)
     folder.reserve([(e, m) for e in dict.fromkeys(runs["experiment"]) for m in (None, *dict.fromkeys(runs.loc[runs["experiment"] == e, "map"]))])
     try:
@@ -131,6 +132,8 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
                 sections.append(readings)
             sections.append(_failures(runs))
             sections.append(_what_ran(runs, sessions, meta, camp_doc))
+            if left_out:
+                sections[-1].text(_left_out(left_out))
         title = f"planbench report: {campaign}"
         _write_markdown(folder, title, sections)
         _write_html(folder, title, sections)
@@ -506,6 +509,17 @@ def _what_ran(runs: pd.DataFrame, sessions, meta: dict, camp_doc: dict) -> Secti
     s.table("what-ran-parameters", entries, "Each entry's effective parameters, defaults included (after presets, tuned values "
             "and the spec's overrides), its planner's distribution and version, and its smoother's parameters." + note)
     return s
+
+
+def _left_out(rows: list[tuple]) -> str:
+    """One sentence per map entry on the scenario problems its ``skip_unreachable`` dropped (count, first lines)."""
+    by: dict[tuple[str, str], list[int]] = {}
+    for ex, entry, _, line, _ in rows:
+        by.setdefault((ex, entry), []).append(int(line))
+    parts = [f"{len(lines)} in experiment {ex} map entry {entry} (scenario lines {', '.join(map(str, lines[:5]))}"
+             + (", ..." if len(lines) > 5 else "") + ")" for (ex, entry), lines in by.items()]
+    return ("Scenario problems left out because the experiment's robot cannot reach their goal (`skip_unreachable = "
+            f"true`): {len(rows)} in all, " + "; ".join(parts) + ".")
 
 
 def _shown(paths: list[FsPath]) -> FsPath | None:

@@ -137,7 +137,7 @@ class MovingAIScen(MapFormat):
             whole = [_whole(path, lineno, p[k], what) for k, what in ((0, "bucket"), (4, "start x"), (5, "start y"),
                                                                        (6, "goal x"), (7, "goal y"))]
             out.append(ScenarioLine(start=(whole[1], whole[2]), goal=(whole[3], whole[4]), optimum=optimum,
-                                    bucket=whole[0], index=i))
+                                    bucket=whole[0], index=i, line=lineno))
         return out
 
 
