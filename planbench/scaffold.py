@@ -49,7 +49,7 @@ build-backend = "setuptools.build_meta"
 [project]
 name = "$distribution"
 version = "0.1.0"
-description = "A planbench planner plugin: $planner"
+description = "A planbench $kind plugin: $planner"
 readme = "README.md"
 requires-python = ">=3.11"
 dependencies = ["planbench"]
@@ -244,7 +244,8 @@ def write_plugin(name: str, out: str | FsPath, taken: set[str] = frozenset(), ki
     root = FsPath(out)
     if root.exists() and (not root.is_dir() or any(root.iterdir())):
         raise PlanbenchError(f"{root}: exists and is not an empty folder; choose a new one")
-    subs = {"planner": names.planner, "distribution": names.distribution, "package": names.package, "cls": names.cls}
+    subs = {"planner": names.planner, "distribution": names.distribution, "package": names.package, "cls": names.cls,
+            "kind": kind}
     if kind == "smoother":
         from planbench.scaffold_smoother import FILES
 

@@ -9,7 +9,6 @@ path, so a smoother must not draw from global generators), leaves its input unch
 """
 from __future__ import annotations
 
-import dataclasses
 import random
 import time
 from typing import Any, Callable
@@ -18,9 +17,10 @@ import numpy as np
 
 from planbench.core.interfaces import Smoother
 from planbench.core.model import Path, Problem
-from planbench.errors import ParameterError, PlannerCheckError, PluginError
+from planbench.errors import ParameterError, PluginError
 from planbench.referee import ENDPOINT_TOL, check_path
-from planbench.testing import WALL_FACTOR, CheckReport, _Failed, check_problems, cpu_seconds, disc_problems
+from planbench.testing import (WALL_FACTOR, CheckReport, _Failed, check_class, check_problems, cpu_seconds, disc_problems,
+                               refuses_unknown_parameter, run_checks)
 
 __all__ = ["check_smoother", "smoother_inputs", "smoother_checks"]
 
@@ -86,24 +86,11 @@ def smoother_checks(smoother_cls: type, *, params: dict[str, Any] | None = None,
         return out
 
     def interface(notes: list[str]) -> None:
-        if not (isinstance(smoother_cls, type) and issubclass(smoother_cls, Smoother)):
-            raise _Failed(f"{smoother_cls!r} is not a subclass of planbench.Smoother")
-        name = getattr(smoother_cls, "name", None)
-        if not isinstance(name, str) or not name:
-            raise _Failed("the class has no `name` (a non-empty string the registry lists it by)")
-        p = smoother_cls.Params
-        if not dataclasses.is_dataclass(p) or not p.__dataclass_params__.frozen:
-            raise _Failed("`Params` must be a frozen dataclass (@dataclass(frozen=True))")
+        check_class(smoother_cls, Smoother)
         configure()
 
     def unknown_parameter(notes: list[str]) -> None:
-        try:
-            smoother_cls.configure({"no_such_parameter_xyz": 1})
-        except ParameterError:
-            return
-        except Exception as exc:
-            raise _Failed(f"an unknown parameter raised {type(exc).__name__} instead of ParameterError: {exc}") from None
-        raise _Failed("configure() accepted the unknown parameter 'no_such_parameter_xyz'")
+        refuses_unknown_parameter(smoother_cls)
 
     def endpoints_kept(notes: list[str]) -> None:
         for prob, path, out in smoothed(configure(), notes):
@@ -161,16 +148,6 @@ def check_smoother(smoother_cls: type, *, params: dict[str, Any] | None = None, 
     """Run every check on ``smoother_cls`` (configured with ``params``); raise PlannerCheckError listing the failures.
 
     ``budget`` is the CPU seconds one smooth call of a check input may take, ``budget_slack`` what it may overrun."""
-    report = CheckReport(getattr(smoother_cls, "name", repr(smoother_cls)), kind="smoother")
-    for name, check in smoother_checks(smoother_cls, params=params, budget=budget, budget_slack=budget_slack):
-        try:
-            check(report.notes)
-        except Exception as exc:
-            report.failures[name] = str(exc) if isinstance(exc, _Failed) else f"{type(exc).__name__}: {exc}"
-            if name == "interface":
-                break
-        else:
-            report.passed.append(name)
-    if report.failures and raise_on_failure:
-        raise PlannerCheckError(report.summary())
-    return report
+    checks = smoother_checks(smoother_cls, params=params, budget=budget, budget_slack=budget_slack)
+    return run_checks(CheckReport(getattr(smoother_cls, "name", repr(smoother_cls)), kind="smoother"), checks,
+                      raise_on_failure)

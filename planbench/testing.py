@@ -224,18 +224,7 @@ def planner_checks(planner_cls: type, *, params: dict[str, Any] | None = None, b
             raise _Failed(f"configure({params}) refused the check's own parameters: {exc}") from None
 
     def interface(notes: list[str]) -> None:
-        if not (isinstance(planner_cls, type) and issubclass(planner_cls, Planner)):
-            raise _Failed(f"{planner_cls!r} is not a subclass of planbench.Planner")
-        name = getattr(planner_cls, "name", None)
-        if not isinstance(name, str) or not name:
-            raise _Failed("the class has no `name` (a non-empty string the registry lists it by)")
-        p = planner_cls.Params
-        if not dataclasses.is_dataclass(p) or not p.__dataclass_params__.frozen:
-            raise _Failed("`Params` must be a frozen dataclass (@dataclass(frozen=True)) whose defaults are the source's")
-        try:
-            planner_cls.configure({})
-        except Exception as exc:
-            raise _Failed(f"configure({{}}) with every default raised {type(exc).__name__}: {exc}") from None
+        check_class(planner_cls, Planner)
         try:
             configure().warm_up()
         except _Failed:
@@ -244,13 +233,7 @@ def planner_checks(planner_cls: type, *, params: dict[str, Any] | None = None, b
             raise _Failed(f"warm_up() raised {type(exc).__name__}: {exc}") from None
 
     def unknown_parameter(notes: list[str]) -> None:
-        try:
-            planner_cls.configure({"no_such_parameter_xyz": 1})
-        except ParameterError:
-            return
-        except Exception as exc:
-            raise _Failed(f"an unknown parameter raised {type(exc).__name__} instead of ParameterError: {exc}") from None
-        raise _Failed("configure() accepted the unknown parameter 'no_such_parameter_xyz'")
+        refuses_unknown_parameter(planner_cls)
 
     def ill_typed_parameters(notes: list[str]) -> None:
         hints = typing.get_type_hints(planner_cls.Params)
@@ -420,19 +403,54 @@ def check_planner(planner_cls: type, *, params: dict[str, Any] | None = None, bu
     times budget plus slack of wall clock. A radius the planner cannot handle may be declined with a PluginError
     (noted), but at least one disc-robot problem must be solved with a path the referee accepts.
     """
-    report = CheckReport(getattr(planner_cls, "name", repr(planner_cls)))
-    for name, check in planner_checks(planner_cls, params=params, budget=budget, budget_slack=budget_slack, seed=seed):
+    checks = planner_checks(planner_cls, params=params, budget=budget, budget_slack=budget_slack, seed=seed)
+    return run_checks(CheckReport(getattr(planner_cls, "name", repr(planner_cls))), checks, raise_on_failure)
+
+
+def run_checks(report: CheckReport, checks: list[tuple[str, Callable[[list[str]], None]]],
+               raise_on_failure: bool) -> CheckReport:
+    """Run each check into ``report`` (a failure does not stop the others, except the interface's); raise
+    PlannerCheckError listing the failures when asked."""
+    for name, check in checks:
         try:
             check(report.notes)
         except Exception as exc:  # _Failed carries its reason; anything else is a surprise worth naming
             report.failures[name] = str(exc) if isinstance(exc, _Failed) else f"{type(exc).__name__}: {exc}"
-            if name == "interface":  # nothing else can run on a class that is not a planner
+            if name == "interface":  # nothing else can run on a class that is not a plugin of its kind
                 break
         else:
             report.passed.append(name)
     if report.failures and raise_on_failure:
         raise PlannerCheckError(report.summary())
     return report
+
+
+def check_class(cls: Any, base: type) -> None:
+    """What the registry needs of a planner or smoother class: a subclass of ``base`` with a name, a frozen
+    ``Params`` dataclass, configurable with every default."""
+    if not (isinstance(cls, type) and issubclass(cls, base)):
+        raise _Failed(f"{cls!r} is not a subclass of planbench.{base.__name__}")
+    name = getattr(cls, "name", None)
+    if not isinstance(name, str) or not name:
+        raise _Failed("the class has no `name` (a non-empty string the registry lists it by)")
+    p = cls.Params
+    if not dataclasses.is_dataclass(p) or not p.__dataclass_params__.frozen:
+        raise _Failed("`Params` must be a frozen dataclass (@dataclass(frozen=True)) whose defaults are the source's")
+    try:
+        cls.configure({})
+    except Exception as exc:
+        raise _Failed(f"configure({{}}) with every default raised {type(exc).__name__}: {exc}") from None
+
+
+def refuses_unknown_parameter(cls: Any) -> None:
+    """``configure`` must refuse a parameter the dataclass does not have with a ParameterError."""
+    try:
+        cls.configure({"no_such_parameter_xyz": 1})
+    except ParameterError:
+        return
+    except Exception as exc:
+        raise _Failed(f"an unknown parameter raised {type(exc).__name__} instead of ParameterError: {exc}") from None
+    raise _Failed("configure() accepted the unknown parameter 'no_such_parameter_xyz'")
 
 
 def __getattr__(name: str) -> Any:

@@ -33,17 +33,23 @@ def reg():
 TOY = pathlib.Path(__file__).parent / "toy_plugin"
 
 
+def pip_install(src, target) -> dict:
+    """Build and install the distribution in ``src`` by pip into the folder ``target``; the environment that sees it."""
+    r = subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation", "--target", str(target), str(src)],
+        capture_output=True, text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    return toy_env(target)
+
+
 @pytest.fixture(scope="session")
 def toy_site(tmp_path_factory):
     """The out-of-tree toy plugin distribution, built and installed by pip into its own folder."""
     target = tmp_path_factory.mktemp("site")
     src = tmp_path_factory.mktemp("src") / "toy"
     shutil.copytree(TOY, src)  # pip builds in the source tree; keep the checkout clean
-    r = subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation", "--target", str(target), str(src)],
-        capture_output=True, text=True,
-    )
-    assert r.returncode == 0, r.stderr
+    pip_install(src, target)
     assert any(p.name.startswith("planbench_toy-0.1.0") for p in target.iterdir())
     return target
 

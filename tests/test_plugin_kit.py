@@ -2,11 +2,12 @@
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 
 import pytest
+
+from tests.conftest import pip_install
 
 
 def _cli(*args, env=None, cwd=None):
@@ -75,11 +76,7 @@ def generated(tmp_path_factory):
     d = tmp_path_factory.mktemp("newplugin")
     r = _cli("new-plugin", "kit-demo", "-o", d / "src")
     assert r.returncode == 0, r.stderr
-    site = d / "site"
-    r = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
-                        "--target", str(site), str(d / "src")], capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    return d / "src", dict(os.environ, PYTHONPATH=str(site))
+    return d / "src", pip_install(d / "src", d / "site")
 
 
 def test_new_plugin_writes_a_distribution(generated):

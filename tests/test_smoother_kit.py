@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import random
 import subprocess
 import sys
@@ -14,7 +13,7 @@ import pytest
 
 import planbench as pb
 from planbench.testing import check_smoother, smoother_checks, smoother_inputs
-from tests.conftest import toy_env
+from tests.conftest import pip_install, toy_env
 
 SMOOTHER_CHECKS = ["interface", "unknown-parameter-refused", "endpoints-kept", "refereed-for-the-robot", "deterministic",
                    "budget-kept"]
@@ -32,11 +31,7 @@ def smoother_dist(tmp_path_factory):
     d = tmp_path_factory.mktemp("newsmoother")
     r = _cli("new-plugin", "kit-smooth", "--kind", "smoother", "-o", d / "src")
     assert r.returncode == 0, r.stderr
-    site = d / "site"
-    r = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
-                        "--target", str(site), str(d / "src")], capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    return d / "src", dict(os.environ, PYTHONPATH=str(site))
+    return d / "src", pip_install(d / "src", d / "site")
 
 
 def test_scaffolded_smoother_installs_lists_and_passes_its_checks(smoother_dist, tmp_path):
