@@ -328,8 +328,8 @@ def planner_checks(planner_cls: type, *, params: dict[str, Any] | None = None, b
                 took = float(claimed)
             if took > small + budget_slack:
                 raise _Failed(f"plan(budget={small:g}) spent {took:.1f} CPU s on {prob.label}, more than the budget plus "
-                              f"{budget_slack:g} s of slack: the budget is CPU seconds; check time.process_time() between "
-                              "iterations and stop when it is spent")
+                              f"{budget_slack:g} s of slack: the budget is CPU seconds; check planbench.Deadline(budget).expired() "
+                              "between iterations and stop when it is spent")
             if wall > WALL_FACTOR * (small + budget_slack):
                 raise _Failed(f"plan(budget={small:g}) took {wall:.1f} s of wall clock on {prob.label} (more than "
                               f"{WALL_FACTOR:g}x the budget plus slack): do not sleep or wait past the budget")
