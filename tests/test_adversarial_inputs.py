@@ -796,7 +796,7 @@ name = "names"
 time_limit = 60
 
 [[experiments]]
-name = ""
+name = "??"  # an empty name is refused now (issue 30); "??" and "!!" both leave no letters for a file name
 
   [[experiments.maps]]
   file = "{MAP1}"
