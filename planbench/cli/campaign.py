@@ -55,24 +55,30 @@ def _cmd_results(args) -> int:
 
     runs = load_runs(args.store, args.campaign)
     table = suite_table(runs) if args.suite else with_plugin_metrics(aggregate_table(runs), runs)
-    table["median_time_ms"] = table["median_time_s"] * 1e3  # one unit for planning time everywhere: ms
-    if not args.suite:  # the final path's time includes its smoother's; the smoother's share on its own
-        table["median_smoother_ms"] = table["median_smoother_time_s"] * 1e3
-        table["median_cpu_ms"] = table["median_cpu_s"] * 1e3  # CPU beside wall: a busy machine shows as cpu << wall
+    # One unit for planning time everywhere: ms. Every figure is of the final path (smoothed where a smoother ran; its
+    # time the planner's plus the smoother's); planner_* columns are the planner's raw path. CPU beside wall: a busy
+    # machine shows as cpu << wall.
+    for col, ms in (("median_time_s", "median_time_ms"), ("median_cpu_s", "median_cpu_ms"),
+                    ("planner_median_time_s", "planner_median_time_ms"), ("median_smoother_time_s", "median_smoother_ms")):
+        if col in table:
+            table[ms] = table[col] * 1e3
     if args.csv:
         table.to_csv(sys.stdout, index=False, float_format="%.6g")
         return 0
     if args.suite:
-        cols = ["experiment", "label", "problems", "runs", "success_rate", "mean_gap_pct", "median_gap_pct", "mean_rank",
-                "median_time_ms"]
-        head = ["experiment", "label", "problems", "runs", "success", "mean gap %", "median gap %", "mean rank", "median ms"]
+        cols = ["experiment", "label", "problems", "runs", "success_rate", "problems_solved", "mean_gap_pct",
+                "median_gap_pct", "common_problems", "common_gap_pct", "grid_mean_gap_pct", "mean_rank", "median_time_ms",
+                "median_cpu_ms", "planner_median_time_ms"]
+        head = ["experiment", "label", "problems", "runs", "success", "solved", "mean gap %", "median gap %", "common",
+                "common gap %", "grid gap %", "mean rank", "median ms", "cpu ms", "planner ms"]
     else:
         cols = ["experiment", "map", "label", "planner", "runs", "problems", "success_rate", "best_length", "mean_length",
                 "std_length", "mean_turns", "mean_convergence_generation", "gap_to_optimum", "best_gap_pct", "std_gap_pct",
-                "deadlock_rate", "median_time_ms", "median_cpu_ms", "median_smoother_ms", "median_peak_rss_mb",
-                "median_expanded"]
+                "grid_gap_pct", "deadlock_rate", "median_time_ms", "median_cpu_ms", "median_smoother_ms",
+                "planner_median_time_ms", "median_peak_rss_mb", "median_expanded"]
         head = ["experiment", "map", "label", "planner", "runs", "problems", "success", "best", "mean", "std", "turns", "conv",
-                "gap %", "best gap %", "gap std", "deadlocks", "median ms", "cpu ms", "smoother ms", "peak MB", "expanded"]
+                "gap %", "best gap %", "gap std", "grid gap %", "deadlocks", "median ms", "cpu ms", "smoother ms",
+                "planner ms", "peak MB", "expanded"]
     rows = [[_fmt(r[c]) for c in cols] for _, r in table.iterrows()]
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
     print("  ".join(h.ljust(w) for h, w in zip(head, widths)))

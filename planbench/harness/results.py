@@ -18,7 +18,8 @@ AGG_COLUMNS = ["experiment", "map", "planner", "label", "runs", "success_rate", 
                "mean_convergence_generation", "std_length", "gap_to_optimum", "median_time_s", "optimum",
                "smoothed_mean_length", "smoothed_max_curvature", "smoothed_valid_rate", "median_first_solution_s",
                "deadlock_rate", "problems", "best_gap_pct", "std_gap_pct", "median_smoother_time_s",
-               "median_cpu_s", "median_peak_rss_mb", "median_expanded"]
+               "continuous_optimum", "grid_gap_pct", "grid_best_gap_pct", "problems_solved", "median_cpu_s",
+               "median_peak_rss_mb", "median_expanded", "planner_mean_length", "planner_gap_pct", "planner_median_time_s"]
 
 # What makes two runs the same problem within a map entry: the stored map (one per entry, or map i of a generated
 # family), the corner rule, start and goal.
@@ -120,23 +121,74 @@ def deadlock_rate(runs: pd.DataFrame) -> float:
     return float(np.mean(rates)) if rates else float("nan")
 
 
-def run_gaps(runs: pd.DataFrame) -> pd.Series:
-    """Each run's gap %, 100 * (length / its own problem's optimum - 1): NaN without a valid path or an optimum."""
-    gaps = pd.Series(gap_pct(runs["length"].astype(float), runs["optimum"].astype(float)), index=runs.index)
-    return gaps.where(runs["valid"].astype(bool))
+# The planner's raw path, kept beside the final one under these names (final_view).
+PLANNER_COLUMNS = {"valid": "planner_valid", "length": "planner_length", "turns": "planner_turns",
+                   "heading_change": "planner_heading_change", "max_curvature": "planner_max_curvature",
+                   "min_turn_radius": "planner_min_turn_radius", "min_clearance": "planner_min_clearance",
+                   "path": "planner_path", "time_s": "planner_time_s"}
+# Where a smoother ran, the final path's value of each column comes from its smoothed twin.
+SMOOTHED_OF = {"length": "smoothed_length", "turns": "smoothed_turns", "heading_change": "smoothed_heading_change",
+               "max_curvature": "smoothed_max_curvature", "min_turn_radius": "smoothed_min_turn_radius",
+               "min_clearance": "smoothed_min_clearance", "path": "smoothed_path"}
 
 
-def _final_time_s(runs: pd.DataFrame) -> pd.Series:
-    """A run's final-path seconds: the planner's plus, where a smoother ran, the smoother's (both timed in the worker;
-    NaN for a smoothed run from a store that did not record the smoother's time)."""
-    smoothed = runs["smoother"].fillna("").astype(bool)
-    return runs["time_s"].astype(float) + runs["smoothed_time_s"].astype(float).where(smoothed, 0.0)
+def final_view(runs: pd.DataFrame) -> pd.DataFrame:
+    """Runs as the robot would drive them (DESIGN: a run's final path): where a smoother ran, the smoothed path and its
+    metrics, valid only when the planner's path and the smoothing both passed the referee (a failed smoothing is a
+    failed final path); elsewhere the planner's own. ``time_s`` is planner + smoother wall seconds, ``cpu_s`` planner +
+    smoother CPU seconds (NaN where the store has no CPU columns). The planner's raw path stays in ``planner_*``
+    columns (PLANNER_COLUMNS, ``planner_time_ms``, ``planner_cpu_s``, ``planner_gap_pct``). Gaps: ``gap_pct`` against
+    the problem's continuous (any-angle) optimum, ``grid_gap_pct`` against the 8-connected grid optimum. Idempotent:
+    every table, statistic, figure and sentence reads this view, so a frame already final is returned as it is."""
+    if "planner_length" in runs:
+        return runs
+    r = runs.copy()
+    for col in (*PLANNER_COLUMNS, *SMOOTHED_OF.values(), "smoothed_valid", "smoothed_time_s", "cpu_s", "smooth_cpu_s",
+                "continuous_optimum", "optimum"):
+        if col not in r:
+            r[col] = np.nan
+    r["valid"] = r["valid"].fillna(0).astype(bool)
+    smoothed = r["smoother"].fillna("").astype(str).astype(bool) if "smoother" in r else pd.Series(False, index=r.index)
+    for col, name in PLANNER_COLUMNS.items():
+        r[name] = r[col]
+    for col, twin in SMOOTHED_OF.items():
+        r[col] = r[twin].where(smoothed, r[col])
+    r["valid"] = r["planner_valid"] & (~smoothed | (r["smoothed_valid"].fillna(0) == 1))
+    # The smoother ran only on a valid planner path: elsewhere it cost nothing (so failed runs keep their time and the
+    # medians stay over the same runs as success); a smoothed run without a recorded smoother time stays NaN.
+    ran = smoothed & r["planner_valid"]
+    r["smoother_time_s"] = r["smoothed_time_s"].astype(float).where(ran, 0.0)
+    r.loc[ran & ~(r["smoothed_valid"].fillna(0) == 1), "smoother_time_s"] = \
+        r["smoother_time_s"].fillna(0.0)  # a smoother that raised recorded no time: its failure counts, not its clock
+    r["time_s"] = r["planner_time_s"].astype(float) + r["smoother_time_s"]
+    r["planner_time_ms"] = r["planner_time_s"].astype(float) * 1e3
+    r["planner_cpu_s"] = r["cpu_s"].astype(float)
+    r["cpu_s"] = r["planner_cpu_s"] + r["smooth_cpu_s"].astype(float).where(ran, 0.0).fillna(0.0)
+    cont = r["continuous_optimum"].astype(float)
+    r["gap_pct"] = pd.Series(gap_pct(r["length"].astype(float), cont), index=r.index).where(r["valid"])
+    r["grid_gap_pct"] = pd.Series(gap_pct(r["length"].astype(float), r["optimum"].astype(float)), index=r.index).where(r["valid"])
+    r["planner_gap_pct"] = pd.Series(gap_pct(r["planner_length"].astype(float), cont),
+                                     index=r.index).where(r["planner_valid"].astype(bool))
+    return r
+
+
+def time_clock(runs: pd.DataFrame) -> tuple[str, str]:
+    """The column time verdicts and profiles read, and its name: the final path's CPU seconds (``cpu_s``) when every
+    run has them, else its wall seconds (``time_s``), as stores from before CPU time was recorded have."""
+    r = final_view(runs)
+    cpu = r["cpu_s"].astype(float)
+    return ("cpu_s", "CPU") if len(cpu) and bool(np.isfinite(cpu).all()) else ("time_s", "wall")
+
+
+def run_gaps(runs: pd.DataFrame, column: str = "gap_pct") -> pd.Series:
+    """Each run's final-path gap % (``gap_pct``: to its problem's continuous optimum; ``grid_gap_pct``: to its grid
+    optimum), see final_view: NaN without a valid final path or a reference."""
+    return final_view(runs)[column]
 
 
 def final_cpu_s(runs: pd.DataFrame) -> pd.Series:
-    """A run's final-path CPU seconds: planning plus, where a smoother ran, smoothing (NaN where the store has none)."""
-    smoothed = runs["smoother"].fillna("").astype(bool)
-    return _column(runs, "cpu_s") + _column(runs, "smooth_cpu_s").where(smoothed, 0.0)
+    """A run's final-path CPU seconds: planning plus, where a smoother ran, smoothing (final_view's ``cpu_s``)."""
+    return final_view(runs)["cpu_s"]
 
 
 def _column(runs: pd.DataFrame, name: str) -> pd.Series:
@@ -145,23 +197,29 @@ def _column(runs: pd.DataFrame, name: str) -> pd.Series:
 
 
 def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
-    """The paper's five metrics plus success rate, gap to optimum, median time and time to a first path, per map and label.
+    """The paper's five metrics plus success rate, gap to optimum, median time and time to a first path, per map and
+    label, all of the final path (final_view); the planner's raw path in the ``planner_*`` columns.
 
-    The gap is normalised per problem first and problem-weighted (planbench.metrics.gap_summary), so a map entry holding many
-    problems (a .scen selection, a generated family) never measures one problem's path against another's
-    optimum. Such an entry has no single ``optimum``, and no best, mean or std length (they would pool
-    different problems): NaN there, with ``problems`` saying how many it holds and ``best_gap_pct`` /
-    ``std_gap_pct`` (per problem, then averaged) in their place. For one problem per entry the figures are
-    the paper's, as before."""
+    The gap is normalised per problem first and problem-weighted (planbench.metrics.gap_summary), so a map entry holding
+    many problems (a .scen selection, a generated family) never measures one problem's path against another's optimum.
+    ``gap_to_optimum``, ``best_gap_pct`` and ``std_gap_pct`` are to each problem's continuous optimum, ``grid_gap_pct``
+    and ``grid_best_gap_pct`` to its 8-connected grid optimum. Such an entry has no single ``optimum``, and no best, mean
+    or std length (they would pool different problems): NaN there, with ``problems`` saying how many it holds. Success
+    and median time are over the same runs (all of them, failed ones included)."""
     out = []
-    runs = runs.assign(_gap=run_gaps(runs), _pid=problem_ids(runs))
+    runs = final_view(runs)
+    runs = runs.assign(_pid=problem_ids(runs))
     for (ex, m, label), g in runs.groupby(["experiment", "map", "label"], sort=False):
         ok = g[g["valid"]]
         n = len(ok)
         problems = g["_pid"].nunique()
         single = problems == 1
-        gaps = gap_summary(ok["_gap"], ok["_pid"])
-        sm = ok[ok["smoothed_valid"] == 1] if "smoothed_valid" in ok else ok.iloc[0:0]
+        gaps = gap_summary(ok["gap_pct"], ok["_pid"])
+        grid = gap_summary(ok["grid_gap_pct"], ok["_pid"])
+        raw = g[g["planner_valid"].astype(bool)]
+        smoothed = g["smoother"].fillna("").astype(bool)
+        sm = g[smoothed & g["planner_valid"].astype(bool) & (g["smoothed_valid"] == 1)]
+        cpu = g["cpu_s"].astype(float)
         out.append({
             "experiment": ex, "map": m, "planner": g["planner"].iloc[0], "label": label, "runs": len(g),
             "success_rate": n / len(g), "best_length": ok["length"].min() if n and single else np.nan,
@@ -170,22 +228,37 @@ def aggregate_table(runs: pd.DataFrame) -> pd.DataFrame:
             "mean_convergence_generation": ok["convergence_generation"].mean() if n else np.nan,
             "std_length": (ok["length"].std(ddof=STD_DDOF) if n > 1 else (0.0 if n else np.nan)) if single else np.nan,
             "gap_to_optimum": gaps.mean_gap,
-            "median_time_s": _final_time_s(g).median(), "optimum": g["optimum"].iloc[0] if single else np.nan,
-            "median_first_solution_s": median_first_solution_s(ok),
+            "median_time_s": g["time_s"].astype(float).median(), "optimum": g["optimum"].iloc[0] if single else np.nan,
+            "median_first_solution_s": median_first_solution_s(raw),
             "smoothed_mean_length": sm["smoothed_length"].mean() if len(sm) and single else np.nan,
             "smoothed_max_curvature": sm["smoothed_max_curvature"].max() if len(sm) else np.nan,
-            "smoothed_valid_rate": len(sm) / n if n and g["smoother"].notna().any() else np.nan,
-            "deadlock_rate": deadlock_rate(g), "problems": problems, "best_gap_pct": gaps.best_gap, "std_gap_pct": gaps.std_gap,
-            "median_smoother_time_s": g["smoothed_time_s"].astype(float).median() if g["smoother"].fillna("").astype(bool).any()
-            else np.nan,
-            "median_cpu_s": final_cpu_s(g).median(), "median_peak_rss_mb": _column(g, "peak_rss_mb").median(),
-            "median_expanded": _column(g, "expanded").median(),
+            "smoothed_valid_rate": len(sm) / len(raw) if len(raw) and smoothed.any() else np.nan,
+            "deadlock_rate": deadlock_rate(g), "problems": problems, "best_gap_pct": gaps.best_gap,
+            "std_gap_pct": gaps.std_gap,
+            "median_smoother_time_s": g["smoother_time_s"].astype(float).median() if smoothed.any() else np.nan,
+            "continuous_optimum": g["continuous_optimum"].iloc[0] if single else np.nan,
+            "grid_gap_pct": grid.mean_gap, "grid_best_gap_pct": grid.best_gap, "problems_solved": int(ok["_pid"].nunique()),
+            "median_cpu_s": cpu.median() if len(cpu) and bool(np.isfinite(cpu).all()) else np.nan,
+            "median_peak_rss_mb": _column(g, "peak_rss_mb").median(), "median_expanded": _column(g, "expanded").median(),
+            "planner_mean_length": raw["planner_length"].mean() if len(raw) and single else np.nan,
+            "planner_gap_pct": gap_summary(raw["planner_gap_pct"], raw["_pid"]).mean_gap,
+            "planner_median_time_s": g["planner_time_s"].astype(float).median(),
         })
     return pd.DataFrame(out, columns=AGG_COLUMNS)
 
 
-SUITE_COLUMNS = ["experiment", "label", "problems", "runs", "success_rate", "mean_gap_pct", "median_gap_pct", "mean_rank",
-                 "median_time_s"]
+SUITE_COLUMNS = ["experiment", "label", "problems", "runs", "success_rate", "problems_solved", "mean_gap_pct",
+                 "median_gap_pct", "common_problems", "common_gap_pct", "mean_rank", "median_time_s", "median_cpu_s",
+                 "grid_mean_gap_pct", "grid_median_gap_pct", "planner_mean_gap_pct", "planner_median_time_s"]
+
+
+def common_problems(runs: pd.DataFrame) -> set[str]:
+    """The problems (problem_ids) every label of these runs solved at least once: where gaps compare like with like."""
+    r = final_view(runs)
+    pid = problem_ids(r)
+    labels = set(r["label"])
+    solved = r[r["valid"]].groupby(pid[r["valid"]])["label"].agg(lambda x: set(x) >= labels)
+    return {p for p, every in solved.items() if every}
 
 
 def problem_ids(runs: pd.DataFrame) -> pd.Series:
@@ -209,25 +282,42 @@ def problem_matrix(runs: pd.DataFrame, values: pd.Series, aggfunc: str) -> pd.Da
 def mean_length_matrix(runs: pd.DataFrame) -> pd.DataFrame:
     """Problems x labels (see problem_matrix): mean valid length, NaN where a planner never solved the problem.
 
-    Lengths are rounded to 1e-9 so that two optimal paths summed in another order tie."""
+    Lengths are rounded to 1e-9 so that two optimal paths summed in another order tie. Final paths (final_view)."""
+    runs = final_view(runs)
     return problem_matrix(runs, runs["length"].where(runs["valid"]), "mean").round(9)
 
 
 def suite_table(runs: pd.DataFrame) -> pd.DataFrame:
-    """One row per (experiment, label) over all its problems: per-problem gaps summarised across problems, and the
-    mean rank per problem by mean length (a planner that never solved a problem ranks last; ties share the average)."""
+    """One row per (experiment, label) over all its problems, final paths (final_view): per-problem gaps summarised
+    across the problems it solved (``problems_solved``) and across the problems every planner of the experiment
+    solved (``common_problems``, ``common_gap_pct``: the gap to compare between planners), and the mean rank per
+    problem by mean length (a planner that never solved a problem ranks last; ties share the average). Success and
+    median time are over the same runs (all of them); ``grid_*`` gaps are to the grid optimum, ``planner_*`` are the
+    planner's raw path's."""
     out = []
-    runs = runs.assign(_gap=run_gaps(runs), _pid=problem_ids(runs))
+    runs = final_view(runs)
+    runs = runs.assign(_pid=problem_ids(runs))
     for ex, g in runs.groupby("experiment", sort=False):
         labels = list(dict.fromkeys(g["label"]))
         ranks = mean_length_matrix(g).fillna(np.inf).rank(axis=1, method="average")
+        common = common_problems(g)
         for label in labels:
             r = g[g["label"] == label]
-            gaps = gap_summary(r["_gap"], r["_pid"])
+            ok = r[r["valid"]]
+            gaps = gap_summary(ok["gap_pct"], ok["_pid"])
+            grid = gap_summary(ok["grid_gap_pct"], ok["_pid"])
+            on_common = ok[ok["_pid"].isin(common)]
+            raw = r[r["planner_valid"].astype(bool)]
+            cpu = r["cpu_s"].astype(float)
             out.append({
                 "experiment": ex, "label": label, "problems": r["_pid"].nunique(), "runs": len(r),
-                "success_rate": float(r["valid"].mean()), "mean_gap_pct": gaps.mean_gap,
-                "median_gap_pct": gaps.median_gap, "mean_rank": float(ranks[label].mean()),
-                "median_time_s": float(r["time_s"].median()),
+                "success_rate": float(r["valid"].mean()), "problems_solved": int(ok["_pid"].nunique()),
+                "mean_gap_pct": gaps.mean_gap, "median_gap_pct": gaps.median_gap, "common_problems": len(common),
+                "common_gap_pct": gap_summary(on_common["gap_pct"], on_common["_pid"]).mean_gap,
+                "mean_rank": float(ranks[label].mean()), "median_time_s": float(r["time_s"].astype(float).median()),
+                "median_cpu_s": float(cpu.median()) if len(cpu) and bool(np.isfinite(cpu).all()) else np.nan,
+                "grid_mean_gap_pct": grid.mean_gap, "grid_median_gap_pct": grid.median_gap,
+                "planner_mean_gap_pct": gap_summary(raw["planner_gap_pct"], raw["_pid"]).mean_gap,
+                "planner_median_time_s": float(r["planner_time_s"].astype(float).median()),
             })
     return pd.DataFrame(out, columns=SUITE_COLUMNS)

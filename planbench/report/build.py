@@ -13,7 +13,7 @@ import pandas as pd
 
 from planbench.errors import ReportError, StoreError
 from planbench.harness.plugin_metrics import with_plugin_metrics
-from planbench.harness.results import aggregate_table, load_histories, load_runs, run_gaps, suite_table
+from planbench.harness.results import aggregate_table, final_view, load_histories, load_runs, run_gaps, suite_table
 from planbench.harness.provenance import sessions as recorded_sessions
 from planbench.harness.store import Store
 from planbench.report import figures, tables
@@ -104,7 +104,7 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
         elif campaign not in names:
             raise StoreError(f"{store_path}: no campaign {campaign!r}; it holds {', '.join(names) or 'none'}")
         spec_text = store.spec_of(campaign)
-        runs = load_runs(store_path, campaign)
+        runs = final_view(load_runs(store_path, campaign))  # every table, test, figure and sentence: final paths
         grids = {m: store.load_map(campaign, m) for m in dict.fromkeys(runs["grid"])}
         sessions = recorded_sessions(store.db, campaign)
         left_out = store.skipped(campaign)  # skip_unreachable: scenario problems the robot could not reach

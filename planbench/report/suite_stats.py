@@ -17,7 +17,7 @@ from pathlib import Path as FsPath
 import numpy as np
 import pandas as pd
 
-from planbench.harness.results import mean_length_matrix, problem_matrix
+from planbench.harness.results import final_view, mean_length_matrix, problem_matrix, time_clock
 from planbench.report.stats import ALPHA, holm
 
 MIN_PROBLEMS = 5
@@ -29,9 +29,11 @@ def length_matrix(runs: pd.DataFrame) -> pd.DataFrame:
 
 
 def time_matrix(runs: pd.DataFrame, solved_only: bool = False) -> pd.DataFrame:
-    """Problems x labels in mean_length_matrix's order: median time_s over the planner's runs of the problem (failed
-    runs included: their time was spent); with ``solved_only``, NaN where the planner never solved the problem."""
-    m = problem_matrix(runs, runs["time_s"], "median")
+    """Problems x labels in mean_length_matrix's order: median final-path seconds over the planner's runs of the problem
+    (failed runs included: their time was spent), CPU seconds where every run has them, else wall (time_clock); with
+    ``solved_only``, NaN where the planner never solved the problem."""
+    runs = final_view(runs)
+    m = problem_matrix(runs, runs[time_clock(runs)[0]], "median")
     if solved_only:
         m = m.where(mean_length_matrix(runs).notna())
     return m

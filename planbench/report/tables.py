@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 
 from planbench.harness.plugin_metrics import PREFIX
-from planbench.harness.results import median_first_solution_s
+from planbench.harness.results import final_view, median_first_solution_s
 from planbench.metrics import DRIVABLE_SLACK, gap_pct, gap_summary, tied
 from planbench.report import paper_numbers as PN
 from planbench.report.stats import ALPHA, compare, median_ci
@@ -192,33 +192,17 @@ def orderings(agg: pd.DataFrame, ref: str) -> list[str]:
 
 
 def final_paths(runs: pd.DataFrame) -> pd.DataFrame:
-    """Per run, the path a robot would drive: the smoothed one where a smoother ran, else the planner's own."""
-    r = runs.copy()
-    smoothed = r["smoother"].fillna("").astype(bool)
-    col = lambda name, default=np.nan: r[name] if name in r else pd.Series(default, index=r.index)  # noqa: E731
-    r["final_valid"] = np.where(smoothed, r["smoothed_valid"].fillna(0).astype(bool), r["valid"])
-    r["final_length"] = np.where(smoothed, r["smoothed_length"], r["length"])
-    r["final_curvature"] = np.where(smoothed, r["smoothed_max_curvature"], r["max_curvature"])
-    r["final_min_turn_radius"] = np.where(smoothed, col("smoothed_min_turn_radius"), col("min_turn_radius"))
-    r["final_turns"] = np.where(smoothed, col("smoothed_turns"), r["turns"])
-    r["final_heading_change"] = np.where(smoothed, col("smoothed_heading_change"), col("heading_change"))
-    r["final_path"] = np.where(smoothed, r["smoothed_path"], r["path"])
-    # The final path's time: the planner's plus the smoother's, both measured in the worker (refereeing excluded);
-    # NaN for a smoothed run whose smoother time was not recorded (a store from before it was).
-    smooth_s = col("smoothed_time_s").astype(float)
-    r["smoother_time_s"] = np.where(smoothed, smooth_s, 0.0)
-    r["final_time_s"] = r["time_s"].astype(float) + r["smoother_time_s"]
-    return r
+    """Per run, the path a robot would drive (planbench.harness.results.final_view), with its values also under
+    ``final_*`` names for the tables and figures that read those."""
+    r = final_view(runs)
+    return r.assign(final_valid=r["valid"], final_length=r["length"], final_curvature=r["max_curvature"],
+                    final_min_turn_radius=r["min_turn_radius"], final_turns=r["turns"],
+                    final_heading_change=r["heading_change"], final_path=r["path"], final_time_s=r["time_s"])
 
 
 def as_final(runs: pd.DataFrame) -> pd.DataFrame:
-    """Runs whose length, validity, turns, heading change and time are their final path's (see final_paths), for
-    tests that must compare what a robot would drive: a smoothed entry is judged by its smoothed path and its
-    planner + smoother time."""
-    r = final_paths(runs)
-    return r.assign(length=r["final_length"].astype(float), valid=r["valid"] & r["final_valid"].astype(bool),
-                    turns=r["final_turns"].astype(float), heading_change=r["final_heading_change"].astype(float),
-                    time_s=r["final_time_s"].astype(float))
+    """Runs whose length, validity, turns, heading change and time are their final path's (final_view)."""
+    return final_view(runs)
 
 
 def drivability(runs: pd.DataFrame, turning_radius: float | None, slack: float = DRIVABLE_SLACK) -> pd.DataFrame:
