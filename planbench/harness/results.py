@@ -85,8 +85,10 @@ def _parsed_history(history: str, history_time: str | None, total: float) -> tup
 def load_histories(runs: pd.DataFrame) -> pd.DataFrame:
     """Long format: one row per (run, iteration) with the stored best cost and its second (see run_history)."""
     parts = []
-    for r in runs.itertuples():
-        h, t = run_history(r.history, r.history_time, r.time_s)
+    # A history is the planner's: its seconds spread over the planner's own time, never the smoother's (final_view).
+    clock = runs["planner_time_s"] if "planner_time_s" in runs else runs["time_s"]
+    for r, own_s in zip(runs.itertuples(), clock):
+        h, t = run_history(r.history, r.history_time, own_s)
         if len(h):
             parts.append(pd.DataFrame({"key": r.key, "experiment": r.experiment, "map": r.map, "label": r.label, "seed": r.seed,
                                        "iteration": np.arange(1, len(h) + 1), "best": h, "time_s": t}))
@@ -103,7 +105,8 @@ def first_solution_s(history: str | None, history_time: str | None, time_s: floa
 
 def median_first_solution_s(runs: pd.DataFrame) -> float:
     """Median seconds to a first path over the given runs (NaN when none has a history)."""
-    t = np.array([first_solution_s(h, ht, ts) for h, ht, ts in zip(runs["history"], runs["history_time"], runs["time_s"])],
+    clock = runs["planner_time_s"] if "planner_time_s" in runs else runs["time_s"]  # the planner's own seconds
+    t = np.array([first_solution_s(h, ht, ts) for h, ht, ts in zip(runs["history"], runs["history_time"], clock)],
                  dtype=float)
     t = t[np.isfinite(t)]
     return float(np.median(t)) if len(t) else float("nan")

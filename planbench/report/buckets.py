@@ -61,7 +61,7 @@ def _legend_label(table: pd.DataFrame, label: str) -> str:
 
 def bucket_figure(table: pd.DataFrame, title: str, out: FsPath, style) -> list[FsPath]:
     """Two panels against the bucket: gap % and median time, per planner the median across problems with an IQR band."""
-    from planbench.report.figures import DASHES, MARKERS, _legend_outside, _pyplot, _save, wrap
+    from planbench.report.figures import DASHES, MARKERS, _legend_outside, _pyplot, _save, wrap, write_data
 
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharex=True)
@@ -89,4 +89,5 @@ def bucket_figure(table: pd.DataFrame, title: str, out: FsPath, style) -> list[F
     for ax in axes:  # whole buckets only, few enough that their labels never run together
         ax.xaxis.set_major_locator(MaxNLocator(nbins=10, integer=True))
     fig.suptitle(f"{title}: median over the problems of each bucket, IQR band")
+    write_data(out, table)
     return _save(fig, out, style)

@@ -152,7 +152,7 @@ class _FigureSink:
     style: figures.FigureStyle
 
     def __call__(self, name: str) -> dict:
-        for fmt in self.style.formats:
+        for fmt in (*self.style.formats, "csv"):  # the figure, and the numbers it draws (figures.write_data)
             self.folder.claim(f"figures/{name}.{fmt}")
         return {"out": self.folder.root / "figures" / name, "style": self.style}
 
@@ -237,6 +237,12 @@ def _deadlock_flags(ex: str, agg: pd.DataFrame, records: dict, paper: bool) -> l
                 if paper else "") + "its documented grid values are `preset = \"grid\"` (README, Tuning).")
         out.append(line)
     return out
+
+
+def _not_drawn(runs: pd.DataFrame, hist: pd.DataFrame) -> str:
+    """Names the entries a history figure cannot show, and why."""
+    missing = [l for l in dict.fromkeys(runs["label"]) if l not in set(hist["label"])]
+    return f" Not shown (no per-iteration history recorded): {', '.join(missing)}." if missing else ""
 
 
 def _absent_note(runs: pd.DataFrame) -> str:
@@ -331,24 +337,26 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                     "where success rates differ the verdict says how many runs each solved. min p (Holm): the smallest "
                     "corrected p these run counts allow." + FINAL_NOTE * final)
         title = f"{m}, problem {shown}" if several else m
-        s.figure(figures.best_paths(r_m, grid, f"{title}: best path of each algorithm", **fig(f"{slug}-paths")),
-                 "Best path of each algorithm" + (" (the paper's Figs. 5a-8a)." if paper_table else ".")
+        s.figure(figures.best_paths(r_m, grid, f"{title}: best final path of each algorithm", **fig(f"{slug}-paths")),
+                 "Best final path of each algorithm (smoothed where a smoother ran)" + (" (the paper's Figs. 5a-8a)." if paper_table else ".")
                  + _absent_note(r_m))
-        clocked = tables._clocked(r_m)
-        h_iter = h_m  # OMPL iterations are not ACO generations: per-iteration curves of one family
-        if len(set(clocked.values())) > 1:
-            h_iter = h_m[h_m["label"].isin([l for l, c in clocked.items() if not c])]
-        if not h_iter.empty:
-            s.figure(figures.convergence(h_iter, f"{title}: convergence (median, IQR band)", **fig(f"{slug}-convergence")),
-                     "Best length so far per iteration: median over runs with the interquartile band"
-                     + (" (the paper's Figs. 5b-8b)." if paper_table else "."))
+        families = tables.planner_families(r_m)
+        if not h_m.empty:  # one column of panels per family: an OMPL iteration is not an ACO generation
+            s.figure(figures.convergence(h_m, f"{title}: convergence (median, IQR band)", families=families,
+                                         **fig(f"{slug}-convergence")),
+                     "Best length so far of the planner's path per iteration: median over runs with the interquartile "
+                     "band, a run without a path yet counting as infinitely long (drawn where finite), the share of runs "
+                     "solved below; one column per planner family" + (" (the paper's Figs. 5b-8b)" if paper_table else "")
+                     + "." + _not_drawn(r_m, h_m))
         if r_m["history_time"].notna().any():
             s.figure(figures.convergence_time(h_m, f"{title}: best length against time (median, IQR band)",
                                               **fig(f"{slug}-convergence-time")),
-                     "Best length so far against wall-clock seconds, so planners with different iteration counts "
-                     "compare on one axis (ACO generations spread evenly over each run's time).")
+                     "Best length so far of the planner's path against wall-clock seconds, so planners with different "
+                     "iteration counts compare on one axis (ACO generations spread evenly over each run's time); a run "
+                     "without a path yet counts as infinitely long, the band and median are drawn where finite, the "
+                     "share of runs solved below." + _not_drawn(r_m, h_m))
         s.figure(figures.distributions(r_m, f"{title}: distributions over runs", **fig(f"{slug}-distributions")),
-                 "Length, turns and convergence generation per algorithm.")
+                 "Final path's length and turns, and the planner's convergence generation, per algorithm (valid runs).")
         radius = meta.get("turning_radius")
         if not radius and meta.get("summary"):
             s.table(f"{slug}-final", tables.drivability(r_m, None),

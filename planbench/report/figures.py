@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 
 from planbench.plot import _pyplot, draw_map, offset_polyline
+from planbench.report.curves import Band, band, padded, step_values
 
 # No version string or date in the files: the same data give the same bytes, in every format.
 METADATA = {"png": {"Software": None}, "svg": {"Date": None, "Creator": None},
@@ -74,17 +75,6 @@ def _legend_outside(ax, **kw) -> None:
     handles, labels = ax.get_legend_handles_labels()
     if handles:
         ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False, **kw)
-
-
-def _convergence_axes(fig, ax, xlabel: str, title: str, log_x: bool, out: FsPath, style: FigureStyle) -> list[FsPath]:
-    """Labels, scale and legend shared by the convergence figures, then save."""
-    if log_x:
-        ax.set_xscale("log")
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel("best length so far")
-    ax.set_title(title)
-    _legend_outside(ax)
-    return _save(fig, out, style)
 
 
 MARKERS = ["D", "o", "s", "^", "v"]
@@ -156,45 +146,97 @@ def best_paths(runs: pd.DataFrame, grid, title: str, out: FsPath, path_col: str 
     ax.plot(start["goal_x"] + 0.5, start["goal_y"] + 0.5, "*", color="tab:red", ms=12, zorder=5, label="goal")
     ax.set_title(title)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2, fontsize=8, frameon=False)
+    write_data(out, pd.DataFrame([{"label": label, "length": length, "points": json.dumps(np.round(pts - 0.5, 6).tolist())}
+                                  for label, pts, length in drawn], columns=["label", "length", "points"]))
     return _save(fig, out, style)
 
 
-def convergence(hist: pd.DataFrame, title: str, out: FsPath, style: FigureStyle = FigureStyle()) -> list[FsPath]:
-    """Best-so-far length per iteration: median over runs with the interquartile band (Figs. 5b-8b).
+def write_data(out: FsPath, data: pd.DataFrame) -> FsPath:
+    """The numbers a figure draws, as ``<figure>.csv`` beside it (issue 27: a reader can check every figure)."""
+    path = out.with_name(out.name + ".csv")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    data.to_csv(path, index=False, float_format="%.6g")
+    return path
+
+
+def _draw_band(ax, share_ax, b: Band, label: str, color, ls, marker: dict, text: str, last: float, step: bool) -> None:
+    """Median and IQR band where finite (curves.band), the share of runs solved on ``share_ax``; a single run or a
+    curve of at most two finite points is a marker with a dotted line to ``last``."""
+    finite = np.isfinite(b.median)
+    single = b.runs == 1 or finite.sum() <= 2
+    draw = ax.step if step else ax.plot
+    kw = {"where": "post"} if step else {}
+    draw(b.x, b.median, color=color, lw=1.6, ls=ls, label=None if single else text, **kw)
+    if single:
+        i = int(np.flatnonzero(finite)[0])
+        ax.plot([b.x[-1], max(last, b.x[-1])], [b.median[-1], b.median[-1]], color=color, lw=1.2, ls=":")
+        ax.plot([b.x[i]], [b.median[i]], color=color, ls=ls, lw=1.2, label=text, **marker)
+    else:
+        ax.fill_between(b.x, b.q25, b.q75, color=color, alpha=0.18, lw=0, **({"step": "post"} if step else {}))
+    share_ax.step(b.x, b.solved, where="post", color=color, lw=1.2, ls=ls)
+
+
+def _band_rows(b: Band, label: str, family: str, xname: str) -> pd.DataFrame:
+    return pd.DataFrame({"family": family, "label": label, xname: b.x, "q25": b.q25, "median": b.median, "q75": b.q75,
+                         "share solved": b.solved, "runs": b.runs})
+
+
+def _share_axes(ax, xlabel: str) -> None:
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_ylabel("share of runs solved")
+    ax.set_xlabel(xlabel)
+    ax.grid(True, lw=0.3, alpha=0.5)
+
+
+def convergence(hist: pd.DataFrame, title: str, out: FsPath, style: FigureStyle = FigureStyle(),
+                families: dict[str, str] | None = None) -> list[FsPath]:
+    """Best-so-far length per iteration: median over runs with the interquartile band (Figs. 5b-8b), one column of
+    panels per planner family (``families``: label -> family; an OMPL iteration is not an ACO generation), the share
+    of runs solved below each. A run without a path yet is +inf in the median (planbench.report.curves).
 
     A label with one run (a deterministic planner) or a single iteration has no band and would be a
     dot: it gets a marker and a dotted line to the right edge, and "(1 run)" in the legend.
     """
     plt = _pyplot()
 
-    fig, ax = plt.subplots(figsize=(7.5, 4.2))
     labels = list(dict.fromkeys(hist["label"]))
-    last = int(hist["iteration"].max()) if len(hist) else 1
+    families = families or {}
+    groups = list(dict.fromkeys(families.get(l, "") for l in labels))
+    fig, axes = plt.subplots(2, len(groups), figsize=(7.5 if len(groups) == 1 else 5.2 * len(groups), 5.6),
+                             squeeze=False, sharex="col", gridspec_kw={"height_ratios": [3, 1]})
     repeats = _Repeats()
-    for label in labels:
-        h = hist[hist["label"] == label]
-        color = style.color(label)
-        runs = h["key"].nunique()
-        # A run without a path yet counts as infinitely long, so the median is non-increasing and is
-        # drawn only once half the runs have a path (quantiles over the solved runs alone jump about).
-        g = h.assign(best=h["best"].fillna(np.inf)).groupby("iteration")["best"]
-        q = g.quantile([0.25, 0.5, 0.75]).unstack().replace(np.inf, np.nan)
-        if q.empty or q[0.5].isna().all():  # never hidden: named in the legend with no line
-            ax.plot([], [], ls="none", marker="x", color=color, label=wrap(f"{label}: no path in half its runs"))
-            continue
-        ls, marker, twin = repeats.style(label, q[0.5].to_numpy())
-        text = _legend_text(label, runs, twin)
-        single = runs == 1 or q[0.5].notna().sum() <= 2
-        ax.plot(q.index, q[0.5], color=color, lw=1.6, ls=ls, label=None if single else text)
-        if single:
-            x0 = q[0.5].first_valid_index()
-            y = q[0.5].iloc[-1]
-            ax.plot([q.index[-1], max(last, q.index[-1])], [y, y], color=color, lw=1.2, ls=":")
-            ax.plot([x0], [q[0.5][x0]], color=color, ls=ls, lw=1.2, label=text, **marker)
-        else:
-            ax.fill_between(q.index, q[0.25], q[0.75], color=color, alpha=0.18, lw=0)
-    # OMPL's thousands of iterations beside ACO's tens need a log axis.
-    return _convergence_axes(fig, ax, "iteration", title, hist["iteration"].max() > 500, out, style)
+    rows = []
+    for col, family in enumerate(groups):
+        ax, share_ax = axes[0, col], axes[1, col]
+        mine = [l for l in labels if families.get(l, "") == family]
+        h_f = hist[hist["label"].isin(mine)]
+        last = int(h_f["iteration"].max()) if len(h_f) else 1
+        for label in mine:
+            h = hist[hist["label"] == label]
+            color = style.color(label)
+            histories = [g["best"].to_numpy(dtype=float) for _, g in h.groupby("key", sort=False)]
+            b = band(np.arange(1, max(len(x) for x in histories) + 1), padded(histories))
+            rows.append(_band_rows(b, label, family, "iteration"))
+            if np.isnan(b.median).all():  # never hidden: named in the legend with no line
+                ax.plot([], [], ls="none", marker="x", color=color, label=wrap(f"{label}: no path in half its runs"))
+                share_ax.step(b.x, b.solved, where="post", color=color, lw=1.2)
+                continue
+            ls, marker, twin = repeats.style(label, b.median)
+            _draw_band(ax, share_ax, b, label, color, ls, marker, _legend_text(label, b.runs, twin), last, step=False)
+        if last > 500:  # OMPL's thousands of iterations need a log axis
+            ax.set_xscale("log")
+        ax.set_ylabel("best length so far")
+        ax.set_title(family or title, fontsize=9 if family else None)
+        _share_axes(share_ax, "iteration" + (f" ({family})" if family else ""))
+        if len(groups) == 1:
+            _legend_outside(ax)
+        elif ax.get_legend_handles_labels()[0]:  # beside a neighbouring panel a legend outside would run into it
+            ax.legend(loc="upper right", fontsize=7, frameon=False)
+    if len(groups) > 1 or groups[0]:
+        fig.suptitle(title)
+    if rows:
+        write_data(out, pd.concat(rows, ignore_index=True))
+    return _save(fig, out, style)
 
 
 def best_over_time(hist: pd.DataFrame, points: int = 200) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -207,44 +249,43 @@ def best_over_time(hist: pd.DataFrame, points: int = 200) -> tuple[np.ndarray, d
     if hist.empty or pos.empty or pos.max() <= pos.min():
         return np.zeros(0), {}
     grid = np.geomspace(pos.min(), pos.max(), points)
-    rows: dict[str, list[np.ndarray]] = {}
+    rows: dict[str, list] = {}
     for _, g in hist.groupby("key", sort=False):
-        t = g["time_s"].to_numpy()
-        best = np.fmin.accumulate(g["best"].fillna(np.inf).to_numpy())
-        i = np.searchsorted(t, grid, side="right") - 1
-        rows.setdefault(g["label"].iloc[0], []).append(np.where(i >= 0, best[np.clip(i, 0, None)], np.inf))
-    return grid, {label: np.vstack(r) for label, r in rows.items()}
+        rows.setdefault(g["label"].iloc[0], []).append((g["time_s"].to_numpy(), g["best"].to_numpy(dtype=float)))
+    return grid, {label: step_values(r, grid) for label, r in rows.items()}
 
 
 def convergence_time(hist: pd.DataFrame, title: str, out: FsPath, style: FigureStyle = FigureStyle()) -> list[FsPath]:
-    """Best length so far against seconds: median over runs with the interquartile band, log time axis.
+    """Best length so far against seconds: median over runs with the interquartile band, log time axis, and the share
+    of runs solved below. A run without a path yet is +inf (planbench.report.curves): no sentinel reaches an axis.
 
     Single-run labels are marked where their first path appears; a curve equal to an earlier one is dashed.
     """
     plt = _pyplot()
 
     grid, curves = best_over_time(hist)
-    runs = hist.groupby("label")["key"].nunique().to_dict() if len(hist) else {}
-    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    fig, (ax, share_ax) = plt.subplots(2, 1, figsize=(7.5, 5.6), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
     repeats = _Repeats()
+    rows = []
     for label in curves:
         color = style.color(label)
-        none = 1e300  # "no path yet" as a finite sentinel, so quantiles need no inf arithmetic
-        q = np.quantile(np.minimum(curves[label], none), [0.25, 0.5, 0.75], axis=0)
-        q[q >= none / 2] = np.nan
-        if np.isnan(q[1]).all():  # never hidden: named in the legend with no line
+        b = band(grid, curves[label])
+        rows.append(_band_rows(b, label, "", "seconds"))
+        if np.isnan(b.median).all():  # never hidden: named in the legend with no line
             ax.plot([], [], ls="none", marker="x", color=color, label=wrap(f"{label}: no path in half its runs"))
+            share_ax.step(b.x, b.solved, where="post", color=color, lw=1.2)
             continue
-        ls, marker, twin = repeats.style(label, q[1])
-        single = runs.get(label, 0) == 1
-        text = _legend_text(label, runs.get(label, 0), twin)
-        ax.step(grid, q[1], where="post", color=color, lw=1.6, ls=ls, label=None if single else text)
-        if single:
-            i = int(np.flatnonzero(np.isfinite(q[1]))[0])
-            ax.plot([grid[i]], [q[1][i]], color=color, ls=ls, lw=1.6, label=text, **marker)
-        else:
-            ax.fill_between(grid, q[0], q[2], step="post", color=color, alpha=0.18, lw=0)
-    return _convergence_axes(fig, ax, "seconds", title, True, out, style)
+        ls, marker, twin = repeats.style(label, b.median)
+        _draw_band(ax, share_ax, b, label, color, ls, marker, _legend_text(label, b.runs, twin),
+                   float(grid[-1]), step=True)
+    ax.set_xscale("log")
+    ax.set_ylabel("best length so far")
+    ax.set_title(title)
+    _legend_outside(ax)
+    _share_axes(share_ax, "seconds")
+    if rows:
+        write_data(out, pd.concat(rows, ignore_index=True))
+    return _save(fig, out, style)
 
 
 def distributions(runs: pd.DataFrame, title: str, out: FsPath, style: FigureStyle = FigureStyle()) -> list[FsPath]:
@@ -276,6 +317,8 @@ def distributions(runs: pd.DataFrame, title: str, out: FsPath, style: FigureStyl
             t.set_horizontalalignment("right")
             t.set_rotation_mode("anchor")
     fig.suptitle(title)
+    write_data(out, ok[["label", "seed", *[c for c, _ in metrics]]] if not ok.empty else
+               pd.DataFrame(columns=["label", "seed", *[c for c, _ in metrics]]))
     return _save(fig, out, style)
 
 
@@ -301,6 +344,7 @@ def smoothed_path(run: pd.Series, grid, title: str, out: FsPath, style: FigureSt
         ax.add_collection(lc)
         fig.colorbar(lc, ax=ax, fraction=0.046, pad=0.04, label="curvature, 1/cell (clipped at 2)")
         ax.plot([], [], color="purple", lw=2.4, label=f"Bezier {run['smoothed_length']:.2f}, max curvature {run['smoothed_max_curvature']:.2f}")
+        write_data(out, pd.DataFrame({"x": pts[:, 0] - 0.5, "y": pts[:, 1] - 0.5, "curvature": kappa}))
     ax.set_title(title)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), fontsize=8, frameon=False)
     return _save(fig, out, style)
@@ -329,4 +373,6 @@ def entry_maps(runs: pd.DataFrame, grids: dict, title: str, out: FsPath, style: 
     for ax in list(axes.flat)[len(names):]:
         ax.axis("off")
     fig.suptitle(title)
+    write_data(out, problems[problems["grid"].isin(names)][["grid", "problem", "start_x", "start_y", "goal_x", "goal_y",
+                                                            "optimum"]])
     return _save(fig, out, style)

@@ -28,7 +28,7 @@ MANIFEST = ".planbench-report.json"
 FORMATS = ("png", "svg", "pdf")
 MANIFEST_KIND = "planbench-report"
 SUBFOLDERS = ("figures", "tables")
-OWNED = re.compile(r"(report\.md|index\.html|figures/[A-Za-z0-9][A-Za-z0-9._-]*\.(png|svg|pdf)|"
+OWNED = re.compile(r"(report\.md|index\.html|figures/[A-Za-z0-9][A-Za-z0-9._-]*\.(png|svg|pdf|csv)|"
                    r"tables/[A-Za-z0-9][A-Za-z0-9._-]*\.(csv|tex))")
 
 

@@ -60,15 +60,17 @@ def _ticks(top: float, most: int = 7) -> list[float]:
 
 def profile_figure(length: pd.DataFrame, time: pd.DataFrame, title: str, out: FsPath, style) -> list[FsPath]:
     """Two panels of step curves, log tau: share of problems within tau x the best length, and the same for time."""
-    from planbench.report.figures import DASHES, _legend_outside, _pyplot, _save, wrap
+    from planbench.report.figures import DASHES, _legend_outside, _pyplot, _save, wrap, write_data
 
     plt = _pyplot()
     from matplotlib.ticker import FuncFormatter, NullFormatter
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
     panels = ((length, "length", "mean valid length"), (time.clip(lower=TIME_FLOOR_S), "time", "median time"))
+    data = []
     for ax, (matrix, what, value) in zip(axes, panels):
         rho = performance_profile(matrix)
+        data.append(rho.reset_index().melt(id_vars="tau", var_name="label", value_name="share").assign(panel=what))
         seen: list[np.ndarray] = []
         for label in rho.columns:
             y = rho[label].to_numpy()
@@ -90,6 +92,7 @@ def profile_figure(length: pd.DataFrame, time: pd.DataFrame, title: str, out: Fs
             _legend_outside(ax)
     axes[0].set_ylabel("share of problems")
     fig.suptitle(f"{title} ({len(length)} problems)")
+    write_data(out, pd.concat(data, ignore_index=True)[["panel", "label", "tau", "share"]])
     return _save(fig, out, style)
 
 

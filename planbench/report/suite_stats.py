@@ -68,10 +68,11 @@ def critical_difference(result: FriedmanResult, title: str, out: FsPath, style) 
     """Demsar's critical-difference diagram: mean ranks on one axis, bars join planners Nemenyi cannot tell apart."""
     import scikit_posthocs as sp
 
-    from planbench.report.figures import _pyplot, _save
+    from planbench.report.figures import _pyplot, _save, write_data
 
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 2.2 + 0.18 * len(result.mean_ranks)))
+    write_data(out, result.nemenyi.rename_axis("label").reset_index().assign(**{"mean rank": result.mean_ranks.to_numpy()}))
     colours = {label: style.color(label) for label in result.mean_ranks.index}
     sp.critical_difference_diagram(result.mean_ranks, result.nemenyi, ax=ax, color_palette=colours)
     ax.set_title(f"{title}\nFriedman chi2 = {result.statistic:.2f}, p = {result.p_value:.2g}, {result.problems} problems",
