@@ -180,18 +180,15 @@ def map_figure(grid, ref: ProblemRef, runs: pd.DataFrame, labels: list[str], sho
     return {"data": data, "layout": layout}
 
 
-def _step_median(curves: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
-    """Median over runs of their best-so-far step functions, on the union of their clocks (NaN before any path)."""
-    import warnings
+def _step_median(curves: list[tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Median over runs of their best-so-far step functions on the union of their clocks, and the share of runs solved
+    there; a run without a path yet is +inf (planbench.report.curves, the report's rule), NaN where the median is not
+    finite, so the curve never rises as late solvers join."""
+    from planbench.report.curves import band, step_values
 
     ts = np.unique(np.concatenate([t for t, _ in curves]))
-    vals = []
-    for t, h in curves:
-        idx = np.searchsorted(t, ts, side="right") - 1
-        vals.append(np.where(idx >= 0, h[np.clip(idx, 0, None)], np.nan))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns: no run has a path yet at that second
-        return ts, np.nanmedian(np.vstack(vals), axis=0)
+    b = band(ts, step_values(curves, ts))
+    return ts, b.median, b.solved
 
 
 def _nan_none(v: np.ndarray) -> list:
@@ -199,8 +196,9 @@ def _nan_none(v: np.ndarray) -> list:
 
 
 def convergence_figure(runs: pd.DataFrame, labels: list[str], shown: set[str] | None, optimum: float) -> dict:
-    """Best length so far, median over each planner's runs: per iteration (left) and per second (right)."""
-    import warnings
+    """Best length so far, median over each planner's runs: per iteration (left) and per second (right), a run without
+    a path yet counting as +inf (drawn where finite), dotted the share of runs solved."""
+    from planbench.report.curves import band, padded
 
     col = colours(labels)
     data: list[dict] = []
@@ -212,17 +210,20 @@ def convergence_figure(runs: pd.DataFrame, labels: list[str], shown: set[str] | 
             continue
         visible = True if shown is None or label in shown else "legendonly"
         n = max(len(h) for _, h in curves)
-        pad = np.vstack([np.concatenate([h, np.full(n - len(h), h[-1])]) for _, h in curves])
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            med = np.nanmedian(pad, axis=0)
+        per_iteration = band(np.arange(1, n + 1), padded([h for _, h in curves]))  # the report's rule (curves)
+        med = per_iteration.median
         data.append({"type": "scatter", "x": list(range(1, n + 1)), "y": _nan_none(med), "name": label,
                      "mode": "lines+markers" if n < 3 else "lines", "line": {"color": col[label], "shape": "hv"},
                      "legendgroup": label, "visible": visible, "meta": [label, "iteration"], "xaxis": "x", "yaxis": "y"})
-        ts, med_t = _step_median(curves)
+        ts, med_t, solved_t = _step_median(curves)
         data.append({"type": "scatter", "x": _nan_none(ts), "y": _nan_none(med_t), "name": label, "showlegend": False,
                      "mode": "lines+markers" if len(ts) < 3 else "lines", "line": {"color": col[label], "shape": "hv"},
                      "legendgroup": label, "visible": visible, "meta": [label, "second"], "xaxis": "x2", "yaxis": "y2"})
+        for x, share, ax, ay in ((list(range(1, n + 1)), per_iteration.solved, "x", "y3"), (_nan_none(ts), solved_t, "x2", "y4")):
+            data.append({"type": "scatter", "x": x, "y": _nan_none(share), "name": label, "showlegend": False,
+                         "mode": "lines", "line": {"color": col[label], "shape": "hv", "dash": "dot", "width": 1},
+                         "legendgroup": label, "visible": visible, "meta": [label, "share solved"], "xaxis": ax,
+                         "yaxis": ay, "hovertemplate": f"{label}: %{{y:.0%}} of runs solved<extra></extra>"})
     shapes = [{"type": "line", "xref": f"{ax} domain", "yref": ay, "x0": 0, "x1": 1, "y0": optimum, "y1": optimum,
                "line": {"color": "black", "dash": "longdash", "width": 1}}
               for ax, ay in (("x", "y"), ("x2", "y2"))] if np.isfinite(optimum) else []
@@ -232,6 +233,11 @@ def convergence_figure(runs: pd.DataFrame, labels: list[str], shown: set[str] | 
               "xaxis2": {"domain": [0.54, 1], "title": {"text": "seconds"}, "type": "log", "anchor": "y2"},
               "yaxis": {"title": {"text": "best length so far (median over runs)"}, "anchor": "x"},
               "yaxis2": {"anchor": "x2"},
+              # dotted: the share of runs with a path so far (a run without one counts as +inf in the median)
+              "yaxis3": {"overlaying": "y", "side": "right", "range": [0, 1.02], "showgrid": False, "tickformat": ".0%",
+                         "anchor": "x"},
+              "yaxis4": {"overlaying": "y2", "side": "right", "range": [0, 1.02], "showgrid": False, "tickformat": ".0%",
+                         "anchor": "x2", "title": {"text": "share of runs solved (dotted)"}},
               "annotations": [{"text": t, "x": x, "y": 1.0, "xref": "paper", "yref": "paper", "showarrow": False,
                                "xanchor": "center", "yanchor": "bottom", "font": {"size": 14}}
                               for t, x in (("per iteration", 0.23), ("per second", 0.77))]}
