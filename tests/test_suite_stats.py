@@ -244,10 +244,10 @@ def test_lead_sentences_say_whether_the_reference_leads_its_rivals():
     clear = pd.DataFrame({"ref": base * 1.01, "a": base * 1.2, "b": base * 1.3, "exact": base})
     text = " ".join(lead_sentences(friedman(clear), runs, "ref", ["a", "b"]))
     assert "mean rank 2.00: 1st of 3 among itself and its rivals (a, b)" in text
-    assert "Its lead holds across the suite" in text and "Outside its rivals, exact (1.00) rank ahead of it." in text
+    assert "Its lead holds across the suite" in text and "Outside its rivals: exact (1.00) significantly ahead of it." in text
     behind = pd.DataFrame({"ref": base * 1.2, "a": base * 1.01, "b": base * 1.3, "exact": base})
     text = " ".join(lead_sentences(friedman(behind), runs, "ref", ["a", "b"]))
-    assert "2nd of 3" in text and "Its lead does not hold across the suite: ranked ahead of it are a (2.00" in text
+    assert "2nd of 3" in text and "Its lead does not hold across the suite: significantly ahead of it (Nemenyi) are a (2.00" in text
     noise = pd.DataFrame({c: base * rng.uniform(0.9, 1.1, 30) for c in ("ref", "a", "b", "exact")})
     res = friedman(noise)
     assert res.p_value >= 0.05

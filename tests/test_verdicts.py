@@ -77,6 +77,8 @@ def _full(rows: list[dict]) -> pd.DataFrame:
             "max_curvature": np.inf, "path": None, "smoothed_path": None, "smoothed_turns": NAN,
             "smoothed_min_turn_radius": NAN, "smoothed_heading_change": NAN}
     out = pd.DataFrame([{**base, **r} for r in rows])
+    if "continuous_optimum" not in out and "optimum" in out:  # the headline gap's reference (here: the grid's)
+        out["continuous_optimum"] = out["optimum"]
     out["problem"] = out["start_x"].map(lambda i: f"m#{i}")
     out["key"] = [f"k{i}" for i in range(len(out))]
     return out
@@ -116,7 +118,8 @@ def test_ties_within_tolerance_are_ties_in_sentences():
                                ("B", "aco", 40.0, 0.002))]
     text = tables.summary_sentences(_full(rows))[0]
     assert "shortest final mean length: B (40.00; highest A*, NMS-EACO 44.53)" in text
-    assert "fastest to a final path (smoother included): A*, NMS-EACO (1.0 ms median; highest B 2.0 ms median)" in text
+    assert ("fastest to a final path on this machine (median wall ms, smoother included): A*, NMS-EACO (1.0 ms; highest "
+            "B 2.0 ms), beyond the runs' spread") in text
 
 
 def test_convergence_within_one_family_and_turns_across_families_by_heading_change():
@@ -169,7 +172,8 @@ def test_final_paths_are_timed_with_their_smoother_and_ranked_when_drivable():
     assert d.loc["A*", "median smoother ms"] == 0.0 and d.loc["A*", "drivable (r = 1.5)"] == 0.0
     text = tables.summary_sentences(runs, 1.5)[0]
     # A* is fastest overall but never drivable: the drivable ranking leaves it out; rs-shortcut's 18 ms count.
-    assert "fastest to a drivable final path (smoother included): hybrid (10.0 ms median; highest A* + rs 18.2 ms median)" in text
+    assert ("fastest to a drivable final path on this machine (median wall ms, smoother included): hybrid (10.0 ms; "
+            "highest A* + rs 18.2 ms), beyond the runs' spread") in text
     assert "shortest drivable final mean length: A* + rs (12.50; highest hybrid 13.00)" in text
     from planbench.harness.results import aggregate_table
 
@@ -210,8 +214,8 @@ def test_formats_read_as_they_should():
     suite = pd.DataFrame({"experiment": "e", "label": ["A"], "problems": [3], "runs": [3], "success_rate": [1.0],
                           "mean_gap_pct": [1.0], "median_gap_pct": [1.0], "mean_rank": [1.0], "median_time_s": [0.002]})
     t = tables.suite_rows(suite)
-    assert list(t.columns) == ["algorithm", "problems", "runs", "success", "mean gap %", "median gap %", "mean rank",
-                               "median ms"]
+    assert list(t.columns) == ["algorithm", "problems", "runs", "success", "problems solved", "mean gap %",
+                               "median gap %", "gap on common problems %", "grid gap %", "mean rank", "median ms"]
     assert t["median ms"].tolist() == [2.0]
 
 
@@ -304,7 +308,8 @@ def test_readings_table_comes_from_the_planners_declarations():
     records = {("e", "NMS-EACO"): record("nms-eaco"), ("e", "NMS-EACO (right-angle)"): record("nms-eaco", max_turn="right-angle"),
                ("e", "ACO"): record("aco"), ("e", "ACS"): record("acs"), ("e", "A*"): record("astar")}
     t = readings_table(records).set_index("reading")
-    assert t.loc["turn limit of Eq. 12", "entries"] == "max_turn = strict: NMS-EACO; max_turn = right-angle: NMS-EACO (right-angle)"
+    assert t.loc["turn limit of Eq. 12", "entries"] == ("max_turn = strict: NMS-EACO; max_turn = right-angle (another reading than "
+                                                         "ours): NMS-EACO (right-angle)")
     assert t.loc["u of Eq. 6", "entries"] == "u_mode = exponent: NMS-EACO, NMS-EACO (right-angle)"  # not ACO: no Eq. 6 there
     assert t.loc["pheromone exponent alpha (Eq. 1)", "entries"] == "alpha = 1.0: NMS-EACO, NMS-EACO (right-angle), ACO"
     assert t.loc["epsilon of Eq. 5", "entries"] == "epsilon = 0.3: NMS-EACO, NMS-EACO (right-angle)"

@@ -50,6 +50,21 @@ class Section:
         self.blocks.append(("list", lines))
 
 
+def sentence(text: str) -> str:
+    """A spec's description as a sentence: a full stop only where it ends without one ("?." never)."""
+    text = text.rstrip()
+    return text if text.endswith((".", "?", "!")) else text + "."
+
+
+def short_caption(caption: str, most: int = 2) -> str:
+    """The .tex caption: the long caption's first sentence, or two when the first is short (report.md keeps it all)."""
+    parts = re.split(r"(?<=[.!?])\s+(?=[A-Z])", caption.strip())
+    out = parts[0]
+    if most > 1 and len(parts) > 1 and len(out) < 80:
+        out += " " + parts[1]
+    return out
+
+
 def _slug(s: str) -> str:
     return re.sub(r"[^a-z0-9]+", "-", s.lower()).strip("-")
 
@@ -160,7 +175,7 @@ class _FigureSink:
 def _overview(campaign: str, camp: dict, runs: pd.DataFrame, intro: str) -> Section:
     s = Section("Overview")
     if camp.get("description"):
-        s.text(camp["description"] + ".")
+        s.text(sentence(camp["description"]))
     if intro:
         s.text(intro)
     counts = runs["status"].value_counts().to_dict()
@@ -170,7 +185,9 @@ def _overview(campaign: str, camp: dict, runs: pd.DataFrame, intro: str) -> Sect
            "length in cells, turns = turning stretches (a polyline vertex or a run of curve samples turning one way), min turn "
            "radius = 0 at a polyline kink and the arc radius of a referee-verified curve, convergence generation = first "
            "iteration reaching the run's final best, std = sample standard deviation (ddof 1) of the runs' lengths, "
-           "a run's gap = 100 (length / its own problem's A* optimum - 1), an entry's gap % = the mean over the problems "
+           "a run's gap = 100 (length / its own problem's continuous optimum - 1), the exact Euclidean shortest path "
+           "among the obstacle cells for the run's robot (the grid gap, to the 8-connected A* optimum, in its own column), "
+           "an entry's gap % = the mean over the problems "
            "it solved of each problem's mean run gap (problem-weighted; for one problem: 100 (mean - optimum) / optimum) "
            "and its best gap % the mean over the same problems of each one's best run (so best <= mean), time = the "
            "planner's own seconds, plus its smoother's where one ran (what the harness prepares once per map, such as "
@@ -217,8 +234,8 @@ def _pick(meta: dict, entry: str, show: tuple[str, ...]) -> str | None:
 
 
 DEADLOCK_FLAG = 0.9
-FINAL_NOTE = (" Compared on final paths, as the summary ranks them: the smoothed path where a smoother ran (valid only "
-              "when it passed the referee), its time the planner's plus the smoother's.")
+FINAL_NOTE = (" Compared on final paths: the smoothed path where a smoother ran (valid only when it passed the "
+              "referee), its time the planner's plus the smoother's.")
 
 
 def _deadlock_flags(ex: str, agg: pd.DataFrame, records: dict, paper: bool) -> list[str]:
@@ -228,8 +245,14 @@ def _deadlock_flags(ex: str, agg: pd.DataFrame, records: dict, paper: bool) -> l
         rate = getattr(r, "deadlock_rate", np.nan)
         if not (isinstance(rate, float) and np.isfinite(rate) and rate >= DEADLOCK_FLAG):
             continue
-        line = (f"{r.label}: deadlock rate {rate:.2f} (at least {DEADLOCK_FLAG:g} of its launched ants got stuck): this "
-                f"configuration does not work on this map; its lengths describe the few ants that arrived.")
+        success = float(getattr(r, "success_rate", np.nan))
+        if np.isfinite(success) and success >= 0.5:  # worded from the runs: most runs still returned a path
+            line = (f"{r.label}: deadlock rate {rate:.2f} (at least {DEADLOCK_FLAG:g} of its launched ants got stuck), yet "
+                    f"{success:.0%} of its runs returned a path: it works on this map at the cost of the ants it loses.")
+        else:
+            line = (f"{r.label}: deadlock rate {rate:.2f} (at least {DEADLOCK_FLAG:g} of its launched ants got stuck)"
+                    + (f" and {success:.0%} of its runs returned a path" if np.isfinite(success) else "")
+                    + ": this configuration does not work on this map; its lengths describe the few ants that arrived.")
         params = records.get((ex, r.label), {}).get("params", {})
         if params.get("preset") == "source":
             line += (" It runs its source's defaults (tuned for the TSP): " + (
@@ -273,10 +296,9 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
     paper_table = meta.get("paper_table", "")
     head = Section(f"Experiment: {ex}")
     if meta.get("description"):
-        head.text(meta["description"] + ".")
+        head.text(sentence(meta["description"]))
     sections = [head]
     ref = _reference(meta, runs)
-    final = bool(meta.get("summary") or meta.get("turning_radius"))
     matrix = suite_stats.length_matrix(runs)
     suite = len(matrix) >= suite_stats.MIN_PROBLEMS and matrix.shape[1] >= 2
     for m in dict.fromkeys(runs["map"]):
@@ -295,7 +317,8 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
             grid = grids[r_m["grid"].iloc[0]]
             s.text(f"{grid.width}x{grid.height}, {grid.obstacle_ratio:.1%} obstacles, corner rule `{r_m['corner'].iloc[0]}`, "
                    f"exact A* optimum {a_m['optimum'].iloc[0]:.3f}.")
-        s.table(f"{slug}-metrics", main, ("Lengths of different problems are never pooled: gap % (each problem's mean run "
+        s.table(f"{slug}-metrics", main, "Final paths (smoothed where a smoother ran; median ms = planner + smoother, "
+                "over all runs as success is). " + ("Lengths of different problems are never pooled: gap % (each problem's mean run "
                 "gap to its own optimum), best gap % (each problem's best run) and gap std (spread of a problem's runs) "
                 "are per problem, averaged over the same problems solved, so best gap % <= gap %; success rate, turns, convergence generation and median time are over all the entry's runs; and "
                 if several else ("Five metrics of the paper" if paper_table else "Best, mean and std length, turns, "
@@ -309,17 +332,16 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
         side = tables.beside_paper(a_m, m, paper_table) if not several else None
         if side is not None:
             which = "Table 3" if paper_table == "3" else tables.PN.TABLE_OF_MAP.get(m, "")
-            s.table(f"{slug}-vs-paper", side, f"Ours beside the paper's {which} (the paper's maps are not ours: compare "
+            s.table(f"{slug}-vs-paper", side, f"Ours (final paths) beside the paper's {which} (the paper's maps are not ours: compare "
                     "orderings and gaps, not absolute lengths).")
         # Per-entry distributions and tests: of lengths for one problem, of each run's gap to its own optimum for several.
         entry = runs[runs["map"] == m]
-        if final:  # a head to head judges the path a robot would drive: smoothed where a smoother ran
-            entry = tables.as_final(entry)
         first = ("gap_pct", "gap %") if several else ("length", "length")
         entry = entry.assign(gap_pct=run_gaps(entry)) if several else entry
-        s.table(f"{slug}-medians", tables.medians(entry, first), ("Medians over all runs of the entry, gap % per run to "
-                "its own problem's optimum, with" if several else "Medians with") + " percentile-bootstrap 95% confidence "
-                "intervals.")
+        s.table(f"{slug}-medians", tables.medians(entry, first), ("Final paths: medians over the entry's valid runs, gap % per "
+                "run to its own problem's continuous optimum, with percentile-bootstrap 95% confidence intervals that "
+                "resample problems (a cluster bootstrap: runs of one problem are not independent)." if several else
+                "Final paths: medians over valid runs with percentile-bootstrap 95% confidence intervals."))
         if ref is not None and len(set(entry["label"])) > 1 and several:
             paired = suite_stats.wilcoxon_table(entry, ref)
             s.table(f"{slug}-tests", paired, f"{ref} against each algorithm over this entry's problems, paired by problem "
@@ -327,7 +349,7 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                     "metric and question; the direction is read from the signed-rank sums (R+: problems where "
                     f"{ref} is lower, weighted by rank). Both solved: the problems both solved; failures penalised: every "
                     "problem, one only one of the two solved counting for the solver. min p (Holm): the smallest corrected "
-                    "p this many problems allow." + FINAL_NOTE * final)
+                    "p this many problems allow." + FINAL_NOTE)
             s.items(suite_stats.wilcoxon_sentences(paired, ref))
         elif ref is not None and len(set(entry["label"])) > 1:
             s.table(f"{slug}-tests", tables.comparisons(entry, ref, first[0], over_problems=suite),
@@ -335,7 +357,7 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                     f"Holm-corrected per metric; A12 < 0.5 means {ref}'s values are lower. Turns and convergence "
                     "generation are compared within one planner family only, heading change (radians) across families; "
                     "where success rates differ the verdict says how many runs each solved. min p (Holm): the smallest "
-                    "corrected p these run counts allow." + FINAL_NOTE * final)
+                    "corrected p these run counts allow." + FINAL_NOTE)
         title = f"{m}, problem {shown}" if several else m
         s.figure(figures.best_paths(r_m, grid, f"{title}: best final path of each algorithm", **fig(f"{slug}-paths")),
                  "Best final path of each algorithm (smoothed where a smoother ran)" + (" (the paper's Figs. 5a-8a)." if paper_table else ".")
@@ -385,9 +407,7 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
                      "path, coloured by curvature.")
         sections.append(s)
     if suite:
-        sections.append(_across_problems(ex, tables.as_final(runs) if final else runs,
-                                         suite_stats.length_matrix(tables.as_final(runs)) if final else matrix, ref,
-                                         meta.get("rivals"), fig))
+        sections.append(_across_problems(ex, runs, matrix, ref, meta.get("rivals"), fig))
     if meta.get("tuned") and ref is not None:
         s = Section(f"{ex}: does {ref} still lead?", level=3)
         s.items(tables.tuned_leads(agg, ref, meta.get("tuning_budget", "")))
@@ -399,7 +419,7 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
         sections.insert(1, s)
     if paper_table == "6-8" and ref is not None and agg["map"].nunique() > 1:
         s = Section(f"{ex}: Table 9 and the paper's orderings", level=3)
-        s.table(f"{fig.folder.name(ex)}-table9", tables.table9(agg, ref), "Mean over the maps of (other - NMS-EACO); positive = "
+        s.table(f"{fig.folder.name(ex)}-table9", tables.table9(agg, ref), "Final paths: mean over the maps of (other - NMS-EACO); positive = "
                 "NMS-EACO lower. The paper's row is its Alg.4 - Alg.5.")
         s.items(tables.orderings(agg, ref))
         sections.append(s)
@@ -422,11 +442,13 @@ def _across_problems(ex: str, runs, matrix, ref: str | None, rivals: list[str] |
     s.items([x for x in sentences if x] + [profiles.profile_sentence(lengths, times, ref)])
     suite_rows = suite_table(runs).drop(columns=["experiment"])
     s.table(f"{slug}-suite", tables.suite_rows(suite_rows),
-            "Per planner over all problems: gaps normalised per problem, mean rank per problem by mean length. Gaps and "
+            "Final paths, per planner over all problems: gaps to each problem's continuous optimum (grid gap: to its "
+            "8-connected grid optimum), averaged over the problems the planner solved and, to compare planners, over "
+            "the common problems every planner solved; mean rank per problem by mean length. Gaps and "
             "ranks use valid runs (a problem a planner never solved ranks it last); success_rate is the share of all its "
             "runs with an accepted path, so read the two together.")
     if paired is not None:
-        s.table(f"{slug}-wilcoxon", paired, f"{ref} against each planner over problems, paired by problem: two-sided "
+        s.table(f"{slug}-wilcoxon", paired, f"Final paths: {ref} against each planner over problems, paired by problem: two-sided "
                 "Wilcoxon signed-rank test (scipy; zero differences dropped), Holm-corrected per metric and question, the "
                 f"direction read from the signed-rank sums (R+: problems where {ref} is lower, weighted by rank; R-: "
                 "where it is higher), never from counts. Two questions, reported apart: both solved (each planner's mean "
@@ -437,10 +459,10 @@ def _across_problems(ex: str, runs, matrix, ref: str | None, rivals: list[str] |
                 "(Holm): the smallest corrected p the exact test can give with this many problems and comparisons. "
                 "Deterministic planners (1 run per problem) are compared here.")
     if result is not None:
-        s.table(f"{slug}-friedman", suite_stats.friedman_table(result, ref), "Friedman test over the problems (scipy; "
+        s.table(f"{slug}-friedman", suite_stats.friedman_table(result, ref), "Final paths: Friedman test over the problems (scipy; "
                 "a planner that never solved a problem ranks last there) and Nemenyi post-hoc p-values against "
                 f"{ref} (scikit-posthocs): the numbers the sentences above quote.")
-    s.table(f"{slug}-profile", profiles.profile_table(lengths, times), "Performance-profile shares the sentence quotes: "
+    s.table(f"{slug}-profile", profiles.profile_table(lengths, times), "Final paths: performance-profile shares the sentence quotes: "
             "of all problems, those on which the planner has the best mean length, a length within 1.05x the best, and "
             "the best median time (ties count for each).")
     if result is not None:
@@ -469,7 +491,8 @@ def _failures(runs: pd.DataFrame) -> Section:
         s.text("None: every run returned a path that passed the referee.")
         return s
     t = bad.groupby(["experiment", "map", "label", "status"]).agg(runs=("key", "size"), example=("reason", "first")).reset_index()
-    s.table("failures", t, "Runs without an accepted path, grouped; the reason is the first one recorded.")
+    s.table("failures", t, "Runs without an accepted final path (the planner's, or its smoothing), grouped; the reason "
+            "is the first one recorded.")
     return s
 
 
@@ -509,7 +532,7 @@ def _what_ran(runs: pd.DataFrame, sessions, meta: dict, camp_doc: dict) -> Secti
         warning = provenance.load_warning(sessions, runs)
         if warning:
             s.text(warning)
-    entries, resolved = provenance.entries_table(sessions, runs)
+    entries, resolved = provenance.entries_table(sessions, runs, meta=meta, camp=camp_doc)
     if entries.empty:
         return s
     note = (f" Not recorded at run time, resolved now from the stored overrides with the installed planners (smoother "
@@ -548,7 +571,7 @@ def _write_markdown(folder: ReportFolder, title: str, sections: list[Section]) -
             elif b[0] == "table":
                 _, name, df, caption = b
                 df.to_csv(folder.claim(f"tables/{name}.csv"), index=False, float_format="%.6g")
-                folder.claim(f"tables/{name}.tex").write_text(latex_table(df, caption, name), encoding="utf-8")
+                folder.claim(f"tables/{name}.tex").write_text(latex_table(df, short_caption(caption), name), encoding="utf-8")
                 lines += [md_table(df), "", f"*{md_text(caption)}* (`tables/{name}.csv`, `tables/{name}.tex`)" if caption else "", ""]
             elif b[0] == "figure":
                 _, paths, caption = b

@@ -6,6 +6,7 @@ value never prints as negative zero, and planning time is in milliseconds wherev
 from __future__ import annotations
 
 import math
+import re
 from typing import Any
 
 import numpy as np
@@ -14,9 +15,10 @@ P_SCIENTIFIC_BELOW = 1e-3
 
 
 def is_p_column(column: str) -> bool:
-    """'p', 'p (Holm)', 'p-value' hold probabilities; other columns are measurements."""
+    """'p', 'p (Holm)', 'p-value', 'Friedman p', 'Nemenyi p vs reference' hold probabilities; other columns are
+    measurements (a "Friedman p" of 2.83e-06 printed as 0.00 before)."""
     c = column.strip().lower()
-    return c == "p" or c.startswith("p ") or c.startswith("p-") or c.startswith("p (")
+    return "p" in re.split(r"[\s()]+", c) or c.startswith("p-") or " p-" in c
 
 
 def _no_negative_zero(text: str) -> str:

@@ -114,13 +114,36 @@ def entry_records(sessions: list[Session], runs: pd.DataFrame, registry=None) ->
     return out, resolved
 
 
-def entries_table(sessions: list[Session], runs: pd.DataFrame, registry=None) -> tuple[pd.DataFrame, list[str]]:
-    """Per experiment and label: planner, distribution and version, effective parameters (defaults included) and the
-    smoother's (see entry_records)."""
+def _applied(params: dict, budget: float | None, robot: float | None) -> dict:
+    """The parameters as they applied to the runs: a run's budget replaces a planner's own ``time_limit``, the
+    experiment's disc robot its ``robot_radius`` (the harness poses both on the problem), each said so."""
+    out = dict(params)
+    if budget is not None and "time_limit" in out:
+        out["time_limit"] = f"{budget:g} (the run's budget; own {params['time_limit']})"
+    if robot and "robot_radius" in out:
+        out["robot_radius"] = f"{robot:g} (the experiment's robot; own {params['robot_radius']})"
+    return out
+
+
+def entries_table(sessions: list[Session], runs: pd.DataFrame, registry=None, meta: dict | None = None,
+                  camp: dict | None = None) -> tuple[pd.DataFrame, list[str]]:
+    """Per experiment and label: planner, distribution and version, effective parameters (defaults included, as they
+    applied to the runs: see _applied) and the smoother's (see entry_records)."""
     records, resolved = entry_records(sessions, runs, registry)
+    budgets = runs.groupby(["experiment", "label"], sort=False)["budget"].first() if "budget" in runs else {}
+
+    def robot_of(ex: str) -> float | None:
+        m = {**{k: v for k, v in (camp or {}).items() if k == "robot_radius"}, **(meta or {}).get(ex, {})}
+        return float(m["robot_radius"]) if m.get("robot_radius") else None
+
+    def budget_of(key) -> float | None:
+        b = budgets.get(key) if len(budgets) else None
+        return float(b) if b is not None and b == b else None
+
     rows = [{"experiment": ex, "algorithm": label, "planner": e["planner"],
              "distribution": f"{e['distribution']} {e['distribution version']}".strip() or "-",
-             "planner version": e["planner version"], "parameters": _params_text(e["params"]),
+             "planner version": e["planner version"],
+             "parameters": _params_text(_applied(e["params"], budget_of((ex, label)), robot_of(ex))),
              "smoother": e["smoother"] or "-",
              "smoother parameters": _params_text(e["smoother params"]) if e["smoother"] else "-"}
             for (ex, label), e in records.items()]
@@ -146,6 +169,7 @@ def readings_table(records: dict[tuple[str, str], dict], registry=None) -> pd.Da
             row = rows.setdefault(r.topic, {"reading": r.topic, "paper": r.paper, "ours": r.ours, "why": r.why,
                                             "_values": {}})
             value = f"{r.param} = {e['params'][r.param]}" if r.param else "-"
+            value += _not_as_read(cls, r.param, e)
             row["_values"].setdefault(value, []).append(label)
     out = []
     for row in rows.values():
@@ -153,6 +177,30 @@ def readings_table(records: dict[tuple[str, str], dict], registry=None) -> pd.Da
         row["entries"] = "; ".join(f"{v}: {', '.join(dict.fromkeys(ls))}" for v, ls in values.items())
         out.append(row)
     return pd.DataFrame(out, columns=["reading", "paper", "ours", "why", "entries"])
+
+
+def _not_as_read(cls, param: str | None, entry: dict) -> str:
+    """What an entry ran instead of the reading: a value other than the planner's default (the reading is stated for
+    the default), or a switch that only picks the planner's default smoother when the entry ran another smoother."""
+    import dataclasses
+
+    if param is None:
+        return ""
+    params = entry["params"]
+    try:
+        default = next(f.default for f in dataclasses.fields(cls.Params) if f.name == param)
+    except Exception:
+        return ""
+    if json.loads(json.dumps(default, default=str)) != params.get(param):
+        return " (another reading than ours)"
+    try:  # does this switch choose the planner's default smoother? then it applied only if that smoother ran
+        on = cls.configure({**params, param: True}).default_smoother()
+        off = cls.configure({**params, param: False}).default_smoother()
+    except Exception:
+        return ""
+    if on and not off and params.get(param) is True and "smoother" in entry and (entry["smoother"] or "") != on:
+        return f" (not run: smoother {entry.get('smoother') or 'none'})"
+    return ""
 
 
 def _resolve(ex: str, label: str, g: pd.DataFrame, registry) -> dict:

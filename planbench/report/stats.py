@@ -29,6 +29,28 @@ def median_ci(x, confidence: float = 0.95) -> tuple[float, float, float]:
     return (med, float(res.confidence_interval.low), float(res.confidence_interval.high))
 
 
+def cluster_median_ci(x, clusters, confidence: float = 0.95) -> tuple[float, float, float]:
+    """Median of ``x`` and its percentile-bootstrap CI resampling whole clusters (problems) with replacement: runs of
+    one problem are not independent draws, so pooling them as if they were makes the interval too narrow. One
+    cluster: the plain run bootstrap (median_ci)."""
+    x = np.asarray(x, dtype=float)
+    c = np.asarray(clusters, dtype=object)
+    keep = np.isfinite(x)
+    x, c = x[keep], c[keep]
+    if len(x) == 0:
+        return (np.nan, np.nan, np.nan)
+    ids, inverse = np.unique(c.astype(str), return_inverse=True)
+    if len(ids) < 2:
+        return median_ci(x, confidence)
+    med = float(np.median(x))
+    groups = [x[inverse == k] for k in range(len(ids))]
+    rng = np.random.default_rng(BOOTSTRAP_SEED)
+    picks = rng.integers(0, len(groups), size=(BOOTSTRAP_RESAMPLES, len(groups)))
+    meds = np.array([np.median(np.concatenate([groups[k] for k in row])) for row in picks])
+    tail = (1 - confidence) / 2
+    return (med, float(np.quantile(meds, tail)), float(np.quantile(meds, 1 - tail)))
+
+
 def a12(x, y) -> float:
     """Vargha-Delaney A12: probability that a value from x exceeds one from y (ties count half)."""
     x = np.asarray(x, dtype=float)

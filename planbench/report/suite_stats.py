@@ -83,15 +83,38 @@ def critical_difference(result: FriedmanResult, title: str, out: FsPath, style) 
 def suite_sentences(ex: str, result: FriedmanResult, reference: str | None) -> list[str]:
     """Plain sentences: does the Friedman test see a difference, who ranks first, where the reference stands."""
     best = result.mean_ranks.idxmin()
-    out = [f"{ex}: over {result.problems} problems the Friedman test "
-           + (f"finds the planners differ (chi2 = {result.statistic:.2f}, p = {result.p_value:.2g})"
-              if result.p_value < ALPHA else f"finds no difference (p = {result.p_value:.2g})")
-           + f"; {best} has the best mean rank ({result.mean_ranks[best]:.2f})."]
+    if result.p_value < ALPHA:
+        out = [f"{ex}: over {result.problems} problems the Friedman test finds the planners differ (chi2 = "
+               f"{result.statistic:.2f}, p = {result.p_value:.2g}); " + significant_order(result) + "."]
+    else:
+        out = [f"{ex}: over {result.problems} problems the Friedman test finds no difference (p = {result.p_value:.2g}): "
+               f"the planners are indistinguishable in rank ({best} has the best mean rank, "
+               f"{result.mean_ranks[best]:.2f}, by chance as far as the test can tell)."]
     if reference is not None and reference in result.mean_ranks.index and reference != best:
         p = float(result.nemenyi.loc[reference, best])
         out.append(f"{reference} has mean rank {result.mean_ranks[reference]:.2f}; against {best} the Nemenyi p-value is "
                    f"{p:.2g} ({'a significant' if p < ALPHA else 'no significant'} difference).")
     return out
+
+
+def significant_order(result: FriedmanResult) -> str:
+    """The rank order said only where Nemenyi separates it: groups of planners, best mean rank first, each group
+    significantly ahead of every later one it is said to lead; within a group (and between groups that overlap)
+    the planners are indistinguishable."""
+    ranks = result.mean_ranks.sort_values(kind="stable")
+    labels = list(ranks.index)
+    best = labels[0]
+    tied = [l for l in labels[1:] if float(result.nemenyi.loc[best, l]) >= ALPHA]
+    behind = [l for l in labels[1:] if l not in tied]
+    head = f"{best} has the best mean rank ({ranks[best]:.2f})"
+    if tied:
+        head += (f", indistinguishable (Nemenyi p >= {ALPHA:g}) from " + ", ".join(f"{l} ({ranks[l]:.2f})" for l in tied))
+    if behind:
+        head += f"; significantly behind {best} (Nemenyi p < {ALPHA:g}): " + ", ".join(
+            f"{l} ({ranks[l]:.2f})" for l in behind)
+    else:
+        head += "; no planner is significantly behind it"
+    return head
 
 
 def friedman_table(result: FriedmanResult, reference: str | None) -> pd.DataFrame:

@@ -6,22 +6,22 @@ import pandas as pd
 
 from planbench.harness.plugin_metrics import PREFIX
 from planbench.harness.results import final_view, median_first_solution_s
-from planbench.metrics import DRIVABLE_SLACK, gap_pct, gap_summary, tied
+from planbench.metrics import DRIVABLE_SLACK, gap_summary, tied
 from planbench.report import paper_numbers as PN
-from planbench.report.stats import ALPHA, compare, median_ci
+from planbench.report.stats import ALPHA, cluster_median_ci, compare, median_ci
 
 MAIN_COLUMNS = {
     "label": "algorithm", "runs": "runs", "success_rate": "success", "best_length": "best", "mean_length": "mean",
     "std_length": "std", "mean_turns": "turns", "mean_convergence_generation": "conv. gen.", "gap_to_optimum": "gap %",
-    "median_time_ms": "median ms", "median_smoother_ms": "smoother ms", "smoothed_mean_length": "smoothed length",
+    "grid_gap_pct": "grid gap %", "median_time_ms": "median ms", "median_smoother_ms": "smoother ms", "smoothed_mean_length": "smoothed length",
     "smoothed_max_curvature": "max curvature", "deadlock_rate": "deadlock rate",
 }
 
 
 # A map entry holding several problems: lengths of different problems are not pooled, gaps per problem are.
 SUITE_MAIN_COLUMNS = {
-    "label": "algorithm", "problems": "problems", "runs": "runs", "success_rate": "success", "best_gap_pct": "best gap %",
-    "gap_to_optimum": "gap %", "std_gap_pct": "gap std", "mean_turns": "turns", "mean_convergence_generation": "conv. gen.",
+    "label": "algorithm", "problems": "problems", "problems_solved": "solved", "runs": "runs", "success_rate": "success",
+    "best_gap_pct": "best gap %", "gap_to_optimum": "gap %", "std_gap_pct": "gap std", "grid_gap_pct": "grid gap %", "mean_turns": "turns", "mean_convergence_generation": "conv. gen.",
     "median_time_ms": "median ms", "median_smoother_ms": "smoother ms", "smoothed_mean_length": "smoothed length",
     "smoothed_max_curvature": "max curvature", "deadlock_rate": "deadlock rate",
 }
@@ -47,14 +47,22 @@ def main_table(agg: pd.DataFrame) -> pd.DataFrame:
 
 
 SUITE_TABLE_COLUMNS = {"label": "algorithm", "problems": "problems", "runs": "runs", "success_rate": "success",
-                       "mean_gap_pct": "mean gap %", "median_gap_pct": "median gap %", "mean_rank": "mean rank",
-                       "median_time_ms": "median ms"}
+                       "problems_solved": "problems solved", "mean_gap_pct": "mean gap %", "median_gap_pct": "median gap %",
+                       "common_gap_pct": "gap on common problems %", "grid_mean_gap_pct": "grid gap %",
+                       "mean_rank": "mean rank", "median_time_ms": "median ms"}
 
 
 def suite_rows(suite: pd.DataFrame) -> pd.DataFrame:
     """The suite table with readable headers and one time unit (ms), as every other table of the report."""
     t = suite.assign(median_time_ms=suite["median_time_s"] * 1e3)
-    return t[list(SUITE_TABLE_COLUMNS)].rename(columns=SUITE_TABLE_COLUMNS)
+    for col in SUITE_TABLE_COLUMNS:  # a suite table from before these columns
+        if col not in t:
+            t[col] = np.nan
+    t = t[list(SUITE_TABLE_COLUMNS)].rename(columns=SUITE_TABLE_COLUMNS)
+    if "common_problems" in suite and len(suite):
+        t = t.rename(columns={"gap on common problems %": f"gap on the {int(suite['common_problems'].iloc[0])} common "
+                                                            "problems %"})
+    return t
 
 
 def beside_paper(agg: pd.DataFrame, map_name: str, paper_table: str) -> pd.DataFrame | None:
@@ -80,13 +88,17 @@ def beside_paper(agg: pd.DataFrame, map_name: str, paper_table: str) -> pd.DataF
 
 
 def medians(runs: pd.DataFrame, first: tuple[str, str] = ("length", "length")) -> pd.DataFrame:
-    """Median and bootstrap 95% CI of length (or ``first``: column, name), turns and convergence generation per algorithm."""
+    """Median and bootstrap 95% CI of the final path's length (or ``first``: column, name), turns and the planner's
+    convergence generation per algorithm; over several problems the bootstrap resamples problems (clusters), not runs."""
+    runs = final_view(runs)
     rows = []
+    several = "problem" in runs and runs["problem"].nunique() > 1
     for label in dict.fromkeys(runs["label"]):
         ok = runs[(runs["label"] == label) & runs["valid"]]
         row = {"algorithm": label}
         for col, name in (first, ("turns", "turns"), ("convergence_generation", "conv. gen.")):
-            m, lo, hi = median_ci(ok[col].to_numpy())
+            m, lo, hi = (cluster_median_ci(ok[col].to_numpy(), ok["problem"].to_numpy()) if several
+                         else median_ci(ok[col].to_numpy()))
             row[f"{name} median"] = m
             row[f"{name} 95% CI"] = f"[{lo:.2f}, {hi:.2f}]" if np.isfinite(lo) else "-"
         rows.append(row)
@@ -311,6 +323,62 @@ def _ends(values: pd.Series, fmt: str, unit: str = "") -> str:
     return f"{', '.join(low)} ({format(lo, fmt)}{unit}; highest {', '.join(high)} {format(hi, fmt)}{unit})"
 
 
+def path_families(runs: pd.DataFrame) -> dict[str, str]:
+    """Per label, the kind of final path, whose turn counts mean the same thing: "grid polyline" for an unsmoothed
+    grid-search or ACO path (cell-centre moves), "curve" for a smoothed, OMPL or kinematic one (dense samples whose
+    turning stretches depend on refinement)."""
+    planners = planner_families(runs)
+    out = {}
+    for label, g in runs.groupby("label", sort=False):
+        smoothed = bool(g["smoother"].fillna("").astype(bool).any()) if "smoother" in g else False
+        grid = planners.get(label) in ("planbench_search", "planbench_aco")
+        out[label] = "grid polyline" if grid and not smoothed else "curve"
+    return out
+
+
+def _gap_sentence(r: pd.DataFrame, ok: pd.DataFrame, what: str) -> str:
+    """Lowest mean gap, compared only on the problems every planner solved (and saying how many): a gap over the 70
+    problems one planner solved is not comparable with another's over 100. To the continuous optimum where recorded."""
+    from planbench.harness.results import problem_ids
+
+    col, ref = ("gap_pct", "continuous optimum") if ok["gap_pct"].notna().any() else ("grid_gap_pct", "grid optimum")
+    labels = set(r["label"])
+    pid = problem_ids(ok)
+    solved = ok.groupby(pid)["label"].agg(lambda x: set(x) >= labels)
+    common = set(solved[solved].index)
+    if not common:
+        return f"no problem was solved by every planner, so their {what}gaps are not compared"
+    c = ok[pid.isin(common)]
+    gap = pd.Series({l: gap_summary(g[col], problem_ids(g)).mean_gap for l, g in c.groupby("label", sort=False)})
+    return (f"lowest mean gap of the {what}final paths to each problem's {ref}, on the {len(common)} of "
+            f"{r['problem'].nunique()} problems every planner solved: {_ends(gap, '.2f', ' %')}")
+
+
+def _time_sentence(r: pd.DataFrame, ok: pd.DataFrame, what: str) -> str:
+    """Fastest to a final path, on this machine: a lead inside the runs' own spread (the leader's and the runner-up's
+    interquartile ranges overlap) is no win; CPU seconds where every run has them, else wall."""
+    from planbench.harness.results import time_clock
+
+    col, clock = time_clock(r)
+    g = ok.groupby("label", sort=False)[col]
+    t = g.median() * 1e3
+    missing = [l for l, v in t.items() if not np.isfinite(v)]
+    t = t.dropna()
+    head = f"fastest to a {what}final path on this machine (median {clock} ms, smoother included)"
+    tail = f"; not timed (smoother time not recorded): {', '.join(missing)}" if missing else ""
+    if len(t) < 2:
+        return f"{head}: {_ends(t, '.1f', ' ms')}{tail}" if len(t) else f"not timed: {', '.join(missing)}"
+    lo, hi = g.quantile(0.25) * 1e3, g.quantile(0.75) * 1e3
+    leaders, _ = _leaders(t, True)
+    rest = [l for l in t.sort_values(kind="stable").index if l not in leaders]
+    reach = max(hi[l] for l in leaders)
+    if rest and reach >= lo[rest[0]]:  # the runner-up's spread reaches the leaders': within noise, no win
+        close = leaders + [l for l in rest if reach >= lo[l]]
+        return (f"{head}: no clear fastest: {', '.join(f'{l} ({t[l]:.1f})' for l in close)} lie within each other's "
+                f"interquartile range of run times{tail}")
+    return f"{head}: {_ends(t, '.1f', ' ms')}" + (", beyond the runs' spread" if rest else "") + tail
+
+
 def summary_sentences(runs: pd.DataFrame, turning_radius: float | None = None) -> list[str]:
     """One sentence per map: who wins on final length, time and time to a first path (and drivability), every figure
     taken over valid final paths (smoothed where a smoother ran) and, for a turning radius, drivable ones; a final
@@ -338,9 +406,7 @@ def summary_sentences(runs: pd.DataFrame, turning_radius: float | None = None) -
         else:
             what = ""
         if r["problem"].nunique() > 1:  # lengths of different problems are not pooled: gaps to each one's optimum
-            gap = pd.Series({l: gap_summary(gap_pct(g["final_length"], g["optimum"]), g["problem"]).mean_gap
-                             for l, g in ok.groupby("label", sort=False)})
-            parts.append(f"lowest mean gap of the {what}final paths to each problem's optimum: {_ends(gap, '.2f', ' %')}")
+            parts.append(_gap_sentence(r, ok, what))
         else:
             mean = ok.groupby("label", sort=False)["final_length"].mean()
             parts.append(f"shortest {what}final mean length: {_ends(mean, '.2f')}")
@@ -348,15 +414,17 @@ def summary_sentences(runs: pd.DataFrame, turning_radius: float | None = None) -
         if succ.min() < 1:
             low, v = _leaders(succ, True)
             parts.append(f"lowest success: {', '.join(low)} ({v:.0%})")
-        turns = ok.groupby("label", sort=False)["final_turns"].mean()
-        if turns.notna().any():
-            parts.append(f"fewest turns of the {what}final paths: {_ends(turns, '.1f')}")
-        t = ok.groupby("label", sort=False)["final_time_s"].median() * 1e3
-        missing = [l for l, v in t.items() if not np.isfinite(v)]
-        if t.notna().any():
-            parts.append(f"fastest to a {what}final path (smoother included): {_ends(t, '.1f', ' ms median')}")
-        if missing:
-            parts.append(f"not timed (smoother time not recorded): {', '.join(missing)}")
+        families = path_families(r)
+        for family in dict.fromkeys(families.values()):  # a grid polyline's turns are not a curve's turning stretches
+            turns = ok[ok["label"].map(families) == family].groupby("label", sort=False)["final_turns"].mean()
+            if turns.notna().sum() > 1:
+                parts.append(f"fewest turns of the {what}{family} final paths: {_ends(turns, '.1f')}")
+        if len(set(families.values())) > 1:
+            hc = ok.groupby("label", sort=False)["final_heading_change"].mean()
+            if hc.notna().sum() > 1:
+                parts.append(f"least heading change of the {what}final paths (across path families): "
+                             f"{_ends(hc, '.2f', ' rad')}")
+        parts.append(_time_sentence(r, ok, what))
         first = {l: median_first_solution_s(g) * 1e3 for l, g in ok.groupby("label", sort=False)}
         clocked = _clocked(r)
         anytime = pd.Series({l: v for l, v in first.items() if clocked.get(l) and np.isfinite(v)}, dtype=float)

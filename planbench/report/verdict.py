@@ -35,8 +35,20 @@ def lead_sentences(result: FriedmanResult, runs: pd.DataFrame, ref: str, rivals:
         out.append(f"The Friedman test finds no difference among the planners (p = {result.p_value:.2g} >= {ALPHA:g}), "
                    f"so this suite shows no lead for {ref} or against it.")
     elif ahead:
-        who = ", ".join(f"{r} ({ranks[r]:.2f}, Nemenyi p = {float(result.nemenyi.loc[ref, r]):.2g})" for r in ahead)
-        out.append(f"Its lead does not hold across the suite: ranked ahead of it are {who}.")
+        p = lambda r: float(result.nemenyi.loc[ref, r])  # noqa: E731
+        sig = [r for r in ahead if p(r) < ALPHA]
+        same = [r for r in ahead if p(r) >= ALPHA]
+        parts = []
+        if sig:
+            parts.append("significantly ahead of it (Nemenyi) are "
+                         + ", ".join(f"{r} ({ranks[r]:.2f}, p = {p(r):.2g})" for r in sig))
+        if same:
+            parts.append(", ".join(f"{r} ({ranks[r]:.2f}, p = {p(r):.2g})" for r in same)
+                         + f" {'ranks' if len(same) == 1 else 'rank'} ahead but "
+                         + ("is" if len(same) == 1 else "are") + " indistinguishable from it (Nemenyi p >= "
+                         + f"{ALPHA:g})")
+        out.append(f"Its lead does not hold across the suite: {'; '.join(parts)}." if sig else
+                   f"No planner is significantly ahead of it, and it does not lead either: {'; '.join(parts)}.")
     elif close:
         who = ", ".join(f"{r} (p = {float(result.nemenyi.loc[ref, r]):.2g})" for r in close)
         out.append(f"Its lead holds in rank, but the Nemenyi test cannot tell it apart from {who}.")
@@ -45,7 +57,15 @@ def lead_sentences(result: FriedmanResult, runs: pd.DataFrame, ref: str, rivals:
                    f"from each of them (p < {ALPHA:g}).")
     others = sorted((l for l in ranks.index if l not in group.index and ranks[l] < ranks[ref]), key=ranks.get)
     if others:
-        out.append(f"Outside its rivals, {', '.join(f'{l} ({ranks[l]:.2f})' for l in others)} rank ahead of it.")
+        sig = [l for l in others if float(result.nemenyi.loc[ref, l]) < ALPHA]
+        same = [l for l in others if l not in sig]
+        text = []
+        if sig:
+            text.append(f"{', '.join(f'{l} ({ranks[l]:.2f})' for l in sig)} significantly ahead of it")
+        if same:
+            text.append(f"{', '.join(f'{l} ({ranks[l]:.2f})' for l in same)} ahead in rank but indistinguishable from it "
+                        f"(Nemenyi p >= {ALPHA:g})")
+        out.append(f"Outside its rivals: {'; '.join(text)}.")
     return out
 
 
