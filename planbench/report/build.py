@@ -333,7 +333,9 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
         if side is not None:
             which = "Table 3" if paper_table == "3" else tables.PN.TABLE_OF_MAP.get(m, "")
             s.table(f"{slug}-vs-paper", side, f"Ours (final paths) beside the paper's {which} (the paper's maps are not ours: compare "
-                    "orderings and gaps, not absolute lengths).")
+                    "orderings and gaps, not absolute lengths)." + (" Table 3 prints no row for ACO5 (NMS-EACO): '-'."
+                                                                    if paper_table == "3" else ""))
+            s.items(tables.paper_orderings(side))
         # Per-entry distributions and tests: of lengths for one problem, of each run's gap to its own optimum for several.
         entry = runs[runs["map"] == m]
         first = ("gap_pct", "gap %") if several else ("length", "length")
@@ -419,9 +421,18 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
         sections.insert(1, s)
     if paper_table == "6-8" and ref is not None and agg["map"].nunique() > 1:
         s = Section(f"{ex}: Table 9 and the paper's orderings", level=3)
-        s.table(f"{fig.folder.name(ex)}-table9", tables.table9(agg, ref), "Final paths: mean over the maps of (other - NMS-EACO); positive = "
-                "NMS-EACO lower. The paper's row is its Alg.4 - Alg.5.")
-        s.items(tables.orderings(agg, ref))
+        s.table(f"{fig.folder.name(ex)}-table9", tables.table9(agg, ref), "Final paths: mean over the maps of (other - "
+                "NMS-EACO); positive = NMS-EACO lower. The paper's rows: its Table 9 (Alg.4 - Alg.5) as printed, and the "
+                "same differences recomputed from its own Tables 6-8.")
+        mine = tables.PN.table9_from_tables_6_8()
+        s.text(f"Table 9 checked against the paper: mean, turns, convergence generation and std recomputed from its "
+               f"Tables 6-8 ({mine[1]:.2f}, {mine[2]:.2f}, {mine[3]:.2f}, {mine[4]:.2f}) agree with its Table 9 "
+               f"({tables.PN.TABLE9[1]:.2f}, {tables.PN.TABLE9[2]:.2f}, {tables.PN.TABLE9[3]:.2f}, "
+               f"{tables.PN.TABLE9[4]:.2f}); the best length does not ({mine[0]:.2f} against {tables.PN.TABLE9[0]:.2f}) "
+               f"because Table 8 prints Alg.5's best as {tables.PN.TABLES_6_8['Map-3']['Alg.5'][0]:.2f} where the paper's "
+               f"text says {tables.PN.TABLE8_ALG5_BEST_IN_TEXT:.2f} (which gives 0.03): our transcription is the "
+               "paper's, the disagreement is within the paper.")
+        s.items(tables.orderings(agg, ref, runs))
         sections.append(s)
     return sections
 

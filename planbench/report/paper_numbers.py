@@ -38,8 +38,18 @@ TABLES_6_8 = {
 TABLES_6_8_COLUMNS = ("best_length", "mean_length", "mean_turns", "mean_convergence_generation", "std_length")
 TABLE_OF_MAP = {"Map-1": "Table 6", "Map-2": "Table 7", "Map-3": "Table 8"}
 
-# Table 9: mean over the three maps of (Alg.4 - Alg.5) in the five metrics.
+# Table 9: mean over the three maps of (Alg.4 - Alg.5) in the five metrics, as printed. Checked against the paper's
+# own Tables 6-8 (table9_from_tables_6_8): mean, turns, convergence and std agree (1.52, 5.61, 5.26, 0.70); the best
+# length does not (0.20), because Table 8 prints Alg.5's best as 73.39 where the text beside it says 73.89, which
+# gives 0.03. The transcription here is the paper's; the disagreement is the paper's own.
 TABLE9 = (0.02, 1.53, 5.61, 5.25, 0.70)
+TABLE8_ALG5_BEST_IN_TEXT = 73.89
+
+
+def table9_from_tables_6_8() -> tuple[float, ...]:
+    """Table 9 recomputed from Tables 6-8 as printed: the mean over the maps of Alg.4 - Alg.5 per metric."""
+    return tuple(sum(TABLES_6_8[m]["Alg.4"][k] - TABLES_6_8[m]["Alg.5"][k] for m in TABLES_6_8) / len(TABLES_6_8)
+                 for k in range(len(TABLES_6_8_COLUMNS)))
 
 
 def paper_key(label: str) -> str | None:

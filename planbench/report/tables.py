@@ -76,15 +76,36 @@ def beside_paper(agg: pd.DataFrame, map_name: str, paper_table: str) -> pd.DataF
     rows = []
     for _, r in agg.iterrows():
         key = PN.paper_key(r["label"])
-        if key not in ref:
+        if key not in ref and not (paper_table == "3" and r["label"].split()[0].startswith("ACO")):
             continue
         row = {"algorithm": r["label"]}
-        for c, paper in zip(cols, ref[key]):
+        for c, paper in zip(cols, ref.get(key, (np.nan,) * len(cols))):  # ACO5: Table 3 prints no row for it
             short = c.replace("mean_convergence_generation", "conv").replace("_length", "").replace("mean_turns", "turns")
             row[f"{short} (ours)"] = r[c]
             row[f"{short} (paper)"] = paper
         rows.append(row)
     return pd.DataFrame(rows) if rows else None
+
+
+def paper_orderings(side: pd.DataFrame) -> list[str]:
+    """Per metric of a beside-the-paper table: the paper's order of the algorithms and ours (lowest first), and on how
+    many pairs they agree (Kendall's concordance), over the algorithms the paper has a number for."""
+    from scipy import stats
+
+    out = []
+    for col in [c[: -len(" (ours)")] for c in side.columns if c.endswith(" (ours)")]:
+        t = side[["algorithm", f"{col} (ours)", f"{col} (paper)"]].dropna()
+        if len(t) < 2:
+            continue
+        ours = t.sort_values(f"{col} (ours)", kind="stable")["algorithm"].tolist()
+        paper = t.sort_values(f"{col} (paper)", kind="stable")["algorithm"].tolist()
+        a, b = t[f"{col} (ours)"].to_numpy(dtype=float), t[f"{col} (paper)"].to_numpy(dtype=float)
+        i, j = np.triu_indices(len(t), 1)
+        agree = int((np.sign(a[i] - a[j]) == np.sign(b[i] - b[j])).sum())
+        tau = stats.kendalltau(a, b).statistic
+        out.append(f"{col}: paper {' < '.join(paper)}; ours {' < '.join(ours)}: the orders agree on {agree} of {len(i)} "
+                   f"pairs (Kendall tau {tau:.2f})" + (" (same order)." if ours == paper else "."))
+    return out
 
 
 def medians(runs: pd.DataFrame, first: tuple[str, str] = ("length", "length")) -> pd.DataFrame:
@@ -175,13 +196,27 @@ def table9(agg: pd.DataFrame, ref: str) -> pd.DataFrame:
         diff = (other - base).mean()
         rows.append({"other algorithm": label, **{c: diff[c] for c in cols}})
     rows.append({"other algorithm": "paper: Alg.4 - Alg.5", **dict(zip(cols, PN.TABLE9))})
+    rows.append({"other algorithm": "paper's Tables 6-8: Alg.4 - Alg.5", **dict(zip(cols, PN.table9_from_tables_6_8()))})
     return pd.DataFrame(rows).rename(columns={"best_length": "best", "mean_length": "mean", "mean_turns": "turns",
                                               "mean_convergence_generation": "conv. gen.", "std_length": "std"})
 
 
-def orderings(agg: pd.DataFrame, ref: str) -> list[str]:
+def _ordering_p(runs: pd.DataFrame | None, m: str, ref: str, other: str, col: str, against: list[str]) -> float:
+    """Holm-corrected Mann-Whitney p of ref against ``other`` on map ``m``'s valid runs in the per-run column behind
+    an aggregate (Holm over ``against``, as the per-map tests table); NaN when untestable or no runs are given."""
+    per_run = {"mean_length": "length", "mean_turns": "turns", "mean_convergence_generation": "convergence_generation"}
+    if runs is None or col not in per_run:
+        return np.nan
+    ok = runs[(runs["map"] == m) & runs["valid"]]
+    x = ok.loc[ok["label"] == ref, per_run[col]].to_numpy(dtype=float)
+    comps = compare(x, {l: ok.loc[ok["label"] == l, per_run[col]].to_numpy(dtype=float) for l in against}, per_run[col])
+    return next((c.p_holm for c in comps if c.other == other), np.nan)
+
+
+def orderings(agg: pd.DataFrame, ref: str, runs: pd.DataFrame | None = None) -> list[str]:
     """Which of the paper's claims (NMS-EACO best in mean length, turns, convergence, std) hold per map; values within
-    TIE_RTOL of the best other are a tie, said as one ("ties"), never a win picked by float noise."""
+    TIE_RTOL of the best other are a tie, said as one ("ties"), never a win picked by float noise; with ``runs``, a
+    difference the Mann-Whitney test (Holm) does not find significant is said as "not significantly different"."""
     out = []
     for m, g in agg.groupby("map", sort=False):
         if ref not in set(g["label"]):
@@ -198,8 +233,14 @@ def orderings(agg: pd.DataFrame, ref: str) -> list[str]:
                 out.append(f"{m}: {ref} lowest {name}: ties ({r[col]:.2f}, equal to {', '.join(level)})")
                 continue
             holds = r[col] < best
+            p = _ordering_p(runs, m, ref, level[0], col, others["label"].tolist())
+            if np.isfinite(p) and p >= ALPHA:
+                out.append(f"{m}: {ref} lowest {name}: not significantly different ({r[col]:.2f} vs best other "
+                           f"{', '.join(level)} {best:.2f}, Holm p = {p:.3g})")
+                continue
             out.append(f"{m}: {ref} lowest {name}: {'holds' if holds else 'does not hold'} "
-                       f"({r[col]:.2f} vs best other {', '.join(level)} {best:.2f})")
+                       f"({r[col]:.2f} vs best other {', '.join(level)} {best:.2f}"
+                       + (f", Holm p = {p:.3g})" if np.isfinite(p) else ")"))
     return out
 
 
