@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from planbench.generate.problems import BUCKET_WIDTH  # Moving AI: bucket = floor(optimal length / 4)
-from planbench.harness.results import problem_ids, run_gaps
+from planbench.harness.results import final_view, problem_ids, run_gaps, time_clock
 
 BUCKET_COLUMNS = ["metric", "bucket", "label", "problems", "median", "q25", "q75"]
 
@@ -27,14 +27,17 @@ def bucket_of(optimum) -> np.ndarray:
 
 
 def per_problem(runs: pd.DataFrame) -> pd.DataFrame:
-    """One row per (problem, label): its bucket, mean gap % over valid runs (NaN if never solved), median time of all runs.
+    """One row per (problem, label), final paths: its bucket, mean gap % to the continuous optimum over valid runs (NaN
+    if never solved), median time of all runs (CPU where recorded, else wall: time_clock).
 
     Failed runs count in the time: what a planner spends on a problem it cannot solve is spent."""
-    r = runs.assign(_pid=problem_ids(runs), _gap=run_gaps(runs), _bucket=bucket_of(runs["optimum"]))
+    runs = final_view(runs)
+    r = runs.assign(_pid=problem_ids(runs), _gap=run_gaps(runs), _bucket=bucket_of(runs["optimum"]),
+                    _time=runs[time_clock(runs)[0]])
     r = r[r["_bucket"].notna()]
     g = r.groupby(["_pid", "label"], sort=False)
     out = pd.DataFrame({"bucket": g["_bucket"].first().astype(int), "gap_pct": g["_gap"].mean(),
-                        "time_s": g["time_s"].median()})
+                        "time_s": g["_time"].median()})
     return out.reset_index().rename(columns={"_pid": "problem"})
 
 
@@ -65,7 +68,7 @@ def bucket_figure(table: pd.DataFrame, title: str, out: FsPath, style) -> list[F
 
     plt = _pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharex=True)
-    panels = (("gap_pct", "gap to the optimum, % (per-problem mean)"), ("time_s", "seconds (per-problem median)"))
+    panels = (("gap_pct", "gap to the continuous optimum, % (per-problem mean)"), ("time_s", "seconds (per-problem median)"))
     for ax, (metric, ylabel) in zip(axes, panels):
         t = table[table["metric"] == metric]
         seen: list[np.ndarray] = []

@@ -13,7 +13,8 @@ import pandas as pd
 
 from planbench.errors import ReportError, StoreError
 from planbench.harness.plugin_metrics import with_plugin_metrics
-from planbench.harness.results import aggregate_table, final_view, load_histories, load_runs, run_gaps, suite_table
+from planbench.harness.results import (aggregate_table, final_view, load_histories, load_runs, run_gaps, suite_table,
+                                       time_clock)
 from planbench.harness.provenance import sessions as recorded_sessions
 from planbench.harness.store import Store
 from planbench.report import figures, tables
@@ -238,6 +239,31 @@ FINAL_NOTE = (" Compared on final paths: the smoothed path where a smoother ran 
               "referee), its time the planner's plus the smoother's.")
 
 
+def _metrics_caption(main: pd.DataFrame, several: bool, paper: bool) -> str:
+    """The metrics table's caption, naming only the columns the table has."""
+    cols = set(main.columns)
+    parts = ["Final paths (smoothed where a smoother ran; median ms = planner + smoother, over all runs as success is)."]
+    if several:
+        parts.append("Lengths of different problems are never pooled: gap % (each problem's mean run gap to its own "
+                     "continuous optimum), best gap % (each problem's best run) and gap std (spread of a problem's runs) "
+                     "are per problem, averaged over the problems solved (solved), so best gap % <= gap %; grid gap % is "
+                     "to the 8-connected grid optimum; success, turns, convergence generation and median time are over "
+                     "all the entry's runs.")
+    else:
+        parts.append(("Five metrics of the paper" if paper else "Best, mean and std length, turns, convergence generation")
+                     + " plus success rate, gap % to the continuous optimum (grid gap %: to the grid optimum) and median "
+                     "time.")
+    if "smoother ms" in cols:
+        parts.append("Smoother ms: the smoother's share of the time.")
+    if "smoothed length" in cols:
+        parts.append("Smoothed length and max curvature: the smoothed path where a smoother ran (inf: it has kinks).")
+    if "deadlock rate" in cols:
+        parts.append("Deadlock rate: the share of launched ants that got stuck, over all runs.")
+    parts.append("The convergence generation counts the planner's own iterations (an ACO generation, an OMPL iteration): "
+                 "compare it only within one family.")
+    return " ".join(parts)
+
+
 def _deadlock_flags(ex: str, agg: pd.DataFrame, records: dict, paper: bool) -> list[str]:
     """Entries whose ants deadlock in at least DEADLOCK_FLAG of launches: said plainly, with what was run and why."""
     out = []
@@ -317,16 +343,7 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
             grid = grids[r_m["grid"].iloc[0]]
             s.text(f"{grid.width}x{grid.height}, {grid.obstacle_ratio:.1%} obstacles, corner rule `{r_m['corner'].iloc[0]}`, "
                    f"exact A* optimum {a_m['optimum'].iloc[0]:.3f}.")
-        s.table(f"{slug}-metrics", main, "Final paths (smoothed where a smoother ran; median ms = planner + smoother, "
-                "over all runs as success is). " + ("Lengths of different problems are never pooled: gap % (each problem's mean run "
-                "gap to its own optimum), best gap % (each problem's best run) and gap std (spread of a problem's runs) "
-                "are per problem, averaged over the same problems solved, so best gap % <= gap %; success rate, turns, convergence generation and median time are over all the entry's runs; and "
-                if several else ("Five metrics of the paper" if paper_table else "Best, mean and std length, turns, "
-                                  "convergence generation") + " plus success rate, gap to the optimum, median time, ")
-                + "where a smoother ran the smoothed path's mean length and largest curvature (inf: it has kinks), and for "
-                "ACO planners the deadlock rate (share of launched ants that got stuck, over all runs). The convergence "
-                "generation counts each planner's own iterations (an ACO generation, an OMPL iteration): compare it only "
-                "within one family.")
+        s.table(f"{slug}-metrics", main, _metrics_caption(main, several, bool(paper_table)))
         for line in _deadlock_flags(ex, a_m, records or {}, bool(paper_table)):
             s.text(line)
         side = tables.beside_paper(a_m, m, paper_table) if not several else None
@@ -450,7 +467,8 @@ def _across_problems(ex: str, runs, matrix, ref: str | None, rivals: list[str] |
     sentences = suite_stats.suite_sentences(ex, result, ref) if result is not None else []
     sentences += lead_sentences(result, runs, ref, rivals) if result is not None and ref is not None else []
     sentences += [suite_stats.wilcoxon_sentence(paired, ref)] if paired is not None else []
-    s.items([x for x in sentences if x] + [profiles.profile_sentence(lengths, times, ref)])
+    clock = time_clock(runs)[1]
+    s.items([x for x in sentences if x] + [profiles.profile_sentence(lengths, times, ref, clock=clock)])
     suite_rows = suite_table(runs).drop(columns=["experiment"])
     s.table(f"{slug}-suite", tables.suite_rows(suite_rows),
             "Final paths, per planner over all problems: gaps to each problem's continuous optimum (grid gap: to its "
@@ -482,16 +500,17 @@ def _across_problems(ex: str, runs, matrix, ref: str | None, rivals: list[str] |
                  "Mean rank per problem (1 = shortest); a bar joins planners the Nemenyi test cannot tell apart.")
     s.figure(profiles.profile_figure(lengths, times, f"{ex}: performance profiles", **fig(f"{slug}-performance-profile")),
              "Dolan-More performance profiles: the share of all problems on which a planner's value is within tau x the "
-             "best planner's on that problem (left: mean valid length per problem; right: median seconds over its runs of "
-             "the problem). A problem the planner never solved never counts as within, so the curve's right end is its "
-             "share of problems solved; tau = 1 is the share on which it is best (ties count for each).")
+             "best planner's on that problem (left: mean valid final-path length per problem; right: median final-path "
+             f"{clock} seconds, planner + smoother, over its runs of the problem). A problem the planner never solved "
+             "never counts as within, so the curve's right end is its share of problems solved; tau = 1 is the share on which it is best (ties count for each).")
     by_bucket = buckets.bucket_table(runs)
     if not by_bucket.empty:
         s.figure(buckets.bucket_figure(by_bucket, f"{ex}: by Moving AI bucket", **fig(f"{slug}-by-bucket")),
-                 "Gap to the optimum (per-problem mean over valid runs; unsolved problems are left out, the legend says "
-                 "how many each planner solved) and median seconds per problem (all runs, failed ones included) against "
-                 "the Moving AI bucket floor(optimal length / 4), computed from each problem's exact optimum: median over "
-                 "the problems of a bucket with the interquartile band.")
+                 "Final paths: gap to the continuous optimum (per-problem mean over valid runs; unsolved problems are "
+                 "left out, the legend says how many each planner solved) and median "
+                 f"{clock} seconds per problem, planner + smoother (all runs, failed ones included), against the Moving AI "
+                 "bucket floor(optimal length / 4), computed from each problem's exact grid optimum: median over the "
+                 "problems of a bucket with the interquartile band.")
     return s
 
 
@@ -528,8 +547,10 @@ def _what_ran(runs: pd.DataFrame, sessions, meta: dict, camp_doc: dict) -> Secti
     s.table("what-ran-task", provenance.task_table(runs, meta, camp_doc, provenance.entry_records(sessions, runs)[0]),
             "The task each entry faced, one per experiment: the robot every path was refereed as (a disc keeps at "
             "least its radius from every obstacle), the start pose of kinematic entries, the time budget per run and "
-            "its clock (`cpu`: CPU seconds of the run's own process, `wall`: wall-clock seconds), the turning radius; and what ended its runs, as each planner recorded it: the budget, a cap (iterations "
-            "or nodes), or the planner finishing by itself (`not recorded`: a planner that does not say, or a failed run).")
+            "its clock (`cpu`: CPU seconds of the run's own process, `wall`: wall-clock seconds), the turning radius; "
+            "and what ended its runs, as each planner recorded it: the budget, a cap (iterations or nodes), or the "
+            "planner finishing by itself, failed runs included where their planner said (`not recorded`: a planner "
+            "that does not say, or a run killed before it could).")
     env = provenance.environment_table(sessions, runs)
     if env.empty:
         s.text("The store records no environment for these runs (they were made before planbench recorded it): "

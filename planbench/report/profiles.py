@@ -114,10 +114,13 @@ def profile_table(length: pd.DataFrame, time: pd.DataFrame, within: float = 1.05
                          "best time share": rt.iloc[0].reindex(rl.columns).to_numpy()})
 
 
-def profile_sentence(length: pd.DataFrame, time: pd.DataFrame, reference: str | None, within: float = 1.05) -> str:
-    """Who is best on the most problems (rho at tau 1, ties listed) in length and time; the reference's share within 1.05x."""
+def profile_sentence(length: pd.DataFrame, time: pd.DataFrame, reference: str | None, within: float = 1.05,
+                     clock: str = "wall") -> str:
+    """Who is best on the most problems (rho at tau 1, ties listed) in final-path length and time (``clock``: CPU or
+    wall, a time on this machine); the reference's share within 1.05x."""
     rl, rt = performance_profile(length, [1.0, within]), performance_profile(time.clip(lower=TIME_FLOOR_S), [1.0])
-    out = f"Performance profiles: {_leaders(rl.iloc[0], 'length')}; {_leaders(rt.iloc[0], 'median time')}"
+    out = (f"Performance profiles of the final paths: {_leaders(rl.iloc[0], 'length')}; "
+           f"{_leaders(rt.iloc[0], f'median {clock} time (planner + smoother, on this machine)')}")
     if reference is not None and reference in rl.columns:
         out += f"; {reference} is within {within:g}x the best length on {rl.iloc[1][reference]:.0%} of the problems"
     return out + "."
