@@ -120,8 +120,8 @@ def test_family_campaign_gives_the_same_runs_serial_pool_and_dask(tmp_path, dask
     assert agg.loc[("random-24", "astar"), "problems"] == 6 and agg.loc[("maze-19", "aco"), "runs"] == 6
     # Lengths of different problems are never pooled: no best/mean/std length or single optimum for such an entry.
     assert agg[["best_length", "mean_length", "std_length", "optimum"]].isna().all().all()
-    assert abs(agg.loc[("random-24", "astar"), "best_gap_pct"]) < 1e-6
-    assert agg.loc[("random-24", "thetastar"), "gap_to_optimum"] <= 1e-9
+    assert abs(agg.loc[("random-24", "astar"), "grid_best_gap_pct"]) < 1e-6  # grid gaps: to the 8-connected optimum
+    assert agg.loc[("random-24", "thetastar"), "grid_gap_pct"] <= 1e-9
     with_store = tmp_path / "serial.sqlite"
     from planbench.harness import Store
 
@@ -248,7 +248,7 @@ def test_random_32_32_20_scenarios_gaps_per_problem(tmp_path, capsys):
 
     given = [s.optimum for s in format_for(scen, reg.formats).scenarios(scen)]
     assert np.allclose(ours.to_numpy(), given, atol=1e-6)  # our oracle agrees with Moving AI's optimum on every line
-    for table, gap in ((aggregate_table(runs), "gap_to_optimum"), (suite_table(runs), "mean_gap_pct")):
+    for table, gap in ((aggregate_table(runs), "grid_gap_pct"), (suite_table(runs), "grid_mean_gap_pct")):
         t = table.set_index("label")
         assert (t["problems"] == lines).all()
         assert abs(t.loc["astar", gap]) < 1e-6 and abs(t.loc["dijkstra", gap]) < 1e-6
@@ -259,7 +259,7 @@ def test_random_32_32_20_scenarios_gaps_per_problem(tmp_path, capsys):
     import pandas as pd
 
     csv = pd.read_csv(io.StringIO(capsys.readouterr().out)).set_index("label")
-    assert abs(csv.loc["astar", "gap_to_optimum"]) < 1e-6 and csv.loc["aco", "problems"] == lines
+    assert abs(csv.loc["astar", "grid_gap_pct"]) < 1e-6 and csv.loc["aco", "problems"] == lines
     assert math.isnan(csv.loc["astar", "optimum"]) and math.isnan(csv.loc["astar", "best_length"])
 
 
@@ -321,9 +321,9 @@ def test_a_family_report_draws_its_maps_and_never_pools_lengths(tmp_path):
         assert (out / "figures" / f"{name}.png").stat().st_size > 5000, name
     assert not (out / "figures" / "gen-maze-19-maps.png").exists()  # one map: nothing to lay out
     metrics = pd.read_csv(out / "tables" / "gen-random-24-metrics.csv").set_index("algorithm")
-    assert {"best gap %", "gap %", "gap std", "problems"} <= set(metrics.columns)
+    assert {"best gap %", "gap %", "gap std", "grid gap %", "problems"} <= set(metrics.columns)
     assert not {"best", "mean", "std"} & set(metrics.columns)
-    assert metrics.loc["astar", "problems"] == 6 and abs(metrics.loc["astar", "best gap %"]) < 1e-6
+    assert metrics.loc["astar", "problems"] == 6 and abs(metrics.loc["astar", "grid gap %"]) < 1e-6
     runs = load_runs(tmp_path / "f.sqlite")
     r = runs[runs["map"] == "random-24"]
     from planbench.report.build import shown_problem

@@ -33,8 +33,8 @@ def test_many_problems_per_entry_are_normalised_per_problem(tmp_path):
     agg = aggregate_table(runs).set_index("label")
     assert (agg["problems"] == lines).all() and (agg["runs"] == lines).all()
     assert agg["optimum"].isna().all()  # no single line's optimum stands for the entry
-    assert abs(agg.loc["astar", "gap_to_optimum"]) < 1e-6 and abs(agg.loc["dijkstra", "gap_to_optimum"]) < 1e-6
-    assert agg.loc["thetastar", "gap_to_optimum"] <= 1e-9  # any-angle paths are never longer than the grid optimum
+    assert abs(agg.loc["astar", "grid_gap_pct"]) < 1e-6 and abs(agg.loc["dijkstra", "grid_gap_pct"]) < 1e-6
+    assert agg.loc["thetastar", "grid_gap_pct"] <= 1e-9  # any-angle paths are never longer than the grid optimum
     # The old pooled formula, (mean length - first line's optimum) / first line's optimum, was far from 0 here.
     pooled = 100 * (runs[runs["label"] == "astar"]["length"].mean() / runs["optimum"].iloc[0] - 1)
     assert abs(pooled) > 1.0
@@ -69,14 +69,15 @@ def test_suite_table_ranks_and_gaps_per_problem(tmp_path, capsys):
     lines = len((tmp_path / "map3.scen").read_text().splitlines()) - 1
     t = suite_table(load_runs(tmp_path / "s.sqlite")).set_index("label")
     assert (t["problems"] == lines).all() and (t["success_rate"] == 1.0).all()
-    assert abs(t.loc["astar", "mean_gap_pct"]) < 1e-6 and abs(t.loc["dijkstra", "median_gap_pct"]) < 1e-6
-    assert t.loc["thetastar", "mean_gap_pct"] <= 1e-9
+    assert abs(t.loc["astar", "grid_mean_gap_pct"]) < 1e-6 and abs(t.loc["dijkstra", "grid_median_gap_pct"]) < 1e-6
+    assert t.loc["thetastar", "grid_mean_gap_pct"] <= 1e-9
     assert t["mean_rank"].sum() == pytest.approx(6.0)  # ranks 1..3 per problem, ties averaged
     assert t.loc["astar", "mean_rank"] == pytest.approx(t.loc["dijkstra", "mean_rank"])  # equal lengths tie
     assert main(["results", str(tmp_path / "s.sqlite"), "--suite", "--csv"]) == 0
     csv = pd.read_csv(io.StringIO(capsys.readouterr().out))
-    assert list(csv.columns[:9]) == ["experiment", "label", "problems", "runs", "success_rate", "mean_gap_pct", "median_gap_pct",
-                                    "mean_rank", "median_time_s"]
+    assert list(csv.columns[:12]) == ["experiment", "label", "problems", "runs", "success_rate", "problems_solved",
+                                     "mean_gap_pct", "median_gap_pct", "common_problems", "common_gap_pct", "mean_rank",
+                                     "median_time_s"]
     assert main(["results", str(tmp_path / "s.sqlite")]) == 0
     assert "problems" in capsys.readouterr().out.splitlines()[0]
 

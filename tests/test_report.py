@@ -183,10 +183,11 @@ def test_vector_figures_and_latex_tables(store, tmp_path):
 
     out = tmp_path / "vec"
     assert main(["report", str(store), "-o", str(out), "--format", "svg,pdf", "--dpi", "72"]) == 0
-    figs = sorted(p.name for p in (out / "figures").iterdir())
+    figs = sorted(p.name for p in (out / "figures").iterdir() if p.suffix != ".csv")  # each figure's data: its .csv
     assert not any(n.endswith(".png") for n in figs)
     stems = {n.rsplit(".", 1)[0] for n in figs}
     assert figs == sorted([f"{s}.svg" for s in stems] + [f"{s}.pdf" for s in stems]) and len(stems) == 4
+    assert all((out / "figures" / f"{s}.csv").is_file() for s in stems)
     for s in stems:
         assert (out / "figures" / f"{s}.pdf").read_bytes().startswith(b"%PDF-")
         svg = (out / "figures" / f"{s}.svg").read_text()
@@ -379,7 +380,7 @@ assert len(forks) == 4
 del os.environ[render.SERIAL_VAR]
 names = sorted(p.name for p in (serial / "figures").iterdir())
 match, mismatch, errors = filecmp.cmpfiles(forked / "figures", serial / "figures", names, shallow=False)
-assert len(names) == 4 and len(match) == 4 and not mismatch and not errors
+assert len(names) == 8 and len(match) == 8 and not mismatch and not errors  # 4 figures and their data (.csv)
 assert (forked / "index.html").read_text() == (serial / "index.html").read_text()
 
 plt = _pyplot()

@@ -345,6 +345,8 @@ def smoothed_path(run: pd.Series, grid, title: str, out: FsPath, style: FigureSt
         fig.colorbar(lc, ax=ax, fraction=0.046, pad=0.04, label="curvature, 1/cell (clipped at 2)")
         ax.plot([], [], color="purple", lw=2.4, label=f"Bezier {run['smoothed_length']:.2f}, max curvature {run['smoothed_max_curvature']:.2f}")
         write_data(out, pd.DataFrame({"x": pts[:, 0] - 0.5, "y": pts[:, 1] - 0.5, "curvature": kappa}))
+    else:
+        write_data(out, pd.DataFrame(columns=["x", "y", "curvature"]))
     ax.set_title(title)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), fontsize=8, frameon=False)
     return _save(fig, out, style)
