@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 
 from planbench.explore.data import ExploreData, ProblemRef
-from planbench.harness.results import suite_table
+from planbench.harness.results import final_view, suite_table
 
 FAILED = "not valid"
 
@@ -25,8 +25,9 @@ def planners_table(data: ExploreData) -> pd.DataFrame:
     """planbench.harness.results.suite_table over every experiment: success, gaps per problem, mean rank, time."""
     t = suite_table(data.runs)
     out = pd.DataFrame({"experiment": t["experiment"], "planner": t["label"], "problems": t["problems"], "runs": t["runs"],
-                        "success %": (100 * t["success_rate"]).round(2), "mean gap %": t["mean_gap_pct"].round(3),
-                        "median gap %": t["median_gap_pct"].round(3), "mean rank": t["mean_rank"].round(3),
+                        "success %": (100 * t["success_rate"]).round(2), "problems solved": t["problems_solved"],
+                        "mean gap %": t["mean_gap_pct"].round(3), "median gap %": t["median_gap_pct"].round(3),
+                        "gap on common problems %": t["common_gap_pct"].round(3), "mean rank": t["mean_rank"].round(3),
                         "median time ms": (1e3 * t["median_time_s"]).round(3)})
     return out
 
@@ -40,11 +41,13 @@ def maps_table(data: ExploreData) -> pd.DataFrame:
 
 
 def runs_table(runs: pd.DataFrame) -> pd.DataFrame:
-    """A problem's runs: planner, seed, status and the referee's verdict, length, gap, turns, time, smoothed length."""
+    """A problem's runs, final paths (final_view): planner, seed, status and the referee's verdict, length, gap, turns,
+    time (planner + smoother), and the planner's own length."""
+    runs = final_view(runs)
     return pd.DataFrame({"planner": runs["label"], "seed": runs["seed"], "status": runs["status"],
                          "valid": np.where(runs["valid"], "yes", "no"), "length": runs["length"].round(4),
                          "gap %": runs["gap_pct"].round(3), "turns": runs["turns"], "time ms": (1e3 * runs["time_s"]).round(3),
-                         "iterations": runs["iterations"], "smoothed": runs["smoothed_length"].round(4),
+                         "iterations": runs["iterations"], "planner length": runs["planner_length"].round(4),
                          "reason": runs["reason"].fillna("")}).reset_index(drop=True)
 
 

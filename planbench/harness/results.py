@@ -154,8 +154,12 @@ def final_view(runs: pd.DataFrame) -> pd.DataFrame:
     smoothed = r["smoother"].fillna("").astype(str).astype(bool) if "smoother" in r else pd.Series(False, index=r.index)
     for col, name in PLANNER_COLUMNS.items():
         r[name] = r[col]
-    for col, twin in SMOOTHED_OF.items():
-        r[col] = r[twin].where(smoothed, r[col])
+    for col, twin in SMOOTHED_OF.items():  # numbers stay float even where a store column is all NULL (object dtype)
+        if col == "path":
+            r[col] = r[twin].where(smoothed, r[col])
+        else:
+            r[col] = pd.to_numeric(r[twin], errors="coerce").astype(float).where(
+                smoothed, pd.to_numeric(r[col], errors="coerce").astype(float))
     r["valid"] = r["planner_valid"] & (~smoothed | (r["smoothed_valid"].fillna(0) == 1))
     # The smoother ran only on a valid planner path: elsewhere it cost nothing (so failed runs keep their time and the
     # medians stay over the same runs as success); a smoothed run without a recorded smoother time stays NaN.
