@@ -182,3 +182,29 @@ def test_parameters_table_shows_the_budget_and_robot_that_applied():
     got = _applied({"time_limit": 2.0, "robot_radius": 0.1, "space": "r2"}, budget=0.4, robot=0.6)
     assert got["time_limit"] == "0.4 (the run's budget; own 2.0)"
     assert got["robot_radius"] == "0.6 (the experiment's robot; own 0.1)" and got["space"] == "r2"
+
+
+def test_descriptions_of_what_ran_come_from_the_parameters():
+    """The suite said "every ACO variant at Table 1 settings" of entries that ran other parameters."""
+    import dataclasses
+
+    from planbench import registry
+    from planbench.report.build import _parameters_sentence
+
+    reg = registry()
+
+    def params(name, **kw):
+        return json_safe(dataclasses.asdict(reg.planner(name).configure(kw).params))
+
+    records = {("e", "A*"): {"planner": "astar", "params": params("astar")},
+               ("e", "NMS"): {"planner": "nms-eaco", "params": params("nms-eaco", max_turn="right-angle")}}
+    runs = pd.DataFrame({"label": ["A*", "NMS"]})
+    assert _parameters_sentence("e", runs, records) == (
+        "At their planner's default parameters: A*; with other values than their planner's defaults: NMS (max_turn = "
+        "right-angle) (all values: the parameters table under What ran).")
+
+
+def json_safe(d: dict) -> dict:
+    import json
+
+    return json.loads(json.dumps(d, default=str))

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import base64
+import json
 import html
 import re
 import tomllib
@@ -239,6 +240,37 @@ FINAL_NOTE = (" Compared on final paths: the smoothed path where a smoother ran 
               "referee), its time the planner's plus the smoother's.")
 
 
+def _parameters_sentence(ex: str, runs: pd.DataFrame, records: dict, most: int = 4) -> str:
+    """What ran, from the parameters table rather than the spec's prose (which said "every ACO variant at Table 1
+    settings" of entries that ran their own): which entries ran their planner's defaults, which other values."""
+    import dataclasses
+
+    from planbench.registry import registry
+
+    reg = registry()
+    defaults, others = [], []
+    for label in dict.fromkeys(runs["label"]):
+        e = records.get((ex, label))
+        if not e:
+            continue
+        try:
+            cls = reg.planner(e["planner"])
+            base = json.loads(json.dumps(dataclasses.asdict(cls.configure({}).params), default=str))
+        except Exception:
+            continue
+        diff = {k: v for k, v in e["params"].items() if k in base and base[k] != v}
+        if not diff:
+            defaults.append(label)
+        else:
+            shown = ", ".join(f"{k} = {v}" for k, v in list(diff.items())[:most]) + (", ..." if len(diff) > most else "")
+            others.append(f"{label} ({shown})")
+    if not others:
+        return f"Every entry ran its planner's default parameters ({', '.join(defaults)})." if defaults else ""
+    return ((f"At their planner's default parameters: {', '.join(defaults)}; with" if defaults else "With")
+            + f" other values than their planner's defaults: {'; '.join(others)} (all values: the parameters table "
+            "under What ran).")
+
+
 def _metrics_caption(main: pd.DataFrame, several: bool, paper: bool) -> str:
     """The metrics table's caption, naming only the columns the table has."""
     cols = set(main.columns)
@@ -323,6 +355,9 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
     head = Section(f"Experiment: {ex}")
     if meta.get("description"):
         head.text(sentence(meta["description"]))
+    what = _parameters_sentence(ex, runs, records or {})
+    if what:
+        head.text(what)
     sections = [head]
     ref = _reference(meta, runs)
     matrix = suite_stats.length_matrix(runs)
