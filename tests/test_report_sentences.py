@@ -208,3 +208,18 @@ def json_safe(d: dict) -> dict:
     import json
 
     return json.loads(json.dumps(d, default=str))
+
+
+def test_tuned_leads_compare_gaps_on_common_problems():
+    from planbench.harness.results import aggregate_table
+
+    rows = []
+    for p, (n, x) in enumerate([(10.0, 10.0), (NAN, 11.0), (NAN, 11.0)]):
+        rows.append({"label": "N", "planner": "nms-eaco", "start_x": p, "valid": n == n, "length": n, "optimum": 10.0})
+        rows.append({"label": "X", "planner": "aco", "start_x": p, "valid": True, "length": x, "optimum": 10.0})
+    runs = _full(rows)
+    agg = aggregate_table(runs)
+    pooled = tables.tuned_leads(agg, "N")[0]
+    assert "N still leads in mean gap % (0.00 against the best other, X, 6.67)" in pooled  # 1 problem against 3
+    common = tables.tuned_leads(agg, "N", runs=runs)[0]
+    assert "shares the lead in mean gap % on the 1 problems every planner solved with X" in common

@@ -464,7 +464,7 @@ def _experiment_sections(ex: str, meta: dict, runs, hist, agg, grids, fig: _Figu
         sections.append(_across_problems(ex, runs, matrix, ref, meta.get("rivals"), fig))
     if meta.get("tuned") and ref is not None:
         s = Section(f"{ex}: does {ref} still lead?", level=3)
-        s.items(tables.tuned_leads(agg, ref, meta.get("tuning_budget", "")))
+        s.items(tables.tuned_leads(agg, ref, meta.get("tuning_budget", ""), runs=runs))
         sections.append(s)
     if meta.get("summary"):
         s = Section(f"{ex}: who wins on what", level=3)

@@ -293,15 +293,33 @@ def drivability(runs: pd.DataFrame, turning_radius: float | None, slack: float =
     return pd.DataFrame(rows)
 
 
-def tuned_leads(agg: pd.DataFrame, ref: str, budget: str = "", tol: float = 1e-6) -> list[str]:
+def _common_gaps(runs: pd.DataFrame, m: str) -> tuple[pd.Series, int]:
+    """Per label, the mean gap over the problems of map entry ``m`` every label solved, and how many those are."""
+    from planbench.harness.results import common_problems, problem_ids
+
+    r = final_view(runs[runs["map"] == m])
+    common = common_problems(r)
+    ok = r[r["valid"] & problem_ids(r).isin(common)]
+    col = "gap_pct" if ok["gap_pct"].notna().any() else "grid_gap_pct"
+    return pd.Series({l: gap_summary(g[col], problem_ids(g)).mean_gap for l, g in ok.groupby("label", sort=False)},
+                     dtype=float), len(common)
+
+
+def tuned_leads(agg: pd.DataFrame, ref: str, budget: str = "", tol: float = 1e-6,
+                runs: pd.DataFrame | None = None) -> list[str]:
     """One sentence per map: does the reference (NMS-EACO) still have the lowest mean length when every variant is tuned
-    alike? An entry of several problems compares mean gaps to each problem's optimum instead of pooled lengths."""
+    alike? An entry of several problems compares mean gaps to each problem's optimum instead of pooled lengths, with
+    ``runs`` only on the problems every planner solved (and says how many)."""
     out = []
     for m, g in agg.groupby("map", sort=False):
         if ref not in set(g["label"]):
             continue
         several = "problems" in g and bool((g["problems"] > 1).any())
         col, what = ("gap_to_optimum", "mean gap %") if several else ("mean_length", "mean length")
+        if several and runs is not None:
+            gaps, n = _common_gaps(runs, m)
+            g = g.assign(common_gap=g["label"].map(gaps))
+            col, what = "common_gap", f"mean gap % on the {n} problems every planner solved"
         r = g[g["label"] == ref].iloc[0]
         others = g[(g["label"] != ref) & g[col].notna()]
         if others.empty:
