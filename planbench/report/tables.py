@@ -401,16 +401,17 @@ def _gap_sentence(r: pd.DataFrame, ok: pd.DataFrame, what: str) -> str:
     from planbench.harness.results import problem_ids
 
     col, ref = ("gap_pct", "continuous optimum") if ok["gap_pct"].notna().any() else ("grid_gap_pct", "grid optimum")
-    labels = set(r["label"])
+    labels = set(ok["label"])  # the planners with a (drivable) final path at all: the others have no gap to compare
     pid = problem_ids(ok)
     solved = ok.groupby(pid)["label"].agg(lambda x: set(x) >= labels)
     common = set(solved[solved].index)
     if not common:
-        return f"no problem was solved by every planner, so their {what}gaps are not compared"
+        return f"no problem has a {what}final path of every planner with one, so their {what}gaps are not compared"
     c = ok[pid.isin(common)]
     gap = pd.Series({l: gap_summary(g[col], problem_ids(g)).mean_gap for l, g in c.groupby("label", sort=False)})
+    every = "every planner solved" if labels == set(r["label"]) else f"every planner with a {what}final path solved"
     return (f"lowest mean gap of the {what}final paths to each problem's {ref}, on the {len(common)} of "
-            f"{r['problem'].nunique()} problems every planner solved: {_ends(gap, '.2f', ' %')}")
+            f"{r['problem'].nunique()} problems {every}: {_ends(gap, '.2f', ' %')}")
 
 
 def _time_sentence(r: pd.DataFrame, ok: pd.DataFrame, what: str) -> str:
