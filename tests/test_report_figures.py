@@ -122,3 +122,24 @@ def test_best_paths_data_is_written(tmp_path, monkeypatch):
     figures.best_paths(runs, grid, "t", tmp_path / "p", style=FigureStyle())
     data = pd.read_csv(tmp_path / "p.csv")
     assert data["length"].tolist() == [3.0] and json.loads(data["points"].iloc[0]) == [[0, 0], [3, 0]]
+
+
+def test_bucket_and_profile_axes_lie_within_their_data(tmp_path, monkeypatch):
+    from planbench.report import buckets, profiles
+
+    table = pd.DataFrame({"metric": ["gap_pct"] * 3 + ["time_s"] * 3, "bucket": [2, 5, 7] * 2, "label": "X",
+                          "problems": 2, "median": [1.0, 3.0, 2.0, 0.01, 0.02, 0.03],
+                          "q25": [0.5, 2.0, 1.5, 0.008, 0.015, 0.02], "q75": [1.5, 4.0, 2.5, 0.012, 0.03, 0.05]})
+    drawn = _capture(monkeypatch)
+    buckets.bucket_figure(table, "t", tmp_path / "b", FigureStyle())
+    gap_ax = drawn["fig"].axes[0]
+    _axis_within(gap_ax, 0.5, 4.0)
+    assert pd.read_csv(tmp_path / "b.csv")["median"].tolist() == table["median"].tolist()
+    drawn.clear()
+    length = pd.DataFrame({"A": [10.0, 11.0, np.inf], "B": [10.5, 10.0, 12.0]})
+    profiles.profile_figure(length, length / 100, "t", tmp_path / "p", FigureStyle())
+    data = pd.read_csv(tmp_path / "p.csv")
+    ax = drawn["fig"].axes[0]
+    lo, hi = ax.get_xlim()
+    assert lo == 1.0 and hi <= 1.1 * data["tau"].replace(np.inf, np.nan).max() + 1e-9
+    assert ax.get_ylim() == pytest.approx((-0.02, 1.02)) and data["share"].between(0, 1).all()

@@ -516,7 +516,7 @@ def _across_problems(ex: str, runs, matrix, ref: str | None, rivals: list[str] |
                 "Wilcoxon signed-rank test (scipy; zero differences dropped), Holm-corrected per metric and question, the "
                 f"direction read from the signed-rank sums (R+: problems where {ref} is lower, weighted by rank; R-: "
                 "where it is higher), never from counts. Two questions, reported apart: both solved (each planner's mean "
-                "valid length, or median seconds, per problem, over the problems both solved: the quality of their paths) "
+                f"valid final-path length, or median final-path {clock} seconds (planner + smoother, on this machine), per problem, over the problems both solved: the quality of their paths) "
                 "and failures penalised (every problem either solved; one only one of the two solved counts as a "
                 "difference larger than any between two paths, in the solver's favour). Hodges-Lehmann: the estimated "
                 f"shift other - {ref} on the problems both solved (cells; ms for time; positive: {ref} lower). min p "
