@@ -32,6 +32,8 @@ def _runs(lengths: pd.DataFrame, optimum: pd.Series | None = None, runs: int = 1
                              "goal_y": 9, "label": label, "seed": k, "valid": bool(ok),
                              "length": length + jitter if ok else NAN,
                              "optimum": float(optimum[pid]) if optimum is not None else NAN,
+                             # the headline gap's reference; here the grid's (the bucket rules are what is tested)
+                             "continuous_optimum": float(optimum[pid]) if optimum is not None else NAN,
                              "time_s": float(rng.uniform(1e-4, 1e-2))})
     return pd.DataFrame(rows)
 
@@ -206,7 +208,8 @@ def test_report_writes_profile_buckets_and_wilcoxon_from_the_runs(tmp_path):
     assert "scen-performance-profile.png" in text and "scen-by-bucket.png" in text
     assert "failures penalised: length over all problems, a problem only one of the two solved counting for the " \
            "solver): astar is significantly shorter than aco" in text
-    assert "Performance profiles: thetastar has the best length on the most problems (100%); astar has" in text
+    assert ("Performance profiles of the final paths: thetastar has the best length on the most problems (100%); astar "
+            "has") in text
 
 
 def test_deterministic_planners_on_single_problem_entries_are_compared_over_problems(tmp_path):
