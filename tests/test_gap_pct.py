@@ -41,7 +41,7 @@ def test_run_gaps_and_tune_objective_use_gap_pct():
 
     runs = pd.DataFrame({"map": ["m"] * 3, "problem": ["p"] * 3, "valid": [True, False, True],
                          "length": [11.0, 9.0, 12.0], "optimum": [10.0] * 3})
-    g = run_gaps(runs)
+    g = run_gaps(runs, "grid_gap_pct")  # the headline run_gaps is to the continuous optimum (absent here)
     assert abs(g.iloc[0] - 10.0) < 1e-12 and np.isnan(g.iloc[1]) and abs(g.iloc[2] - 20.0) < 1e-12
     assert abs(objective(runs, penalty=100.0) - (gap_pct(11.0, 10.0) + 100.0 + gap_pct(12.0, 10.0)) / 3) < 1e-12
 
