@@ -23,9 +23,10 @@ from planbench.harness.store import Store
 LIGHT_COLUMNS = ["key", "campaign", "experiment", "map", "grid", "problem", "corner", "start_x", "start_y", "goal_x",
                  "goal_y", "optimum", "planner", "label", "smoother", "seed", "status", "valid", "reason", "length",
                  "turns", "time_s", "iterations", "convergence_generation", "smoothed_valid", "smoothed_length",
-                 "smoothed_time_s", "cpu_s", "smooth_cpu_s", "peak_rss_mb"]  # the last three: NULL in older stores
+                 "smoothed_time_s", "cpu_s", "smooth_cpu_s", "peak_rss_mb", "smoothed_turns",
+                 "continuous_optimum"]  # NULL in older stores; smoothed_* and continuous_optimum: the final view's
 NUMERIC = ("optimum", "length", "turns", "time_s", "iterations", "convergence_generation", "smoothed_length",
-           "smoothed_time_s", "cpu_s", "smooth_cpu_s", "peak_rss_mb")
+           "smoothed_time_s", "cpu_s", "smooth_cpu_s", "peak_rss_mb", "smoothed_turns", "continuous_optimum")
 HEAVY_COLUMNS = ["key", "path", "smoothed_path", "history", "history_time"]
 
 
