@@ -241,11 +241,12 @@ def test_results_prints_planning_time_in_ms(store, capsys):
     assert main(["results", str(store)]) == 0
     lines = capsys.readouterr().out.splitlines()
     head = lines[0].split()
-    assert head[-4:] == ["median", "ms", "smoother", "ms"] and "s" not in head
+    # ... median ms, cpu ms (CPU beside wall), smoother ms, then peak MB and expanded (issue 26)
+    assert head[-9:] == ["median", "ms", "cpu", "ms", "smoother", "ms", "peak", "MB", "expanded"] and "s" not in head
     agg = aggregate_table(load_runs(store))
-    printed = [float(ln.split()[-2]) for ln in lines[1:]]
+    printed = [float(ln.split()[-5]) for ln in lines[1:]]
     assert printed == pytest.approx(list(agg["median_time_s"] * 1e3), abs=1e-3)
-    smoother = [ln.split()[-1] for ln in lines[1:]]
+    smoother = [ln.split()[-3] for ln in lines[1:]]
     from planbench.cli.campaign import _fmt
 
     assert smoother == [_fmt(v * 1e3) for v in agg["median_smoother_time_s"]]

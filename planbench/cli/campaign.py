@@ -74,11 +74,11 @@ def _cmd_results(args) -> int:
     else:
         cols = ["experiment", "map", "label", "planner", "runs", "problems", "success_rate", "best_length", "mean_length",
                 "std_length", "mean_turns", "mean_convergence_generation", "gap_to_optimum", "best_gap_pct", "std_gap_pct",
-                "grid_gap_pct", "deadlock_rate", "median_peak_rss_mb", "median_expanded", "median_cpu_ms",
-                "planner_median_time_ms", "median_time_ms", "median_smoother_ms"]
+                "grid_gap_pct", "deadlock_rate", "planner_median_time_ms", "median_time_ms", "median_cpu_ms",
+                "median_smoother_ms", "median_peak_rss_mb", "median_expanded"]
         head = ["experiment", "map", "label", "planner", "runs", "problems", "success", "best", "mean", "std", "turns", "conv",
-                "gap %", "best gap %", "gap std", "grid gap %", "deadlocks", "peak MB", "expanded", "cpu ms", "planner ms",
-                "median ms", "smoother ms"]
+                "gap %", "best gap %", "gap std", "grid gap %", "deadlocks", "planner ms", "median ms", "cpu ms",
+                "smoother ms", "peak MB", "expanded"]
     rows = [[_fmt(r[c]) for c in cols] for _, r in table.iterrows()]
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
     print("  ".join(h.ljust(w) for h, w in zip(head, widths)))
