@@ -193,6 +193,11 @@ def run_gaps(runs: pd.DataFrame, column: str = "gap_pct") -> pd.Series:
     return final_view(runs)[column]
 
 
+def _final_time_s(runs: pd.DataFrame) -> pd.Series:
+    """A run's final-path wall seconds, planner + smoother (final_view's ``time_s``; the explorer's attributes read it)."""
+    return final_view(runs)["time_s"]
+
+
 def final_cpu_s(runs: pd.DataFrame) -> pd.Series:
     """A run's final-path CPU seconds: planning plus, where a smoother ran, smoothing (final_view's ``cpu_s``)."""
     return final_view(runs)["cpu_s"]
