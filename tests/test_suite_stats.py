@@ -193,8 +193,10 @@ def test_report_writes_profile_buckets_and_wilcoxon_from_the_runs(tmp_path):
     runs = load_runs(tmp_path / "s.sqlite")
     key = ["corner", "start_x", "start_y", "goal_x", "goal_y"]
     solved = runs.groupby(key + ["label"])["valid"].any().unstack()
+    # time: the final path's CPU seconds (no smoother here: the planner's), wall where a store has no CPU column
+    clock = "cpu_s" if runs["cpu_s"].notna().all() else "time_s"
     mats = {"length": runs.assign(l=runs["length"].where(runs["valid"])).groupby(key + ["label"])["l"].mean().unstack().round(9),
-            "time": runs.groupby(key + ["label"])["time_s"].median().unstack().where(solved)}
+            "time": runs.groupby(key + ["label"])[clock].median().unstack().where(solved)}
     for r in csv.itertuples():
         m = mats[r.metric]
         d = (m[r.against] - m["astar"]).to_numpy()

@@ -283,8 +283,11 @@ def drivability(runs: pd.DataFrame, turning_radius: float | None, slack: float =
             "drivable": np.count_nonzero(straight_or_wide) / len(g) if len(g) else np.nan,
             "median first solution ms": median_first_solution_s(ok) * 1e3,
             "median ms": g["final_time_s"].median() * 1e3,
+            "median cpu ms": g["cpu_s"].astype(float).median() * 1e3 if g["cpu_s"].notna().all() else np.nan,
             "median smoother ms": g["smoother_time_s"].median() * 1e3 if smoothed_entry else 0.0,
         }
+        if not np.isfinite(row["median cpu ms"]):  # a store without CPU time: the column says nothing
+            del row["median cpu ms"]
         if turning_radius:
             row[f"drivable (r = {turning_radius:g})"] = row.pop("drivable")
         else:
