@@ -324,3 +324,23 @@ def test_a_killed_scheduler_keeps_the_finished_runs_and_prints_one_line(tmp_path
     assert lines[0].startswith("dask: scheduler") and lines[0].endswith("no dashboard"), lines
     assert len(lines) == 2 and lines[1].startswith("planbench: error: a Dask task failed"), lines
     assert 2 <= _count(store) < 30  # each run came back as it finished: those are kept
+
+
+# --- the report ---------------------------------------------------------------------------------------------------
+
+def test_report_md_takes_a_failing_labels_html_literally_and_refuses_an_unknown_show(tmp_path, toy):
+    (tmp_path / "m.txt").write_text(OPEN_MAP)
+    spec = tmp_path / "cheat.toml"
+    spec.write_text('[campaign]\nname = "cheat"\nruns = 1\n[[maps]]\nfile = "m.txt"\nstart = [0, 0]\ngoal = [4, 2]\n'
+                    '[[planners]]\nname = "astar"\nlabel = "A*"\n[[planners]]\nname = "toy-raise"\n'
+                    'label = "cheat</script><script>alert(1)</script>"\n')
+    store = tmp_path / "s.sqlite"
+    assert _cli("run", spec, "--store", store, "--workers", "1", "--quiet", env=toy).returncode == 0
+    r = _cli("report", store, "-o", tmp_path / "rep", env=toy)
+    assert r.returncode == 0, r.stderr
+    md = (tmp_path / "rep" / "report.md").read_text(encoding="utf-8")
+    assert "No valid path on this problem: cheat&lt;/script&gt;&lt;script&gt;" in md
+    assert "<script>" not in md and "</script>" not in md
+    line = _error_line(_cli("report", store, "-o", tmp_path / "rep2", "--show", "nosuch", env=toy))
+    assert "--show 'nosuch'" in line and "its entries: m " in line
+    assert not (tmp_path / "rep2").exists()

@@ -125,6 +125,7 @@ def build_report(store_path: str | FsPath, out_dir: str | FsPath, campaign: str 
         grids = {m: store.load_map(campaign, m) for m in dict.fromkeys(runs["grid"])}
         sessions = recorded_sessions(store.db, campaign)
         left_out = store.skipped(campaign)  # skip_unreachable: scenario problems the robot could not reach
+    _check_show(options.show, list(dict.fromkeys(runs["map"])))
     folder = ReportFolder.open(out_dir, force=options.force)
     folder.reserve([(e, m) for e in dict.fromkeys(runs["experiment"]) for m in (None, *dict.fromkeys(runs.loc[runs["experiment"] == e, "map"]))])
     try:
@@ -226,11 +227,25 @@ def shown_problem(runs: pd.DataFrame, pick: str | None = None) -> tuple[str, str
     return str(optimum.idxmax()), "the longest problem (no problem was solved by every planner)"
 
 
+def _names_entry(pick: str, entry: str) -> bool:
+    """Whether ``--show ENTRY#..`` (or ``ENTRY-i#..``, a family's i-th map) names this map entry."""
+    head = pick.split("#")[0]
+    return head == entry or head.rsplit("-", 1)[0] == entry
+
+
+def _check_show(show: tuple[str, ...], entries: list[str]) -> None:
+    """Every --show names a map entry of the report, before anything is written (a typo was silently ignored)."""
+    for p in show:
+        if not any(_names_entry(p, e) for e in entries):
+            raise ReportError(f"--show {p!r}: no map entry of this report is named {p.split('#')[0]!r}; its entries: "
+                              f"{', '.join(entries[:8])}{' ...' if len(entries) > 8 else ''} (give ENTRY#PROBLEM)")
+
+
 def _pick(meta: dict, entry: str, show: tuple[str, ...]) -> str | None:
     """The problem to show for a map entry: a --show naming one of the entry's problems (``entry#..`` or
     ``entry-i#..``), else the experiment's ``show = { entry = "problem" }``, else None (the default rule)."""
     for p in show:
-        if p.split("#")[0] == entry or p.split("#")[0].rsplit("-", 1)[0] == entry:
+        if _names_entry(p, entry):
             return p
     return (meta.get("show") or {}).get(entry)
 
@@ -644,9 +659,11 @@ def _write_markdown(folder: ReportFolder, title: str, sections: list[Section]) -
                 _, paths, caption = b
                 shown = _shown(paths)
                 others = ", ".join(f"[{p.suffix[1:].upper()}](figures/{p.name})" for p in paths if p is not shown)
+                text = md_text(caption)  # a caption may quote labels and failure reasons: HTML taken literally
                 if shown is not None:
-                    lines += [f"![{caption}](figures/{shown.name})", ""]
-                lines += [f"*{caption}*" + (f" ({others})" if others else ""), ""]
+                    alt = text.replace("[", "\\[").replace("]", "\\]")
+                    lines += [f"![{alt}](figures/{shown.name})", ""]
+                lines += [f"*{text}*" + (f" ({others})" if others else ""), ""]
     lines[0] = f"# {md_text(title)}"
     folder.claim("report.md").write_text("\n".join(lines), encoding="utf-8")
 
