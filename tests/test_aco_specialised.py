@@ -105,3 +105,25 @@ def test_walks_identical_to_the_generic_kernel(reg, recorded, config):
 
 if __name__ == "__main__" and "--record" in sys.argv:
     record()
+
+
+def test_two_variants_in_one_process_each_return_their_own_arrays(tmp_path):
+    """ACS after ACO in one worker raised SystemError ('descr' is NULL): both cached kernels were named
+    `kernel.<locals>.run` and shared numba's environment. A fresh process, as a sandbox is, with both loaded."""
+    import subprocess
+
+    code = (
+        "from planbench.registry import registry\nfrom planbench.formats import read_map\n"
+        "from planbench.core.model import Problem\n"
+        f"g = read_map({str(ROOT / 'maps' / 'map1.txt')!r}, diagonal='cut')\n"
+        "p = Problem(g, (0, 0), (29, 29))\n"
+        "for n in ('aco', 'acs', 'iqaco'):\n"
+        "    r = registry().planner(n).configure({'iterations': 3})\n"
+        "    res = r.plan(p, seed=0)\n"
+        "    print(n, res.status, round(res.path.length, 4) if res.path is not None else None)\n"
+    )
+    for _ in range(2):  # the second process loads every kernel from numba's disk cache
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+        assert out.returncode == 0, out.stderr[-2000:]
+        lines = out.stdout.split()
+        assert lines[1::3] == ["solved"] * 3, out.stdout

@@ -25,6 +25,8 @@ instead of deadlocking; every run reports ants launched and deadlocked (colony.r
 """
 from __future__ import annotations
 
+import hashlib
+
 import math
 from functools import lru_cache
 from typing import NamedTuple
@@ -320,7 +322,6 @@ def kernel(spec: Kernel):
     CACHE = not IQACO and not XI
     GREEDY = IQACO or Q0MODE != Q0_CONST
 
-    @numba.njit(cache=True, nogil=True)
     def run(mask, w, start, goal, dist_goal, turn_factor, first_prev, tau_init, log_eta, log_eta_turn, log_static, align,
             prm, ctl, seed):
         np.random.seed(seed)
@@ -694,7 +695,12 @@ def kernel(spec: Kernel):
         return (best_cells[: best_steps + 1].astype(np.int64), best_len, h_best, h_iter, h_mean, h_dead, h_ok, total_steps,
                 trail)
 
-    return run
+    # Each specialisation under a name of its own: numba names a compiled function's environment (where the
+    # returned arrays' dtypes live) after its qualified name, so two cached closures both called
+    # `kernel.<locals>.run` in one process shared one, and the second returned arrays with no dtype
+    # ("NRT_adapt_ndarray_to_python: 'descr' is NULL", ACS after ACO in one worker).
+    run.__name__ = run.__qualname__ = "colony_" + hashlib.sha1(repr(spec).encode()).hexdigest()[:16]
+    return numba.njit(cache=True, nogil=True)(run)
 
 
 def run_colony(mask, w, start, goal, dist_goal, turn_factor, first_prev, tau_init, log_eta, log_eta_turn, log_static, align,
