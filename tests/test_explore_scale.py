@@ -169,7 +169,9 @@ def test_attribute_picker_draws_the_runs_numbers(app_of, city, tmp_path):
     theta = runs[runs["label"] == "Theta*"].iloc[0]
     assert traces[("Theta*", "final length")]["y"] == [theta["smoothed_length"]] and theta["smoothed_valid"]
     assert traces[("Theta*", "time")]["y"] == [pytest.approx(theta["time_s"] + theta["smoothed_time_s"], abs=1e-12)]
-    assert traces[("A*", "gap")]["y"] == [pytest.approx(0.0, abs=1e-9)]
+    astar = runs[runs["label"] == "A*"].iloc[0]  # the gap is to the true (continuous) shortest path, as every table's
+    want = 100.0 * (astar["length"] / astar["continuous_optimum"] - 1.0)
+    assert traces[("A*", "gap")]["y"] == [pytest.approx(want, abs=1e-9)] and want > 0  # 8-connected A* is longer
     vis = [t["visible"] for t in fig["data"]]
     assert vis == [t["meta"][1] == "length" for t in fig["data"]]  # the first attribute shown
     # across the experiment's problems: one point per problem, the planner's median there, lengths over the optimum
