@@ -29,6 +29,7 @@ _LAZY: dict[str, str] = {
                                      "Smoother", "make_params")},
     **{n: "planbench.errors" for n in _ERRORS},
     "Deadline": "planbench.deadline",
+    "tiny_problem": "planbench.warmup", "tiny_path": "planbench.warmup",  # for a plugin's own warm_up(problem)
     "RunOutcome": "planbench.evaluate", "run_once": "planbench.evaluate",
     "MapFormat": "planbench.formats", "Metric": "planbench.formats", "ScenarioLine": "planbench.formats",
     "read_map": "planbench.formats",

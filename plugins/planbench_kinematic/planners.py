@@ -94,7 +94,7 @@ class HybridAStar(Planner):
     def warm_up(self, problem: Problem | None = None) -> None:
         """Plan a tiny problem of the run's kind that the car can solve (room for its turns), so the search, the
         analytic expansion and the trace of the path are all compiled before the first timed run."""
-        from planbench.warmup import tiny_problem
+        from planbench import tiny_problem
 
         self.plan(tiny_problem(problem, warm_size(self.params.turning_radius)), seed=0)
 

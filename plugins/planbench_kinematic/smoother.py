@@ -149,7 +149,7 @@ class RsShortcut(Smoother):
     def warm_up(self, problem: Problem | None = None) -> None:
         """Smooth a one-turn path on a tiny problem with room for the turning radius, so the join search and the
         sampling of a found curve are both compiled before the first timed run."""
-        from planbench.warmup import tiny_path, tiny_problem
+        from planbench import tiny_path, tiny_problem
 
         tiny = tiny_problem(problem, warm_size(self.params.turning_radius))
         self.smooth(tiny_path(tiny), tiny)
