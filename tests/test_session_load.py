@@ -109,3 +109,27 @@ def test_report_what_ran_shows_the_load_and_warns_only_when_oversubscribed(tmp_p
         assert ("Warning: the machine was oversubscribed" in what_ran) is warned
         assert f"| {load['load_start']:.2f} | {load['load_end']:.2f} | {load['cpu_per_wall']:.2f} |" in what_ran
         assert "| 0.5 | cpu |" not in what_ran and "budget clock" in what_ran  # no budget here: the clock is "-"
+
+
+def test_a_generated_report_folder_does_not_make_the_checkout_dirty(tmp_path):
+    """`make report` writes reports/paper/ before it runs the head-to-head: that output is not code."""
+    import subprocess
+
+    from planbench.harness.provenance import git_commit
+
+    def git(*args):
+        subprocess.run(["git", "-C", str(tmp_path), *args], check=True, capture_output=True)
+
+    (tmp_path / "reports" / "paper").mkdir(parents=True)
+    (tmp_path / "code.py").write_text("x = 1\n")
+    (tmp_path / "reports" / "paper.toml").write_text("[campaign]\n")
+    (tmp_path / "reports" / "paper" / "report.md").write_text("old\n")
+    git("init", "-q")
+    git("add", "-A")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "c")
+    clean = git_commit(tmp_path)
+    assert clean is not None and not clean.endswith("+dirty")
+    (tmp_path / "reports" / "paper" / "report.md").write_text("new\n")
+    assert git_commit(tmp_path) == clean
+    (tmp_path / "reports" / "paper.toml").write_text("[campaign]\nname = 'x'\n")  # a spec is an input: dirty
+    assert git_commit(tmp_path) == clean + "+dirty"

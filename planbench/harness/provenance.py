@@ -74,17 +74,20 @@ def _version(package: str) -> str:
         return "not installed"
 
 
-def git_commit() -> str | None:
-    """The checkout's commit (with "+dirty" for uncommitted changes) when planbench runs from a git checkout."""
-    root = FsPath(__file__).resolve().parents[2]
+def git_commit(root: FsPath | None = None) -> str | None:
+    """The checkout's commit (with "+dirty" for uncommitted changes) when planbench runs from a git checkout.
+
+    A generated report folder (``reports/NAME/``) does not make the tree dirty: `make report` writes the paper's
+    report before it runs the head-to-head, and that output is not the code the runs were made with."""
+    root = root or FsPath(__file__).resolve().parents[2]
     if not (root / ".git").exists():
         return None
     try:
         head = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5)
         if head.returncode != 0:
             return None
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=5)
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no", "--", ".",
+                                ":(exclude)reports/*/**"], capture_output=True, text=True, timeout=5)
         return head.stdout.strip()[:12] + ("+dirty" if dirty.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
         return None
